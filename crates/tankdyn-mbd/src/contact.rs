@@ -46,6 +46,24 @@ pub struct ContactForce {
     pub dissipation: f64,
 }
 
+/// How a contact element's stiffness and damping enter the Newton iteration matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ContactJacobian {
+    /// Exact linearisation: the aa, ab, ba and bb blocks (the pair is in the sparsity pattern).
+    #[default]
+    Coupled,
+    /// Only the aa and bb blocks: the element's stiffness acts on each body as if the other
+    /// were held. The pair stays out of the sparsity pattern, so a hub body (a road wheel that
+    /// may touch any of 98 shoes) does not fill the factorisation. Newton then converges by a
+    /// block-Jacobi splitting of the contact couplings instead of quadratically. For a spring
+    /// of stiffness k between bodies with iteration-matrix masses a, b > 0 the splitting
+    /// converges, because D + E = [[k + a, k], [k, k + b]] is positive definite for every
+    /// k ≥ 0; its rate is about √(k/(k + a) · k/(k + b)) (≈ 0.1 for a road wheel on a shoe at
+    /// h = 1 ms). The converged step is the same (same residual and tolerance); only the
+    /// path to it differs.
+    BlockDiagonal,
+}
+
 /// A force element between two bodies (one may be [`crate::GROUND`]) that may switch on and
 /// off: contacts. The two bodies are fixed at compile time, so the sparsity pattern is too.
 /// Implementations must not allocate in `evaluate` beyond what `out` already holds.
@@ -53,6 +71,10 @@ pub trait ContactElement: Send + Sync + std::fmt::Debug {
     fn name(&self) -> &str;
     /// The two bodies [a, b]; forces in [`ContactForce`] act on b, reactions on a.
     fn bodies(&self) -> [BodyId; 2];
+    /// How the element enters the iteration matrix (default: exactly, [`ContactJacobian::Coupled`]).
+    fn jacobian(&self) -> ContactJacobian {
+        ContactJacobian::Coupled
+    }
     /// Pushes the current contact forces (none when separated) into `out`.
     fn evaluate(&self, time: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>);
 }

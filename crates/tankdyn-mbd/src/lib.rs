@@ -49,7 +49,9 @@ pub use analysis::{
     Linearization, Mode, StaticResult, force_quantities, kinematic_analysis, linearize, modes,
     static_equilibrium,
 };
-pub use contact::{BodyState, ContactElement, ContactForce, PenaltyLaw, SpherePlane};
+pub use contact::{
+    BodyState, ContactElement, ContactForce, ContactJacobian, PenaltyLaw, SpherePlane,
+};
 pub use data::{Data, Energy, SolverTotals, StepStats};
 pub use error::{Divergence, MbdError, Problem};
 pub use function::{FunctionSpec, TimeFunction};

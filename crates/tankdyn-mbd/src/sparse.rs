@@ -3,6 +3,7 @@
 //!
 //! Unknowns: `[δq (6 per body: δx world, δθ body); δμ (one per constraint row)]`.
 
+use crate::contact::ContactJacobian;
 use crate::error::MbdError;
 use crate::model::Model;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -52,7 +53,9 @@ impl Pattern {
             elem_pairs(f.bodies, &mut pairs);
         }
         for c in &model.contacts {
-            elem_pairs(c.bodies(), &mut pairs);
+            if c.jacobian() == ContactJacobian::Coupled {
+                elem_pairs(c.bodies(), &mut pairs);
+            }
         }
         pairs.sort_unstable();
         pairs.dedup();
@@ -119,7 +122,17 @@ impl Pattern {
             [g(a, a), g(a, b), g(b, a), g(b, b)]
         };
         let force_blocks = model.forces.iter().map(|f| quad(f.bodies)).collect();
-        let contact_blocks = model.contacts.iter().map(|c| quad(c.bodies())).collect();
+        let contact_blocks = model
+            .contacts
+            .iter()
+            .map(|c| match c.jacobian() {
+                ContactJacobian::Coupled => quad(c.bodies()),
+                ContactJacobian::BlockDiagonal => {
+                    let [a, b] = c.bodies();
+                    [quad([a, a])[0], NONE, NONE, quad([b, b])[0]]
+                }
+            })
+            .collect();
         let mut row_b = vec![[[NONE; 6]; 2]; m];
         let mut row_bt = vec![[NONE; 2]; m];
         let mut row_diag = vec![0u32; m];

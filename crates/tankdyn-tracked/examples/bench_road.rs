@@ -4,7 +4,7 @@
 //! vehicle settles, stays on the ground, and moves as driven.
 //!
 //! cargo run --release -p tankdyn-tracked --example bench_road -- [--speed 20] [--duration 4]
-//!     [--ramp 2] [--class D] [--step 1e-3] [--tol 1e-7] [--vs 0.01] [--flat]
+//!     [--ramp 2] [--class D] [--step 1e-3] [--tol 1e-7] [--vs 0.01] [--flat] [--coupled]
 
 use std::time::Instant;
 use tankdyn_core::{MemoryRecorder, STANDARD_GRAVITY};
@@ -42,6 +42,9 @@ fn main() {
     params.step = arg("--step", params.step);
     params.tolerance = arg("--tol", params.tolerance);
     params.slip_velocity = arg("--vs", params.slip_velocity);
+    if std::env::args().any(|a| a == "--coupled") {
+        params.contact_jacobian = tankdyn_mbd::ContactJacobian::Coupled;
+    }
     let course_spec = CourseSpec {
         length: 300.0,
         resolution: 0.05,

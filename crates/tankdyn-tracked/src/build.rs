@@ -801,6 +801,7 @@ pub fn build(
                     horn_gap: prm.horn_gap,
                     horn_stiffness: prm.horn_stiffness,
                     horn_damping: prm.horn_damping,
+                    jacobian: prm.contact_jacobian,
                 }));
                 contacts.push(ContactInfo {
                     side,
@@ -844,6 +845,7 @@ pub fn build(
                 tooth_radius: tooth_r,
                 phase,
                 law: prm.tooth_contact,
+                jacobian: prm.contact_jacobian,
             }));
             contacts.push(ContactInfo {
                 side,

@@ -18,7 +18,7 @@
 
 use std::sync::Arc;
 use tankdyn_mbd::math::V3;
-use tankdyn_mbd::{BodyId, BodyState, ContactElement, ContactForce, PenaltyLaw};
+use tankdyn_mbd::{BodyId, BodyState, ContactElement, ContactForce, ContactJacobian, PenaltyLaw};
 use tankdyn_terrain::Course;
 
 /// Which track.
@@ -68,6 +68,8 @@ pub struct WheelShoe {
     pub horn_gap: f64,
     pub horn_stiffness: f64,
     pub horn_damping: f64,
+    /// How the element enters the iteration matrix (see [`ContactJacobian`]).
+    pub jacobian: ContactJacobian,
 }
 
 impl ContactElement for WheelShoe {
@@ -76,6 +78,9 @@ impl ContactElement for WheelShoe {
     }
     fn bodies(&self) -> [BodyId; 2] {
         [self.wheel, self.shoe]
+    }
+    fn jacobian(&self) -> ContactJacobian {
+        self.jacobian
     }
     fn evaluate(&self, _t: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
         let q = b.r.transpose() * (a.x - b.x);
@@ -142,6 +147,8 @@ pub struct SprocketPin {
     /// Angle of tooth 0 in the sprocket frame's (x, z) plane, from x towards z [rad].
     pub phase: f64,
     pub law: PenaltyLaw,
+    /// How the element enters the iteration matrix (see [`ContactJacobian`]).
+    pub jacobian: ContactJacobian,
 }
 
 impl ContactElement for SprocketPin {
@@ -150,6 +157,9 @@ impl ContactElement for SprocketPin {
     }
     fn bodies(&self) -> [BodyId; 2] {
         [self.sprocket, self.shoe]
+    }
+    fn jacobian(&self) -> ContactJacobian {
+        self.jacobian
     }
     fn evaluate(&self, _t: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
         let pw = b.point(&self.pin);
@@ -440,6 +450,7 @@ mod tests {
             horn_gap: 0.01,
             horn_stiffness: 1e7,
             horn_damping: 0.0,
+            jacobian: ContactJacobian::BlockDiagonal,
         };
         let shoe = at(V3::zeros());
         let pen = 0.003;
@@ -500,6 +511,7 @@ mod tests {
             // a seat at angle 0 (pin at (rp, 0)), teeth at ±π/n
             phase: std::f64::consts::PI / n as f64,
             law: law(1e8, 1.0, 0.0),
+            jacobian: ContactJacobian::BlockDiagonal,
         };
         let sp = at(V3::zeros());
         let mut out = Vec::new();

@@ -5,7 +5,7 @@
 //! that scale. Positions are in the hull frame (ISO 8855, origin mid-wheelbase at the
 //! wheel-centre height), x and z only (each side's track lies in the plane y = ±spacing/2).
 
-use tankdyn_mbd::PenaltyLaw;
+use tankdyn_mbd::{ContactJacobian, PenaltyLaw};
 
 /// Everything the builder needs beyond [`tankdyn_spec::VehicleSpec`].
 #[derive(Debug, Clone, PartialEq)]
@@ -100,6 +100,11 @@ pub struct TrackedParams {
     pub rho_inf: f64,
     /// Newton tolerance [m, rad].
     pub tolerance: f64,
+    /// How the wheel–shoe and sprocket–pin contacts enter Newton's iteration matrix.
+    /// `BlockDiagonal` (default) keeps the hub bodies (wheels, rollers, idler, sprocket: each
+    /// may touch any shoe of its side) out of the sparsity pattern; `Coupled` is the exact
+    /// linearisation with every wheel–shoe pair in the pattern (see docs/tracked.md, numerics).
+    pub contact_jacobian: ContactJacobian,
 }
 
 impl Default for TrackedParams {
@@ -158,6 +163,7 @@ impl Default for TrackedParams {
             step: 1e-3,
             rho_inf: 0.8,
             tolerance: 1e-6,
+            contact_jacobian: ContactJacobian::BlockDiagonal,
         }
     }
 }
