@@ -12,6 +12,340 @@ pub enum ModelKind {
     /// The 3-DOF hull ride model of seed 000.
     #[default]
     Ride3,
+    /// The multibody tracked vehicle of seed 001 (`tankdyn-tracked`, `docs/tracked.md`);
+    /// its settings are in `[multibody]`.
+    Multibody,
+}
+
+/// One of the tracks (`[multibody] sides`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrackSide {
+    Left,
+    Right,
+}
+
+/// How the sprockets of the multibody model are driven (`[multibody.drive] type`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DriveKind {
+    /// The scenario's `speed` schedule is a vehicle speed target, followed by a PI driver on
+    /// the sprocket torque.
+    #[default]
+    SpeedTarget,
+    /// Prescribed sprocket angular speed: from `file`/`table` (a measured time table, seed
+    /// S1.10), or, without either, the scenario's `speed` divided by the sprocket pitch radius.
+    SprocketSpeed,
+    /// Prescribed torque on each sprocket from `file`/`table`.
+    SprocketTorque,
+    /// Sprockets held (the vehicle stands).
+    Locked,
+}
+
+/// A column of a CSV file: its header name (units in brackets ignored, `t [s]` is `t`) or its
+/// 0-based index.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ColumnRef {
+    Index(usize),
+    Name(String),
+}
+
+fn default_time_column() -> ColumnRef {
+    ColumnRef::Index(0)
+}
+fn default_value_column() -> ColumnRef {
+    ColumnRef::Index(1)
+}
+fn default_ramp() -> f64 {
+    1.0
+}
+fn default_kp() -> f64 {
+    4.0e4
+}
+fn default_ki() -> f64 {
+    2.0e4
+}
+
+/// `[multibody.drive]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriveSpec {
+    #[serde(default, rename = "type")]
+    pub kind: DriveKind,
+    /// Smooth (1 − cos)/2 ramp from rest applied to a drive derived from `speed` [s].
+    #[serde(default = "default_ramp")]
+    pub ramp: f64,
+    /// PI driver gains (`speed_target`): N·m per m/s and N·m per m, per sprocket.
+    #[serde(default = "default_kp")]
+    pub kp: f64,
+    #[serde(default = "default_ki")]
+    pub ki: f64,
+    /// A CSV time table (relative to the scenario file) for `sprocket_speed`/`sprocket_torque`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// Columns of `file`: time [s] and value.
+    #[serde(default = "default_time_column")]
+    pub time_column: ColumnRef,
+    #[serde(default = "default_value_column")]
+    pub column: ColumnRef,
+    /// An inline time table `[[t, value], …]` instead of `file`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<Vec<[f64; 2]>>,
+    /// Unit of the values: `rad/s` or `rpm` (sprocket speed), `N*m` or `kN*m` (torque).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+}
+
+impl Default for DriveSpec {
+    fn default() -> Self {
+        Self {
+            kind: DriveKind::default(),
+            ramp: default_ramp(),
+            kp: default_kp(),
+            ki: default_ki(),
+            file: None,
+            time_column: default_time_column(),
+            column: default_value_column(),
+            table: None,
+            unit: None,
+        }
+    }
+}
+
+impl DriveSpec {
+    /// Factor from the file's/table's unit to SI (rad/s or N·m); `None` for a unit that does not
+    /// fit the drive type.
+    pub fn unit_factor(&self) -> Option<f64> {
+        let u = self.unit.as_deref();
+        match self.kind {
+            DriveKind::SprocketSpeed => match u {
+                None | Some("rad/s") => Some(1.0),
+                Some("rpm") => Some(std::f64::consts::PI / 30.0),
+                _ => None,
+            },
+            DriveKind::SprocketTorque => match u {
+                None | Some("N*m") | Some("N·m") | Some("Nm") => Some(1.0),
+                Some("kN*m") | Some("kN·m") | Some("kNm") => Some(1e3),
+                _ => None,
+            },
+            _ => match u {
+                None => Some(1.0),
+                _ => None,
+            },
+        }
+    }
+
+    fn validate(&self, c: &mut Checker) {
+        c.non_negative("ramp", self.ramp);
+        if self.ramp > 100.0 {
+            c.push("ramp", format!("must be <= 100 s (got {})", self.ramp));
+        }
+        let tabled = matches!(
+            self.kind,
+            DriveKind::SprocketSpeed | DriveKind::SprocketTorque
+        );
+        if self.kind == DriveKind::SpeedTarget {
+            c.positive("kp", self.kp);
+            c.non_negative("ki", self.ki);
+        }
+        if !tabled && (self.file.is_some() || self.table.is_some()) {
+            let k = if self.file.is_some() { "file" } else { "table" };
+            c.push(
+                k,
+                "is only used with type = \"sprocket_speed\" or \"sprocket_torque\"",
+            );
+        }
+        if self.file.is_some() && self.table.is_some() {
+            c.push("table", "give `file` or `table`, not both");
+        }
+        if self.kind == DriveKind::SprocketTorque && self.file.is_none() && self.table.is_none() {
+            c.push(
+                "type",
+                "\"sprocket_torque\" needs a time table: `file` or `table`",
+            );
+        }
+        if let Some(f) = &self.file {
+            if f.trim().is_empty() {
+                c.push("file", "must name a CSV file");
+            }
+            if self.time_column == self.column {
+                c.push("column", "must differ from `time_column`");
+            }
+        }
+        if let Some(t) = &self.table {
+            if t.len() < 2 {
+                c.push("table", format!("needs >= 2 rows (got {})", t.len()));
+            }
+            for (i, r) in t.iter().enumerate() {
+                c.finite(&format!("table[{i}][0]"), r[0]);
+                c.finite(&format!("table[{i}][1]"), r[1]);
+                if i > 0 && r[0] <= t[i - 1][0] {
+                    c.push(
+                        format!("table[{i}][0]"),
+                        format!(
+                            "times must increase strictly (got {} after {})",
+                            r[0],
+                            t[i - 1][0]
+                        ),
+                    );
+                }
+            }
+        }
+        if self.unit.is_some() && self.unit_factor().is_none() {
+            let allowed = match self.kind {
+                DriveKind::SprocketSpeed => "\"rad/s\" or \"rpm\"",
+                DriveKind::SprocketTorque => "\"N*m\" or \"kN*m\"",
+                _ => "no unit (the drive has no table)",
+            };
+            c.push(
+                "unit",
+                format!(
+                    "must be {allowed} (got \"{}\")",
+                    self.unit.as_deref().unwrap_or("")
+                ),
+            );
+        }
+    }
+}
+
+fn default_settle_time() -> f64 {
+    1.0
+}
+fn default_step() -> f64 {
+    1e-3
+}
+fn default_tolerance() -> f64 {
+    1e-6
+}
+fn both_sides() -> Vec<TrackSide> {
+    vec![TrackSide::Left, TrackSide::Right]
+}
+
+/// `[multibody]`: settings of the multibody tracked model (`model = "multibody"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MultibodySpec {
+    /// Settling at rest before the run, drive held [s].
+    #[serde(default = "default_settle_time")]
+    pub settle_time: f64,
+    /// Integration step (generalised-α) [s].
+    #[serde(default = "default_step")]
+    pub step: f64,
+    /// Newton tolerance on the position increment [m, rad].
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// Tracks to build (both; one track only for diagnosis: the vehicle then tips over).
+    #[serde(default = "both_sides")]
+    pub sides: Vec<TrackSide>,
+    /// Record the tension at every pin (2 × 98 columns for the T-72).
+    #[serde(default = "yes")]
+    pub pin_tensions: bool,
+    /// Statistics and spectra in `summary.json` use t ≥ this run time [s]; default: the drive
+    /// ramp + 0.5 s for a drive derived from `speed`, else 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub analysis_start: Option<f64>,
+    #[serde(default)]
+    pub drive: DriveSpec,
+}
+
+impl Default for MultibodySpec {
+    fn default() -> Self {
+        Self {
+            settle_time: default_settle_time(),
+            step: default_step(),
+            tolerance: default_tolerance(),
+            sides: both_sides(),
+            pin_tensions: true,
+            analysis_start: None,
+            drive: DriveSpec::default(),
+        }
+    }
+}
+
+impl MultibodySpec {
+    /// Whether the drive follows the scenario's `speed` (with the smooth ramp).
+    pub fn drive_from_speed(&self) -> bool {
+        match self.drive.kind {
+            DriveKind::SpeedTarget => true,
+            DriveKind::SprocketSpeed => self.drive.file.is_none() && self.drive.table.is_none(),
+            _ => false,
+        }
+    }
+
+    /// Run time from which statistics and spectra are taken [s].
+    pub fn analysis_start(&self) -> f64 {
+        self.analysis_start.unwrap_or(if self.drive_from_speed() {
+            self.drive.ramp + 0.5
+        } else {
+            0.0
+        })
+    }
+
+    /// All broken rules, paths relative to `[multibody]`; `duration` and `output_rate` are the
+    /// scenario's.
+    pub fn validate(&self, duration: f64, output_rate: f64) -> Vec<Violation> {
+        let mut c = Checker::new();
+        c.non_negative("settle_time", self.settle_time);
+        if self.settle_time > 100.0 {
+            c.push(
+                "settle_time",
+                format!("must be <= 100 s (got {})", self.settle_time),
+            );
+        }
+        if c.finite("step", self.step) && !(self.step > 0.0 && self.step <= 0.01) {
+            c.push(
+                "step",
+                format!("must lie in (0, 0.01] s (got {})", self.step),
+            );
+        }
+        if c.finite("tolerance", self.tolerance)
+            && !(self.tolerance > 0.0 && self.tolerance <= 1e-2)
+        {
+            c.push(
+                "tolerance",
+                format!("must lie in (0, 0.01] m (got {})", self.tolerance),
+            );
+        }
+        if self.sides.is_empty() {
+            c.push("sides", "must name at least one track (\"left\", \"right\")");
+        }
+        if self.sides.len() == 2 && self.sides[0] == self.sides[1] {
+            c.push("sides", "names the same track twice");
+        }
+        if self.sides.len() > 2 {
+            c.push("sides", "names more than two tracks");
+        }
+        if let Some(a) = self.analysis_start {
+            c.non_negative("analysis_start", a);
+            if a.is_finite() && duration.is_finite() && a >= duration {
+                c.push(
+                    "analysis_start",
+                    format!("must be before the end of the run, duration = {duration} s (got {a})"),
+                );
+            }
+        }
+        let mut d = Checker::new();
+        self.drive.validate(&mut d);
+        c.extend_prefixed("drive", d.violations);
+        // The output interval must be a whole number of steps (a uniform sample rate for the
+        // spectra).
+        if self.step.is_finite() && self.step > 0.0 && output_rate.is_finite() && output_rate > 0.0
+        {
+            let ratio = 1.0 / (output_rate * self.step);
+            if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+                c.push(
+                    "step",
+                    format!(
+                        "the output interval 1/output_rate = {} s must be a whole multiple of the step {} s",
+                        1.0 / output_rate,
+                        self.step
+                    ),
+                );
+            }
+        }
+        c.violations
+    }
 }
 
 fn default_vehicle() -> String {
@@ -103,12 +437,20 @@ pub struct ScenarioSpec {
     pub solver: SolverSpec,
     #[serde(default)]
     pub outputs: OutputSpec,
+    /// Settings of `model = "multibody"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multibody: Option<MultibodySpec>,
     /// Armament and stabiliser settings (read by the armament model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub armament: Option<serde_json::Value>,
 }
 
 impl ScenarioSpec {
+    /// The `[multibody]` settings (defaults when the table is absent).
+    pub fn multibody_spec(&self) -> MultibodySpec {
+        self.multibody.clone().unwrap_or_default()
+    }
+
     /// All broken rules, paths relative to the scenario root.
     pub fn validate(&self) -> Vec<Violation> {
         let mut c = Checker::new();
@@ -152,6 +494,17 @@ impl ScenarioSpec {
         }
         c.extend_prefixed("speed", self.speed.validate());
         c.extend_prefixed("course", self.course.validate());
+        match self.model {
+            ModelKind::Ride3 => {
+                if self.multibody.is_some() {
+                    c.push("multibody", "is only used with model = \"multibody\"");
+                }
+            }
+            ModelKind::Multibody => {
+                let mb = self.multibody.clone().unwrap_or_default();
+                c.extend_prefixed("multibody", mb.validate(self.duration, self.output_rate));
+            }
+        }
         c.violations
     }
 }

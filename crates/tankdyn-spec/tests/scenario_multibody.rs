@@ -1,0 +1,102 @@
+//! `model = "multibody"` and its `[multibody]` table: defaults, and every rule broken reported
+//! with file, line, key and rule.
+
+use tankdyn_spec::builtin::BuiltinResolver;
+use tankdyn_spec::{ColumnRef, DriveKind, ModelKind, TrackSide, load_scenario};
+
+fn load(text: &str, sets: &[&str]) -> Result<tankdyn_spec::LoadedScenario, String> {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    load_scenario("mb.toml", text, &BuiltinResolver, &sets).map_err(|e| e.to_string())
+}
+
+const BASE: &str = "name = \"mb\"\nmodel = \"multibody\"\nduration = 1.0\noutput_rate = 200.0\nspeed = 2.0\n";
+
+#[test]
+fn multibody_defaults() {
+    let sc = load(BASE, &[]).unwrap();
+    assert_eq!(sc.spec.model, ModelKind::Multibody);
+    let mb = sc.spec.multibody_spec();
+    assert_eq!(mb.settle_time, 1.0);
+    assert_eq!(mb.step, 1e-3);
+    assert_eq!(mb.tolerance, 1e-6);
+    assert_eq!(mb.sides, vec![TrackSide::Left, TrackSide::Right]);
+    assert_eq!(mb.drive.kind, DriveKind::SpeedTarget);
+    assert!(mb.drive_from_speed());
+    assert_eq!(mb.analysis_start(), 1.5);
+}
+
+#[test]
+fn measured_sprocket_speed_columns_by_name_or_index() {
+    let text = format!(
+        "{BASE}[multibody]\nsettle_time = 0.5\n[multibody.drive]\ntype = \"sprocket_speed\"\nfile = \"s.csv\"\ntime_column = \"t\"\ncolumn = 2\nunit = \"rpm\"\n"
+    );
+    let sc = load(&text, &[]).unwrap();
+    let d = sc.spec.multibody_spec().drive;
+    assert_eq!(d.time_column, ColumnRef::Name("t".into()));
+    assert_eq!(d.column, ColumnRef::Index(2));
+    assert!((d.unit_factor().unwrap() - std::f64::consts::PI / 30.0).abs() < 1e-15);
+    assert!(!sc.spec.multibody_spec().drive_from_speed());
+    assert_eq!(sc.spec.multibody_spec().analysis_start(), 0.0);
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+#[test]
+fn bad_multibody_values_are_located() {
+    let text = format!(
+        "{BASE}[multibody]\nsettle_time = -1.0\nstep = 0.003\ntolerance = 0.5\nsides = []\n[multibody.drive]\ntype = \"sprocket_torque\"\nunit = \"rpm\"\nkp = -1.0\n"
+    );
+    let e = load(&text, &[]).unwrap_err();
+    for (needle, key, rule) in [
+        ("settle_time", "multibody.settle_time", "must be >= 0"),
+        ("step =", "multibody.step", "whole multiple of the step"),
+        ("tolerance", "multibody.tolerance", "must lie in (0, 0.01]"),
+        ("sides", "multibody.sides", "at least one track"),
+        ("type =", "multibody.drive.type", "needs a time table"),
+        ("unit", "multibody.drive.unit", "\"N*m\" or \"kN*m\""),
+    ] {
+        let want = format!("mb.toml:{}: key `{key}`", line_of(&text, needle));
+        assert!(e.contains(&want), "`{want}` missing from:\n{e}");
+        assert!(e.contains(rule), "`{rule}` missing from:\n{e}");
+    }
+    // kp is only checked for the speed target
+    assert!(!e.contains("multibody.drive.kp"), "{e}");
+}
+
+#[test]
+fn unknown_keys_and_values() {
+    let e = load(&format!("{BASE}[multibody]\nsettle = 1.0\n"), &[]).unwrap_err();
+    assert!(e.contains("mb.toml:7: key `multibody.settle` unknown field"), "{e}");
+    let e = load(&format!("{BASE}[multibody]\nsides = [\"middle\"]\n"), &[]).unwrap_err();
+    assert!(e.contains("multibody.sides[0]") && e.contains("unknown variant"), "{e}");
+    let e = load(
+        &format!("{BASE}[multibody.drive]\ntype = \"rocket\"\n"),
+        &[],
+    )
+    .unwrap_err();
+    assert!(e.contains("multibody.drive.type") && e.contains("unknown variant"), "{e}");
+    let e = load(BASE, &["multibody.step=0"]).unwrap_err();
+    assert!(e.contains("--set multibody.step=0: key `multibody.step`"), "{e}");
+}
+
+#[test]
+fn multibody_table_needs_the_multibody_model() {
+    let text = BASE.replace("\"multibody\"", "\"ride3\"") + "[multibody]\nstep = 0.001\n";
+    let e = load(&text, &[]).unwrap_err();
+    assert!(e.contains("key `multibody` is only used with model = \"multibody\""), "{e}");
+}
+
+#[test]
+fn table_and_file_rules() {
+    let text = format!(
+        "{BASE}[multibody.drive]\ntype = \"sprocket_speed\"\ntable = [[0.0, 1.0], [0.0, 2.0]]\nfile = \"x.csv\"\n"
+    );
+    let e = load(&text, &[]).unwrap_err();
+    assert!(e.contains("multibody.drive.table[1][0]") && e.contains("increase strictly"), "{e}");
+    assert!(e.contains("give `file` or `table`, not both"), "{e}");
+    let text = format!("{BASE}[multibody.drive]\ntable = [[0.0, 1.0], [1.0, 2.0]]\n");
+    let e = load(&text, &[]).unwrap_err();
+    assert!(e.contains("key `multibody.drive.table` is only used with"), "{e}");
+}
