@@ -1,13 +1,16 @@
 //! Eigen-analysis of the settled T-72 (S1.13): the engine's linearisation about the settled
 //! state (contacts, bushings, torsion bars, tensioner; sprocket held) and its modes between
-//! 0.5 and 4 Hz, with the hull's bounce and pitch share of each mode shape, beside the 3-DOF
-//! ride model's modes of the same vehicle file.
+//! 0.3 and 4 Hz classified by `tankdyn_tracked::modes` (kinetic-energy shares of the sprung
+//! mass's surge/sway/bounce/roll/pitch/yaw), the hull's condensed static stiffness (surge,
+//! bounce, pitch entries), beside the 3-DOF ride model's modes of the same vehicle file.
 //!
-//! cargo run --release -p tankdyn-tracked --example modes
+//! cargo run --release -p tankdyn-tracked --example modes -- [--preload N] [--tensioner-k N/m]
+//!     [--adjuster-k N/m] [--stick-k N/m] [--grade rad] [--settle s] [--no-eigen]
 
 use std::time::Instant;
 use tankdyn_spec::builtin::{self, BuiltinResolver};
 use tankdyn_spec::load_vehicle;
+use tankdyn_tracked::modes::{classify, hull_stiffness, sprung_inertia};
 use tankdyn_tracked::*;
 
 fn main() {
@@ -22,71 +25,172 @@ fn main() {
     let course = tankdyn_terrain::Course::flat(60.0).unwrap();
     let mut params = TrackedParams::default();
     let a: Vec<String> = std::env::args().collect();
-    if let Some(k) = a
-        .iter()
-        .position(|x| x == "--tensioner-k")
-        .and_then(|i| a.get(i + 1))
-    {
-        params.tensioner_stiffness = k.parse().unwrap();
+    let arg = |name: &str| -> Option<f64> {
+        a.iter()
+            .position(|x| x == name)
+            .and_then(|i| a.get(i + 1))
+            .map(|s| s.parse().unwrap())
+    };
+    if let Some(k) = arg("--tensioner-k") {
+        params.tensioner_stiffness = k;
     }
+    if let Some(f) = arg("--preload") {
+        params.tensioner_force = Some(f);
+    }
+    if let Some(k) = arg("--stick-k") {
+        params.stick_stiffness = k;
+    }
+    let grade = arg("--grade").unwrap_or(0.0);
+    let settle_time = arg("--settle").unwrap_or(2.5);
+    let rig = a.iter().any(|x| x == "--rig");
     let mut tm = build(
         &v,
         &course,
         BuildOptions {
             params,
             start_x: 20.0,
-            settle_time: 2.5,
+            settle_time,
+            grade,
+            rig,
+            sides: if rig {
+                vec![Side::Left]
+            } else {
+                Side::BOTH.to_vec()
+            },
+            drive: if a.iter().any(|x| x == "--free-sprocket") {
+                Drive::SprocketTorque(TimeTable::constant(0.0))
+            } else {
+                Drive::Locked
+            },
             ..Default::default()
         },
     )
     .unwrap();
     let s = tm.settle(false).unwrap();
     println!("settled: {s:?}");
+    for k in 0..tm.sides.len() {
+        let t = tm.tensions(k);
+        let [pa, pb] = tm.sides[k].idler_span_pins;
+        println!(
+            "{:?}: span tension at the idler {:.0} / {:.0} N, crank balance {:.0} N, min {:.0} max {:.0} N",
+            tm.sides[k].side,
+            t[pa],
+            t[pb],
+            tm.tension_from_crank_balance(k),
+            t.iter().cloned().fold(f64::INFINITY, f64::min),
+            t.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        );
+        if k == 0 {
+            let line: Vec<String> = t.iter().map(|x| format!("{:.0}", x / 1e3)).collect();
+            println!("  pin tensions [kN] from pin 0: {}", line.join(" "));
+        }
+    }
     let t0 = Instant::now();
     let lin = tankdyn_mbd::linearize(&tm.model, &mut tm.data).unwrap();
     let t1 = t0.elapsed().as_secs_f64();
-    let modes = tankdyn_mbd::modes(&lin).unwrap();
     println!(
-        "linearised ({} independent coordinates) in {t1:.1} s, modes in {:.1} s",
-        lin.basis.ncols(),
-        t0.elapsed().as_secs_f64() - t1
+        "linearised ({} independent coordinates) in {t1:.1} s",
+        lin.basis.ncols()
     );
-    let h = tm.hull.idx();
-    let half_base = 1.975;
-    for m in modes
-        .iter()
-        .filter(|m| m.frequency > 0.3 && m.frequency < 4.0)
-    {
-        let sh = &m.shape;
-        let bounce = sh[6 * h + 2].abs();
-        let pitch = sh[6 * h + 4].abs() * half_base;
-        let roll = sh[6 * h + 3].abs() * 1.4;
-        let hull = bounce.max(pitch).max(roll);
-        if hull < 0.05 {
-            continue;
-        }
-        let surge = sh[6 * h].abs();
-        let kind = if surge > bounce.max(pitch).max(roll) {
-            "surge+pitch"
-        } else if bounce >= pitch && bounce >= roll {
-            "bounce"
-        } else if pitch >= roll {
-            "pitch"
-        } else {
-            "roll"
-        };
+    let (ms, js) = sprung_inertia(&tm);
+    if let Some(kh) = hull_stiffness(&tm, &lin) {
+        let (kx, kz, kt, kxt) = (kh[0][0], kh[2][2], kh[4][4], kh[0][4]);
         println!(
-            "{:.3} Hz (damped {:.3} Hz, ζ = {:.3}): hull {kind} (z {:.3}, θ·L {:.3}, φ·B/2 {:.3}, x {:.3}, of max 1)",
+            "hull condensed stiffness: k_xx {kx:.3e} N/m, k_zz {kz:.3e} N/m, k_θθ {kt:.3e} N·m/rad, \
+             k_xθ {kxt:.3e} N/rad, k_zθ {:.3e} N/rad",
+            kh[2][4]
+        );
+        println!(
+            "  sprung mass {ms:.0} kg, J_yy {:.0} kg·m²: √(k_xx/m)/2π {:.3} Hz, √(k_zz/m)/2π {:.3} Hz, \
+             √(k_θθ/J)/2π {:.3} Hz",
+            js[(1, 1)],
+            (kx / ms).sqrt() / std::f64::consts::TAU,
+            (kz / ms).sqrt() / std::f64::consts::TAU,
+            (kt / js[(1, 1)]).sqrt() / std::f64::consts::TAU
+        );
+        // 2-DOF surge–pitch about the hull CG with the condensed stiffness (no other mass)
+        let (m, j) = (ms, js[(1, 1)]);
+        let tr = kx / m + kt / j;
+        let det = (kx * kt - kxt * kxt) / (m * j);
+        let disc = (tr * tr - 4.0 * det).max(0.0).sqrt();
+        println!(
+            "  surge–pitch 2-DOF of the condensed stiffness: {:.3} Hz and {:.3} Hz",
+            (0.5 * (tr - disc)).sqrt() / std::f64::consts::TAU,
+            (0.5 * (tr + disc)).sqrt() / std::f64::consts::TAU
+        );
+    } else {
+        println!("hull condensed stiffness: singular reduced stiffness");
+    }
+    if a.iter().any(|x| x == "--no-eigen") {
+        return;
+    }
+    let modes = tankdyn_mbd::modes(&lin).unwrap();
+    println!("modes in {:.1} s", t0.elapsed().as_secs_f64() - t1);
+    if rig {
+        // the rig's hull is fixed: energy shares of crank + idler, sprocket, shoes
+        let sm = &tm.sides[0];
+        for m in modes.iter().filter(|m| m.frequency < 8.0) {
+            let e = |b: tankdyn_mbd::BodyId| {
+                let body = &tm.model.bodies[b.idx()];
+                let sh = &m.shape[6 * b.idx()..6 * b.idx() + 6];
+                let dx = tankdyn_mbd::math::V3::new(sh[0], sh[1], sh[2]);
+                let dt = tankdyn_mbd::math::V3::new(sh[3], sh[4], sh[5]);
+                body.mass * dx.norm_squared() + dt.dot(&(body.inertia * dt))
+            };
+            let total: f64 = (0..tm.model.n_bodies())
+                .map(|i| e(tankdyn_mbd::BodyId(i as u32)))
+                .sum();
+            let tens = e(sm.crank) + e(sm.idler);
+            let shoes: f64 = sm.shoes.iter().map(|&b| e(b)).sum();
+            // chain motion along the track: mean of the shoes' x increments in their own frame
+            let along: f64 = sm
+                .shoes
+                .iter()
+                .map(|&b| {
+                    let r = tm.data.rotation(b);
+                    let sh = &m.shape[6 * b.idx()..6 * b.idx() + 3];
+                    (r.transpose() * tankdyn_mbd::math::V3::new(sh[0], sh[1], sh[2])).x
+                })
+                .sum::<f64>()
+                / sm.shoes.len() as f64;
+            println!(
+                "rig mode {:.3} Hz (ζ {:.3}): crank+idler {:.2}, shoes {:.2} of the kinetic energy; mean shoe motion along the chain {:.3} (max 1)",
+                m.frequency,
+                m.damping_ratio,
+                tens / total,
+                shoes / total,
+                along
+            );
+        }
+        return;
+    }
+    for m in classify(&tm, &modes, 0.3, 4.0, 0.05) {
+        let sh: Vec<String> = HullDof::ALL
+            .iter()
+            .map(|d| format!("{} {:.2}", d.name(), m.share(*d)))
+            .collect();
+        println!(
+            "{:.3} Hz (damped {:.3} Hz, ζ = {:.3}): {}{} [sprung share {:.2}; {}]{}",
             m.frequency,
             m.damped_frequency,
             m.damping_ratio,
-            bounce,
-            pitch,
-            roll,
-            sh[6 * h].abs()
+            m.kind.name(),
+            m.secondary
+                .map(|s| format!("+{}", s.name()))
+                .unwrap_or_default(),
+            m.sprung_share,
+            sh.join(", "),
+            m.pitch_centre_height
+                .map(|h| format!(" rotation centre {h:+.2} m above the hull CG"))
+                .unwrap_or_default()
         );
     }
     let (ride, _) = v.ride3();
     let rm = tankdyn_ride::RideModel::new(ride).unwrap();
-    println!("3-DOF ride model of the same file: {:?}", rm.modes());
+    for m in rm.modes() {
+        println!(
+            "3-DOF ride model: {:?} {:.3} Hz (ζ {:.3})",
+            m.dominant, m.undamped_hz, m.damping_ratio
+        );
+    }
 }

@@ -139,6 +139,10 @@ pub struct BuildOptions {
     pub rig_arm_angle: Option<TimeTable>,
     /// Turret and gun as separate bodies (else lumped into the hull).
     pub armament_bodies: bool,
+    /// Longitudinal grade of the ground the vehicle stands on [rad], + nose up, realised by
+    /// tilting gravity in the x–z plane (the course stays as given): a vehicle held by its
+    /// sprockets on a grade carries the grade force as track tension, as in traction.
+    pub grade: f64,
 }
 
 impl Default for BuildOptions {
@@ -152,6 +156,7 @@ impl Default for BuildOptions {
             rig: false,
             rig_arm_angle: None,
             armament_bodies: true,
+            grade: 0.0,
         }
     }
 }
@@ -309,9 +314,13 @@ pub fn build(
         rho_inf: prm.rho_inf,
         tolerance: prm.tolerance,
         max_iterations: 12,
+        refactor_ratio: prm.refactor_ratio,
+        // faer's flop heuristic picks the simplicial LU for this matrix; the supernodal one
+        // is 2.6× faster on it (docs/bench/tracked.md)
+        linear_solver: tankdyn_mbd::LinearSolver::Supernodal,
         ..Default::default()
     };
-    s.gravity = [0.0, 0.0, -g];
+    s.gravity = [-g * options.grade.sin(), 0.0, -g * options.grade.cos()];
 
     // ---- hull, turret, gun
     let inertia = |i: &tankdyn_spec::InertiaSpec| ([i.xx, i.yy, i.zz], [i.xy, i.xz, i.yz]);

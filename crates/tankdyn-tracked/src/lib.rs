@@ -12,6 +12,7 @@
 pub mod build;
 pub mod contact;
 pub mod geometry;
+pub mod modes;
 pub mod params;
 pub mod run;
 
@@ -20,5 +21,6 @@ pub use build::{
     build,
 };
 pub use contact::Side;
+pub use modes::{HullDof, HullMode, HullModeReport, hull_modes};
 pub use params::TrackedParams;
 pub use run::{Outputs, RunReport, SettleReport};
