@@ -48,7 +48,49 @@ pub const SCENARIOS: &[(&str, &str)] = &[
         "t72_stab_ratio",
         include_str!("../../../../scenarios/t72_stab_ratio.toml"),
     ),
+    (
+        "t72_mb_class_d_10kmh",
+        include_str!("../../../../scenarios/t72_mb_class_d_10kmh.toml"),
+    ),
+    (
+        "t72_mb_class_d_20kmh",
+        include_str!("../../../../scenarios/t72_mb_class_d_20kmh.toml"),
+    ),
+    (
+        "t72_mb_class_d_30kmh",
+        include_str!("../../../../scenarios/t72_mb_class_d_30kmh.toml"),
+    ),
+    (
+        "t72_mb_platform",
+        include_str!("../../../../scenarios/t72_mb_platform.toml"),
+    ),
+    (
+        "t72_mb_half_round",
+        include_str!("../../../../scenarios/t72_mb_half_round.toml"),
+    ),
+    (
+        "t72_mb_sprocket_speed",
+        include_str!("../../../../scenarios/t72_mb_sprocket_speed.toml"),
+    ),
 ];
+
+/// Data files named by built-in scenarios (embedded; found by name from a built-in scenario).
+pub const DATA_FILES: &[(&str, &str)] = &[(
+    "t72_sprocket_speed_synthetic.csv",
+    include_str!("../../../../scenarios/t72_sprocket_speed_synthetic.csv"),
+)];
+
+/// Text of a file named inside a scenario: the embedded data file when the scenario is a
+/// built-in one and names one, else the file relative to the scenario file.
+pub fn scenario_data(scenario_file: &str, name: &str) -> Result<String, String> {
+    if scenario_file.starts_with("builtin:") {
+        if let Some((_, t)) = DATA_FILES.iter().find(|(n, _)| *n == name) {
+            return Ok(t.to_string());
+        }
+    }
+    let path = FsResolver::path(scenario_file, name);
+    std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
 
 /// The scenario `tankdyn run` runs when none is named.
 pub const DEFAULT_SCENARIO: &str = "t72_class_d_20kmh";

@@ -6,6 +6,7 @@ pub mod frf;
 pub mod load;
 pub mod mbd;
 pub mod modes;
+pub mod multibody;
 pub mod plot;
 pub mod prepare;
 pub mod psd;

@@ -43,28 +43,7 @@ pub fn ride_setup(sc: &LoadedScenario) -> anyhow::Result<RideSetup> {
         .start
         .unwrap_or_else(|| CourseInput::default_start(&ride));
     let needed = start + CourseInput::front_offset(&ride) + speed.distance(spec.duration) + 1.0;
-    let mut course_spec = spec.course.clone();
-    let length_given = sc
-        .doc
-        .tree
-        .get("course")
-        .and_then(|c| c.get("length"))
-        .is_some();
-    if !length_given {
-        course_spec.length = needed.max(course_spec.lead_in + 1.0).ceil();
-    }
-    let course = course_spec.build(&files).map_err(|e| {
-        match e.violations().first().map(|v| format!("course.{}", v.path)) {
-            Some(p) => input(format!("{}: key `{p}`: {e}", sc.doc.origin(&p))),
-            None => input(format!("{}: key `course`: {e}", sc.doc.origin("course"))),
-        }
-    })?;
-    course.check_reach(needed).map_err(|e| {
-        input(format!(
-            "{}: key `course.length`: {e}",
-            sc.doc.origin("course.length")
-        ))
-    })?;
+    let course = course_setup(sc, needed)?;
     let opts = SimOptions {
         duration: spec.duration,
         output_dt: 1.0 / spec.output_rate,
@@ -99,4 +78,36 @@ pub fn ride_setup(sc: &LoadedScenario) -> anyhow::Result<RideSetup> {
         start,
         opts,
     })
+}
+
+/// The scenario's course, made `needed` metres long when `course.length` is not given, and
+/// checked to reach that far. Failures are bad input located in the scenario file.
+pub fn course_setup(sc: &LoadedScenario, needed: f64) -> anyhow::Result<Course> {
+    let spec = &sc.spec;
+    let files = ScenarioFiles {
+        scenario_file: sc.doc.file.clone(),
+    };
+    let mut course_spec = spec.course.clone();
+    let length_given = sc
+        .doc
+        .tree
+        .get("course")
+        .and_then(|c| c.get("length"))
+        .is_some();
+    if !length_given {
+        course_spec.length = needed.max(course_spec.lead_in + 1.0).ceil();
+    }
+    let course = course_spec.build(&files).map_err(|e| {
+        match e.violations().first().map(|v| format!("course.{}", v.path)) {
+            Some(p) => input(format!("{}: key `{p}`: {e}", sc.doc.origin(&p))),
+            None => input(format!("{}: key `course`: {e}", sc.doc.origin("course"))),
+        }
+    })?;
+    course.check_reach(needed).map_err(|e| {
+        input(format!(
+            "{}: key `course.length`: {e}",
+            sc.doc.origin("course.length")
+        ))
+    })?;
+    Ok(course)
 }

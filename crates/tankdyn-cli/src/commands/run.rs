@@ -165,6 +165,15 @@ fn slug(s: &str) -> String {
         .join("_")
 }
 
+/// `results/<scenario file name>`.
+pub fn default_out(sc: &tankdyn_spec::LoadedScenario) -> PathBuf {
+    let scenario_stem = PathBuf::from(sc.doc.file.trim_start_matches("builtin:"))
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| slug(&sc.spec.name));
+    PathBuf::from("results").join(slug(&scenario_stem))
+}
+
 pub fn run(a: &Args) -> anyhow::Result<()> {
     if a.list {
         for (name, text) in load::SCENARIOS {
@@ -178,11 +187,15 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             } else {
                 ""
             };
-            println!("{name:<20} {first}{mark}");
+            println!("{name:<22} {first}{mark}");
         }
         return Ok(());
     }
     let sc = load::scenario(a.scenario.as_deref(), &a.sets)?;
+    if sc.spec.model == tankdyn_spec::ModelKind::Multibody {
+        let out = a.out.clone().unwrap_or_else(|| default_out(&sc));
+        return super::multibody::run_command(&sc, &out, a.quiet, &a.sets);
+    }
     let armament = armament_setup(&sc)?;
     let spec = &sc.spec;
     let vehicle = &sc.vehicle.spec;
@@ -191,14 +204,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let (ride, model, opts, start) = (&setup.ride, &setup.model, &setup.opts, setup.start);
     let course_length = setup.course.left.s_end();
 
-    let scenario_stem = PathBuf::from(sc.doc.file.trim_start_matches("builtin:"))
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| slug(&spec.name));
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(slug(&scenario_stem)));
+    let out = a.out.clone().unwrap_or_else(|| default_out(&sc));
     let mut csv = CsvRecorder::create(&out, true)?;
     let bar = (!a.quiet).then(|| {
         let b = indicatif::ProgressBar::new((spec.duration * 1000.0) as u64);

@@ -136,6 +136,12 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
                     .join(" ")
             )
         })?;
+        if sc.spec.model == tankdyn_spec::ModelKind::Multibody {
+            return Err(crate::error::input(format!(
+                "{}: key `model`: `tankdyn sweep` runs the ride model only (model = \"ride3\"); run multibody cases one by one with `tankdyn run`",
+                sc.doc.origin("model")
+            )));
+        }
         loaded.push(sc);
     }
     let first = &loaded[0];

@@ -1,0 +1,904 @@
+//! `tankdyn run` for `model = "multibody"`: the multibody tracked vehicle of seed 001
+//! (`tankdyn-tracked`). Scenario → course and drive → `tankdyn_tracked::build` → `settle` →
+//! `run` with a progress bar, `timeseries.csv` streamed, `summary.json` (also after a thrown
+//! track or a divergence, with the results so far), plots.
+
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Context;
+use serde::Serialize;
+use serde_json::json;
+use tankdyn_core::{Channel, MemoryRecorder, Recorder, STANDARD_GRAVITY};
+use tankdyn_spec::{ColumnRef, DriveKind, LoadedScenario, MultibodySpec, TrackSide};
+use tankdyn_terrain::{Course, SpeedSchedule};
+use tankdyn_tracked::{BuildOptions, Drive, Side, TimeTable, TrackedParams};
+
+use super::load::ScenarioFiles;
+use crate::error::input;
+use crate::output::{CsvRecorder, write_json};
+
+/// Frequency band searched for the hull's natural frequencies [Hz].
+pub const MODE_BAND: (f64, f64) = (0.5, 5.0);
+
+/// Everything a multibody run needs, validated.
+pub struct MbSetup {
+    pub mb: MultibodySpec,
+    pub course: Course,
+    pub build: BuildOptions,
+    /// The scenario's speed schedule (the target of a speed-derived drive) [m/s].
+    pub speed: SpeedSchedule,
+    /// Run time [s] and output interval [s].
+    pub duration: f64,
+    pub output_interval: f64,
+    /// Course position of the hull origin at t = 0 [m].
+    pub start: f64,
+    /// Sprocket pitch radius [m].
+    pub pitch_radius: f64,
+    /// What drives the sprockets, for the summary.
+    pub drive_json: serde_json::Value,
+}
+
+fn located(sc: &LoadedScenario, key: &str, rule: impl std::fmt::Display) -> anyhow::Error {
+    input(format!("{}: key `{key}`: {rule}", sc.doc.origin(key)))
+}
+
+/// Smooth start (1 − cos)/2 over `ramp` s [-].
+fn ramp_factor(t: f64, ramp: f64) -> f64 {
+    if ramp <= 0.0 || t >= ramp {
+        1.0
+    } else if t <= 0.0 {
+        0.0
+    } else {
+        0.5 * (1.0 - (std::f64::consts::PI * t / ramp).cos())
+    }
+}
+
+/// The speed schedule times the smooth start, sampled every 10 ms (finer during the ramp),
+/// times `scale`.
+fn speed_table(speed: &SpeedSchedule, ramp: f64, duration: f64, scale: f64) -> TimeTable {
+    let dt = if ramp > 0.0 { (ramp / 32.0).min(0.01) } else { 0.01 };
+    let n = (duration / dt).ceil() as usize + 1;
+    let t: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
+    let v = t
+        .iter()
+        .map(|&x| scale * speed.speed(x) * ramp_factor(x, ramp))
+        .collect();
+    TimeTable { t, v }
+}
+
+/// Header names of a CSV file with units in brackets removed (`t [s]` → `t`).
+fn header_name(h: &str) -> String {
+    h.split('[').next().unwrap_or("").trim().trim_matches('"').to_string()
+}
+
+fn split_fields(line: &str) -> Vec<&str> {
+    if line.contains(',') {
+        line.split(',').map(str::trim).collect()
+    } else if line.contains(';') {
+        line.split(';').map(str::trim).collect()
+    } else {
+        line.split_whitespace().collect()
+    }
+}
+
+/// A time table from CSV text: columns chosen by header name or 0-based index; `#` comment
+/// lines and empty lines skipped; every problem names the file's line and column.
+pub fn table_from_csv(
+    text: &str,
+    file: &str,
+    time_col: &ColumnRef,
+    value_col: &ColumnRef,
+    factor: f64,
+) -> Result<TimeTable, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
+        .peekable();
+    let mut header: Option<Vec<String>> = None;
+    if let Some((_, first)) = lines.peek() {
+        let f = split_fields(first);
+        if f.iter().any(|x| x.parse::<f64>().is_err()) {
+            header = Some(f.iter().map(|h| header_name(h)).collect());
+            lines.next();
+        }
+    }
+    let resolve = |c: &ColumnRef| -> Result<(usize, String), String> {
+        match c {
+            ColumnRef::Index(i) => Ok((
+                *i,
+                header
+                    .as_ref()
+                    .and_then(|h| h.get(*i).cloned())
+                    .unwrap_or_else(|| format!("#{i}")),
+            )),
+            ColumnRef::Name(n) => match &header {
+                Some(h) => h
+                    .iter()
+                    .position(|x| x == n)
+                    .map(|i| (i, n.clone()))
+                    .ok_or_else(|| {
+                        format!(
+                            "{file}: no column `{n}` (the header has: {})",
+                            h.join(", ")
+                        )
+                    }),
+                None => Err(format!(
+                    "{file}: column `{n}` named but the file has no header line"
+                )),
+            },
+        }
+    };
+    let (it, nt) = resolve(time_col)?;
+    let (iv, nv) = resolve(value_col)?;
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    for (line, l) in lines {
+        let f = split_fields(l);
+        let get = |i: usize, name: &str| -> Result<f64, String> {
+            let s = f.get(i).ok_or_else(|| {
+                format!(
+                    "{file}:{line}: column `{name}` missing ({} fields on the line)",
+                    f.len()
+                )
+            })?;
+            let x: f64 = s.parse().map_err(|_| {
+                format!("{file}:{line}: column `{name}`: `{s}` is not a number")
+            })?;
+            if !x.is_finite() {
+                return Err(format!("{file}:{line}: column `{name}`: must be finite"));
+            }
+            Ok(x)
+        };
+        let a = get(it, &nt)?;
+        let b = get(iv, &nv)?;
+        if let Some(&prev) = t.last() {
+            if a <= prev {
+                return Err(format!(
+                    "{file}:{line}: column `{nt}`: times must increase strictly (got {a} after {prev})"
+                ));
+            }
+        }
+        t.push(a);
+        v.push(b * factor);
+    }
+    if t.len() < 2 {
+        return Err(format!(
+            "{file}: a time table needs at least 2 data rows (got {})",
+            t.len()
+        ));
+    }
+    Ok(TimeTable { t, v })
+}
+
+/// ∫₀^T table dt (trapezoid on the table, held outside) [unit·s].
+fn integral(tt: &TimeTable, duration: f64) -> f64 {
+    let n = 2000;
+    let dt = duration / n as f64;
+    (0..n)
+        .map(|k| 0.5 * (tt.value(k as f64 * dt) + tt.value((k + 1) as f64 * dt)) * dt)
+        .sum()
+}
+
+/// Builds the course, the drive and the build options of a multibody scenario. Every failure
+/// is bad input (exit code 2) located in the scenario file.
+pub fn setup(sc: &LoadedScenario) -> anyhow::Result<MbSetup> {
+    let spec = &sc.spec;
+    let vehicle = &sc.vehicle.spec;
+    let mb = spec.multibody_spec();
+    let files = ScenarioFiles {
+        scenario_file: sc.doc.file.clone(),
+    };
+    let speed = spec
+        .speed
+        .build(&files)
+        .map_err(|e| located(sc, "speed", e))?;
+    let params = TrackedParams {
+        step: mb.step,
+        tolerance: mb.tolerance,
+        ..TrackedParams::default()
+    };
+    let r_p = params.pitch_radius(vehicle.track.pitch);
+    let d = &mb.drive;
+    let table = |factor: f64| -> anyhow::Result<TimeTable> {
+        if let Some(rows) = &d.table {
+            return Ok(TimeTable {
+                t: rows.iter().map(|r| r[0]).collect(),
+                v: rows.iter().map(|r| r[1] * factor).collect(),
+            });
+        }
+        let file = d.file.clone().unwrap_or_default();
+        let text = super::load::scenario_data(&sc.doc.file, &file)
+            .map_err(|e| located(sc, "multibody.drive.file", e))?;
+        table_from_csv(&text, &file, &d.time_column, &d.column, factor)
+            .map_err(|e| located(sc, "multibody.drive.file", e))
+    };
+    let factor = d.unit_factor().unwrap_or(1.0);
+    let (drive, distance, drive_json) = match d.kind {
+        DriveKind::Locked => (Drive::Locked, 0.0, json!({"type": "locked"})),
+        DriveKind::SpeedTarget => {
+            let target = speed_table(&speed, d.ramp, spec.duration, 1.0);
+            (
+                Drive::VehicleSpeed {
+                    target,
+                    kp: d.kp,
+                    ki: d.ki,
+                },
+                speed.distance(spec.duration),
+                json!({"type": "speed_target", "ramp": d.ramp, "kp": d.kp, "ki": d.ki,
+                       "target": "the scenario's speed times the smooth start"}),
+            )
+        }
+        DriveKind::SprocketSpeed if mb.drive_from_speed() => {
+            let tt = speed_table(&speed, d.ramp, spec.duration, 1.0 / r_p);
+            (
+                Drive::SprocketSpeed(tt),
+                speed.distance(spec.duration),
+                json!({"type": "sprocket_speed", "ramp": d.ramp, "pitch_radius": r_p,
+                       "source": "the scenario's speed / pitch radius times the smooth start"}),
+            )
+        }
+        DriveKind::SprocketSpeed => {
+            let tt = table(factor)?;
+            let dist = integral(&tt, spec.duration).abs() * r_p;
+            let src = d.file.clone().unwrap_or_else(|| "table".into());
+            (
+                Drive::SprocketSpeed(tt),
+                dist,
+                json!({"type": "sprocket_speed", "source": src, "unit": d.unit.clone().unwrap_or("rad/s".into()),
+                       "time_column": d.time_column, "column": d.column, "pitch_radius": r_p}),
+            )
+        }
+        DriveKind::SprocketTorque => {
+            let tt = table(factor)?;
+            let src = d.file.clone().unwrap_or_else(|| "table".into());
+            // The speed a torque gives is not known beforehand: the course is made long
+            // enough for the scenario's `speed` schedule with margin.
+            (
+                Drive::SprocketTorque(tt),
+                1.5 * speed.distance(spec.duration),
+                json!({"type": "sprocket_torque", "source": src, "unit": d.unit.clone().unwrap_or("N*m".into()),
+                       "time_column": d.time_column, "column": d.column}),
+            )
+        }
+    };
+    let (ride, _) = vehicle.ride3();
+    let start = spec
+        .start
+        .unwrap_or_else(|| tankdyn_ride::CourseInput::default_start(&ride));
+    // The track reaches ~1.3 m ahead of the front road wheel (idler); margin for slip and
+    // the driver's overshoot.
+    let front = vehicle
+        .wheels()
+        .iter()
+        .map(|w| w.centre[0])
+        .fold(0.0f64, f64::max);
+    let needed = start + front + 2.0 + 1.1 * distance + 2.0;
+    let course = super::prepare::course_setup(sc, needed)?;
+    let sides = mb
+        .sides
+        .iter()
+        .map(|s| match s {
+            TrackSide::Left => Side::Left,
+            TrackSide::Right => Side::Right,
+        })
+        .collect();
+    Ok(MbSetup {
+        build: BuildOptions {
+            params,
+            drive,
+            start_x: start,
+            settle_time: mb.settle_time,
+            sides,
+            ..Default::default()
+        },
+        mb,
+        course,
+        speed,
+        duration: spec.duration,
+        output_interval: 1.0 / spec.output_rate,
+        start,
+        pitch_radius: r_p,
+        drive_json,
+    })
+}
+
+/// Forwards samples to the CSV (without the pin tensions when they are not wanted) and keeps
+/// the channels other than the pin tensions in memory for the analysis.
+struct MbRecorder<'a> {
+    csv: &'a mut CsvRecorder,
+    mem: MemoryRecorder,
+    /// Indices of the channels written to the CSV / kept in memory.
+    to_csv: Vec<usize>,
+    to_mem: Vec<usize>,
+    keep_pins: bool,
+    buf: Vec<f64>,
+}
+
+impl Recorder for MbRecorder<'_> {
+    fn begin(&mut self, channels: &[Channel]) {
+        let pin = |c: &Channel| c.name.ends_with(".tension") && c.name.contains(".pin");
+        self.to_mem = (0..channels.len()).filter(|&i| !pin(&channels[i])).collect();
+        self.to_csv = if self.keep_pins {
+            (0..channels.len()).collect()
+        } else {
+            self.to_mem.clone()
+        };
+        let pick = |idx: &[usize]| idx.iter().map(|&i| channels[i].clone()).collect::<Vec<_>>();
+        self.csv.begin(&pick(&self.to_csv));
+        self.mem.begin(&pick(&self.to_mem));
+    }
+    fn record(&mut self, t: f64, values: &[f64]) -> ControlFlow<()> {
+        self.buf.clear();
+        self.buf.extend(self.to_mem.iter().map(|&i| values[i]));
+        let _ = self.mem.record(t, &self.buf);
+        if self.keep_pins {
+            self.csv.record(t, values)
+        } else {
+            self.csv.record(t, &self.buf)
+        }
+    }
+}
+
+/// RMS and peak of a channel over the analysis window.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct Level {
+    pub rms: f64,
+    pub peak: f64,
+    pub mean: f64,
+}
+
+/// A natural frequency from a spectrum, with what the spectrum could resolve.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct SpectralPeak {
+    /// Peak of the spectrum in [`MODE_BAND`], interpolated [Hz].
+    pub frequency: f64,
+    /// Frequency resolution of the estimate: fs/nperseg = 1/(segment length) [Hz].
+    pub resolution: f64,
+    /// Segment length [s] and the number of averaged segments.
+    pub segment: f64,
+    pub segments: usize,
+    /// What was analysed.
+    pub channel: String,
+    pub method: String,
+}
+
+/// The figures of a multibody run that the S1.13 checks use.
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct Analysis {
+    /// Analysis window [s] (run time).
+    pub from: f64,
+    pub to: f64,
+    /// Mean forward speed and the mean of the speed target over the window [m/s] (target:
+    /// `None` when the drive is not derived from `speed`).
+    pub speed_mean: f64,
+    pub speed_target_mean: Option<f64>,
+    /// Mean total vertical ground force over the weight [-].
+    pub ground_force_over_weight: f64,
+    pub above_wheel1_acc: Level,
+    pub wheel1_acc: Level,
+    /// Hull pitch about its mean [rad] (RMS, peak of the deviation, mean).
+    pub pitch: Level,
+    /// Bounce from the hull origin's vertical velocity spectrum, pitch from the pitch-rate
+    /// spectrum, and the acceleration spectrum above road wheel 1.
+    pub bounce_psd: Option<SpectralPeak>,
+    pub pitch_psd: Option<SpectralPeak>,
+    pub above_wheel1_psd: Option<SpectralPeak>,
+    pub notes: Vec<String>,
+}
+
+fn level(x: &[f64]) -> Level {
+    let n = x.len().max(1) as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    Level {
+        rms: (x.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
+        peak: x.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+        mean,
+    }
+}
+
+/// Welch spectrum of `x` (Hann, 50 % overlap, linear detrend) with `nperseg` samples per
+/// segment, multiplied by (2πf)^(2·`derivative`) (the spectrum of the `derivative`-th time
+/// derivative), and its peak in [`MODE_BAND`].
+pub fn spectral_peak(
+    x: &[f64],
+    fs: f64,
+    nperseg: usize,
+    derivative: i32,
+    channel: &str,
+) -> Result<(SpectralPeak, tankdyn_signal::spectral::Spectrum), String> {
+    use tankdyn_signal::spectral::{Detrend, WelchParams, welch};
+    let p = WelchParams {
+        detrend: Detrend::Linear,
+        ..WelchParams::with_nperseg(nperseg)
+    };
+    let mut s = welch(x, fs, &p).map_err(|e| e.to_string())?;
+    if derivative != 0 {
+        for (f, v) in s.frequency.iter().zip(s.value.iter_mut()) {
+            *v *= (2.0 * std::f64::consts::PI * f).powi(2 * derivative);
+        }
+    }
+    let pk = tankdyn_signal::stats::find_peak(&s, MODE_BAND).map_err(|e| e.to_string())?;
+    let what = match derivative {
+        0 => "PSD",
+        1 => "PSD × (2πf)² (rate spectrum)",
+        _ => "PSD × (2πf)⁴",
+    };
+    Ok((
+        SpectralPeak {
+            frequency: pk.frequency,
+            resolution: fs / s.resolved.nperseg as f64,
+            segment: s.resolved.nperseg as f64 / fs,
+            segments: s.resolved.segments,
+            channel: channel.to_string(),
+            method: format!(
+                "Welch {what}, Hann, 50 % overlap, linear detrend, peak in {}–{} Hz",
+                MODE_BAND.0, MODE_BAND.1
+            ),
+        },
+        s,
+    ))
+}
+
+/// Default segment length: half the window (3 averaged segments with 50 % overlap).
+pub fn default_nperseg(n: usize) -> usize {
+    (n / 2).max(8)
+}
+
+/// The analysis of the kept channels over t ≥ `from`.
+pub fn analyse(
+    mem: &MemoryRecorder,
+    from: f64,
+    weight: f64,
+    target: Option<&SpeedSchedule>,
+    ramp: f64,
+    nperseg: Option<usize>,
+) -> Analysis {
+    let idx: Vec<usize> = (0..mem.time.len())
+        .filter(|&i| mem.time[i] >= from - 1e-9)
+        .collect();
+    let mut a = Analysis {
+        from,
+        to: mem.time.last().copied().unwrap_or(0.0),
+        ..Default::default()
+    };
+    if idx.len() < 16 {
+        a.notes.push(format!(
+            "{} samples after t = {from} s: too few for statistics and spectra",
+            idx.len()
+        ));
+        return a;
+    }
+    let col = |n: &str| -> Vec<f64> {
+        mem.column(n)
+            .map(|c| idx.iter().map(|&i| c[i]).collect())
+            .unwrap_or_default()
+    };
+    let fs = {
+        let t = &mem.time;
+        (idx.len() - 1) as f64 / (t[*idx.last().unwrap()] - t[idx[0]])
+    };
+    let speed = col("hull.speed");
+    a.speed_mean = speed.iter().sum::<f64>() / speed.len().max(1) as f64;
+    a.speed_target_mean = target.map(|s| {
+        idx.iter()
+            .map(|&i| s.speed(mem.time[i]) * ramp_factor(mem.time[i], ramp))
+            .sum::<f64>()
+            / idx.len() as f64
+    });
+    let gl = col("L.ground_force");
+    let gr = col("R.ground_force");
+    let n = idx.len();
+    let g: f64 = (0..n)
+        .map(|i| gl.get(i).copied().unwrap_or(0.0) + gr.get(i).copied().unwrap_or(0.0))
+        .sum::<f64>()
+        / n as f64;
+    a.ground_force_over_weight = g / weight;
+    a.above_wheel1_acc = level(&col("acc.above_wheel1"));
+    a.wheel1_acc = level(&col("acc.wheel1"));
+    let pitch = col("hull.pitch");
+    let pm = pitch.iter().sum::<f64>() / n as f64;
+    let dev: Vec<f64> = pitch.iter().map(|p| p - pm).collect();
+    a.pitch = Level {
+        mean: pm,
+        ..level(&dev)
+    };
+    let nps = nperseg.unwrap_or_else(|| default_nperseg(n)).min(n);
+    let mut peak = |name: &str, d: i32, what: &str| match spectral_peak(&col(name), fs, nps, d, name)
+    {
+        Ok((p, _)) => Some(p),
+        Err(e) => {
+            a.notes.push(format!("{what} spectrum of {name}: {e}"));
+            None
+        }
+    };
+    let b = peak("hull.z", 1, "bounce");
+    let p = peak("hull.pitch", 1, "pitch");
+    let w = peak("acc.above_wheel1", 0, "acceleration");
+    a.bounce_psd = b;
+    a.pitch_psd = p;
+    a.above_wheel1_psd = w;
+    a
+}
+
+/// What one multibody run gave.
+pub struct MbOutcome {
+    pub summary: serde_json::Value,
+    pub analysis: Analysis,
+    /// The failure (thrown track, divergence, I/O) if the run did not complete.
+    pub error: Option<anyhow::Error>,
+}
+
+fn report_json(r: &tankdyn_tracked::RunReport) -> serde_json::Value {
+    let steps = r.steps.max(1) as f64;
+    json!({
+        "duration": r.duration,
+        "steps": r.steps,
+        "newton_iterations": r.newton_iterations,
+        "newton_iterations_per_step": r.newton_iterations as f64 / steps,
+        "rejected_steps": r.rejected_steps,
+        "factorizations": r.factorizations,
+        "factorizations_per_step": r.factorizations as f64 / steps,
+        "wall_seconds": r.wall_seconds,
+        "wall_seconds_per_simulated_second": r.cost_per_second,
+        "real_time_factor": if r.cost_per_second > 0.0 { 1.0 / r.cost_per_second } else { f64::INFINITY },
+        "ms_per_step": 1e3 * r.wall_seconds / steps,
+        "mean_active_contacts": r.mean_active_contacts,
+    })
+}
+
+/// A progress bar in simulated milliseconds with the real-time factor.
+pub fn progress_bar(duration: f64, label: &str) -> indicatif::ProgressBar {
+    let b = indicatif::ProgressBar::new((duration * 1000.0) as u64);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} simulated {pos:>6}/{len} ms [{bar:30}] {msg} {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    b.set_prefix(label.to_string());
+    b
+}
+
+/// Builds, settles and runs the model of `setup`, writing `out` (timeseries.csv,
+/// summary.json, plots). A failure after the build (settling or the run: thrown track,
+/// divergence) is returned in the outcome with the results so far on disk; a failure to build
+/// is bad input (exit 2) or an engine error (exit 1).
+pub fn execute(
+    sc: &LoadedScenario,
+    s: &MbSetup,
+    out: &Path,
+    bar: Option<indicatif::ProgressBar>,
+    sets: &[String],
+    nperseg: Option<usize>,
+) -> anyhow::Result<MbOutcome> {
+    let vehicle = &sc.vehicle.spec;
+    let t_all = Instant::now();
+    let mut tm = tankdyn_tracked::build(vehicle, &s.course, s.build.clone()).map_err(|e| {
+        use tankdyn_tracked::BuildError;
+        match e {
+            BuildError::Mbd(_) => anyhow::anyhow!(
+                "vehicle `{}`: building the multibody model failed: {e}",
+                vehicle.name
+            ),
+            _ => input(format!(
+                "{}: vehicle `{}` gives no multibody model: {e}",
+                sc.vehicle.doc.file, vehicle.name
+            )),
+        }
+    })?;
+    let build_wall = t_all.elapsed().as_secs_f64();
+    let weight = tm.total_mass * STANDARD_GRAVITY;
+    let model_json = json!({
+        "bodies": tm.model.n_bodies(),
+        "dof": tm.model.dof(),
+        "contact_elements": tm.model.contacts.len(),
+        "total_mass": tm.total_mass,
+        "weight": weight,
+        "sides": s.mb.sides,
+        "pitch_radius": s.pitch_radius,
+        "step": tm.params.step,
+        "newton_tolerance": tm.params.tolerance,
+        "build_wall_seconds": build_wall,
+    });
+    let mut csv = CsvRecorder::create(out, false)?;
+    if let Some(b) = &bar {
+        b.set_message("settling");
+    }
+    let settle = tm.settle(false);
+    let settle_json = match &settle {
+        Ok(r) => json!({"time": r.time, "wall_seconds": r.wall_seconds, "sink": r.sink,
+                        "final_speed": r.final_speed}),
+        Err(_) => serde_json::Value::Null,
+    };
+    let mut rec = MbRecorder {
+        csv: &mut csv,
+        mem: MemoryRecorder::default(),
+        to_csv: Vec::new(),
+        to_mem: Vec::new(),
+        keep_pins: s.mb.pin_tensions,
+        buf: Vec::new(),
+    };
+    let mut error: Option<String> = None;
+    let mut report = None;
+    match settle {
+        Err(e) => error = Some(format!("settling failed: {e}")),
+        Ok(_) => {
+            let b2 = bar.clone();
+            let mut on_progress = move |p: tankdyn_tracked::run::Progress| {
+                if let Some(b) = &b2 {
+                    b.set_position((p.sim_time * 1000.0) as u64);
+                    b.set_message(format!("real-time factor {:.3}", p.real_time_factor));
+                }
+            };
+            let opts = tankdyn_tracked::run::RunOptions {
+                output_interval: s.output_interval,
+                progress: Some(&mut on_progress),
+                progress_interval: 0.25,
+            };
+            match tm.run(s.duration, &mut rec, opts) {
+                Ok(r) => report = Some(r),
+                Err(e) => error = Some(e.to_string()),
+            }
+        }
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let mem = std::mem::take(&mut rec.mem);
+    let io = csv.finish();
+    if let (Err(e), None) = (&io, &error) {
+        error = Some(format!("{e:#}"));
+    }
+    let target = s.mb.drive_from_speed().then_some(&s.speed);
+    let mut from = s.mb.analysis_start();
+    let mut window_note = None;
+    if s.mb.analysis_start.is_none() && from >= 0.75 * s.duration {
+        window_note = Some(format!(
+            "the default analysis start (drive ramp + 0.5 s = {from} s) leaves less than a quarter of the run: statistics and spectra from t = {} s instead (set multibody.analysis_start)",
+            0.5 * s.duration
+        ));
+        from = 0.5 * s.duration;
+    }
+    let mut analysis = analyse(
+        &mem,
+        from,
+        weight,
+        target,
+        s.mb.drive.ramp,
+        nperseg,
+    );
+    if let Some(n) = window_note {
+        analysis.notes.insert(0, n);
+    }
+    let mut notes = analysis.notes.clone();
+    if sc.spec.outputs.plots && mem.time.len() > 16 {
+        notes.extend(plots(&mem, out, &analysis, nperseg));
+    }
+    let wall = t_all.elapsed().as_secs_f64();
+    let simulated = mem.time.last().copied().unwrap_or(0.0);
+    let summary = json!({
+        "tankdyn_version": env!("CARGO_PKG_VERSION"),
+        "status": if error.is_none() { "completed" } else { "failed" },
+        "error": error,
+        "scenario": {
+            "file": sc.doc.file,
+            "overrides": sets,
+            "spec": sc.spec,
+            "course_length": s.course.left.s_end(),
+            "start": s.start,
+        },
+        "vehicle": {"name": vehicle.name, "file": sc.vehicle.doc.file},
+        "model": model_json,
+        "drive": s.drive_json,
+        "settle": settle_json,
+        "run": report.as_ref().map(report_json),
+        "samples": csv.samples,
+        "simulated_time": simulated,
+        "wall_time": wall,
+        "real_time_factor": report.as_ref().map(|r| if r.wall_seconds > 0.0 { r.duration / r.wall_seconds } else { f64::INFINITY }),
+        "channels": csv.channels,
+        "statistics": csv.statistics_json(),
+        "analysis": analysis,
+        "notes": notes,
+    });
+    write_json(&out.join("summary.json"), &summary)?;
+    Ok(MbOutcome {
+        summary,
+        analysis,
+        error: error.map(|e| anyhow::anyhow!(e)),
+    })
+}
+
+fn plots(
+    mem: &MemoryRecorder,
+    out: &Path,
+    a: &Analysis,
+    nperseg: Option<usize>,
+) -> Vec<String> {
+    use tankdyn_plot::{Series, Trace};
+    let mut notes = Vec::new();
+    let col = |n: &str| mem.column(n).unwrap_or_default();
+    let (z, p, u) = (col("hull.z"), col("hull.pitch"), col("hull.speed"));
+    let traces = [
+        Trace {
+            label: "hull.z",
+            unit: "m",
+            t: &mem.time,
+            y: &z,
+        },
+        Trace {
+            label: "hull.pitch",
+            unit: "rad",
+            t: &mem.time,
+            y: &p,
+        },
+        Trace {
+            label: "hull.speed",
+            unit: "m/s",
+            t: &mem.time,
+            y: &u,
+        },
+    ];
+    if let Err(e) = tankdyn_plot::time_histories(&out.join("hull_motion.png"), "Hull motion", &traces)
+    {
+        notes.push(format!("hull_motion.png not written: {e}"));
+    }
+    let (aw, a1) = (col("acc.above_wheel1"), col("acc.wheel1"));
+    let traces = [
+        Trace {
+            label: "acc.above_wheel1",
+            unit: "m/s^2",
+            t: &mem.time,
+            y: &aw,
+        },
+        Trace {
+            label: "acc.wheel1",
+            unit: "m/s^2",
+            t: &mem.time,
+            y: &a1,
+        },
+    ];
+    if let Err(e) = tankdyn_plot::time_histories(
+        &out.join("accelerations.png"),
+        "Vertical accelerations",
+        &traces,
+    ) {
+        notes.push(format!("accelerations.png not written: {e}"));
+    }
+    let idx: Vec<usize> = (0..mem.time.len())
+        .filter(|&i| mem.time[i] >= a.from - 1e-9)
+        .collect();
+    if idx.len() > 16 {
+        let fs = (idx.len() - 1) as f64 / (mem.time[*idx.last().unwrap()] - mem.time[idx[0]]);
+        let nps = nperseg.unwrap_or_else(|| default_nperseg(idx.len())).min(idx.len());
+        let win = |c: &[f64]| idx.iter().map(|&i| c[i]).collect::<Vec<_>>();
+        let spectra: Vec<(&str, tankdyn_signal::spectral::Spectrum)> = [
+            ("acc.above_wheel1", &aw, 0),
+            ("acc.wheel1", &a1, 0),
+        ]
+        .into_iter()
+        .filter_map(|(n, c, d)| spectral_peak(&win(c), fs, nps, d, n).ok().map(|(_, s)| (n, s)))
+        .collect();
+        let series: Vec<Series> = spectra
+            .iter()
+            .map(|(n, sp)| Series {
+                label: n,
+                x: &sp.frequency,
+                y: &sp.value,
+            })
+            .collect();
+        if !series.is_empty() {
+            if let Err(e) = tankdyn_plot::psd(
+                &out.join("psd_vertical_acceleration.png"),
+                "PSD of the vertical accelerations (Welch)",
+                "m/s^2",
+                &series,
+            ) {
+                notes.push(format!("psd_vertical_acceleration.png not written: {e}"));
+            }
+        }
+    }
+    notes
+}
+
+fn fmt_peak(p: &Option<SpectralPeak>) -> String {
+    match p {
+        Some(p) => format!(
+            "{:.3} Hz (resolution {:.3} Hz: {} segments of {:.2} s)",
+            p.frequency, p.resolution, p.segments, p.segment
+        ),
+        None => "-".into(),
+    }
+}
+
+/// `tankdyn run` on a multibody scenario.
+pub fn run_command(
+    sc: &LoadedScenario,
+    out: &Path,
+    quiet: bool,
+    sets: &[String],
+) -> anyhow::Result<()> {
+    let s = setup(sc)?;
+    if sc.spec.armament.is_some() {
+        eprintln!(
+            "note: the [armament] settings are not used by model = \"multibody\" (the gun is a body held by its locked elevation drive)"
+        );
+    }
+    let bar = (!quiet).then(|| progress_bar(s.duration, "multibody"));
+    let o = execute(sc, &s, out, bar, sets, None)?;
+    let sm = &o.summary;
+    let a = &o.analysis;
+    println!("{}", sc.spec.name);
+    println!(
+        "  vehicle {} ({}), model multibody: {} bodies, {} DOF, {} contact elements",
+        sc.vehicle.spec.name,
+        sc.vehicle.doc.file,
+        sm["model"]["bodies"],
+        sm["model"]["dof"],
+        sm["model"]["contact_elements"]
+    );
+    if let Some(st) = sm["settle"].as_object() {
+        println!(
+            "  settled {} s in {:.1} s wall (sink {:.4} m)",
+            st["time"],
+            st["wall_seconds"].as_f64().unwrap_or(0.0),
+            st["sink"].as_f64().unwrap_or(0.0)
+        );
+    }
+    if let Some(r) = sm["run"].as_object() {
+        println!(
+            "  run {:.2} s simulated in {:.1} s wall (real-time factor {:.3}): {} steps, {:.2} Newton iterations and {:.2} factorisations per step",
+            r["duration"].as_f64().unwrap_or(0.0),
+            r["wall_seconds"].as_f64().unwrap_or(0.0),
+            r["real_time_factor"].as_f64().unwrap_or(0.0),
+            r["steps"],
+            r["newton_iterations_per_step"].as_f64().unwrap_or(0.0),
+            r["factorizations_per_step"].as_f64().unwrap_or(0.0),
+        );
+    }
+    println!(
+        "  from t = {:.2} s: speed {:.3} m/s{}, ground force {:.3} × weight",
+        a.from,
+        a.speed_mean,
+        a.speed_target_mean
+            .map(|v| format!(" (target {v:.3})"))
+            .unwrap_or_default(),
+        a.ground_force_over_weight
+    );
+    println!(
+        "  {:<22} {:>12} {:>12} {:>8}",
+        "channel", "RMS", "peak", "unit"
+    );
+    for (n, l, u) in [
+        ("acc.above_wheel1", a.above_wheel1_acc, "m/s^2"),
+        ("acc.wheel1", a.wheel1_acc, "m/s^2"),
+        ("hull.pitch − mean", a.pitch, "rad"),
+    ] {
+        println!("  {n:<22} {:>12.5e} {:>12.5e} {u:>8}", l.rms, l.peak);
+    }
+    println!("  bounce (hull z rate PSD peak): {}", fmt_peak(&a.bounce_psd));
+    println!("  pitch (pitch rate PSD peak):   {}", fmt_peak(&a.pitch_psd));
+    println!(
+        "  acc.above_wheel1 PSD peak:     {}",
+        fmt_peak(&a.above_wheel1_psd)
+    );
+    if let Some(n) = sm["notes"].as_array() {
+        for x in n {
+            println!("  note: {}", x.as_str().unwrap_or(""));
+        }
+    }
+    println!("  results: {}", out.display());
+    match o.error {
+        None => Ok(()),
+        Some(e) => Err(e).with_context(|| {
+            format!(
+                "the multibody run stopped; results so far are in {}",
+                out.display()
+            )
+        }),
+    }
+}
