@@ -43,6 +43,10 @@ enum Command {
     Compare(commands::compare::Args),
     /// Time-history plots of channels of a results folder or CSV file.
     Plot(commands::plot::Args),
+    /// The S1.13 checks of the multibody tracked vehicle (modes in 1–2 Hz, pitch below bounce,
+    /// RMS growing with speed, against the 3-DOF model, no thrown track): table + verify.json;
+    /// exit code 1 when a check fails or is inconclusive.
+    Verify(commands::verify::Args),
 }
 
 fn main() {
@@ -58,6 +62,7 @@ fn main() {
         Command::Psd(a) => commands::psd::run(a),
         Command::Compare(a) => commands::compare::run(a),
         Command::Plot(a) => commands::plot::run(a),
+        Command::Verify(a) => commands::verify::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -13,3 +13,4 @@ pub mod psd;
 pub mod run;
 pub mod sweep;
 pub mod vehicle;
+pub mod verify;

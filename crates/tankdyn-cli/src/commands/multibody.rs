@@ -529,6 +529,8 @@ pub struct MbOutcome {
     pub analysis: Analysis,
     /// The failure (thrown track, divergence, I/O) if the run did not complete.
     pub error: Option<anyhow::Error>,
+    /// The run stopped because a track was thrown.
+    pub thrown_track: bool,
 }
 
 fn report_json(r: &tankdyn_tracked::RunReport) -> serde_json::Value {
@@ -623,6 +625,7 @@ pub fn execute(
         buf: Vec::new(),
     };
     let mut error: Option<String> = None;
+    let mut thrown = false;
     let mut report = None;
     match settle {
         Err(e) => error = Some(format!("settling failed: {e}")),
@@ -641,7 +644,10 @@ pub fn execute(
             };
             match tm.run(s.duration, &mut rec, opts) {
                 Ok(r) => report = Some(r),
-                Err(e) => error = Some(e.to_string()),
+                Err(e) => {
+                    thrown = matches!(e, tankdyn_tracked::run::RunError::ThrownTrack { .. });
+                    error = Some(e.to_string())
+                }
             }
         }
     }
@@ -684,6 +690,7 @@ pub fn execute(
         "tankdyn_version": env!("CARGO_PKG_VERSION"),
         "status": if error.is_none() { "completed" } else { "failed" },
         "error": error,
+        "thrown_track": thrown,
         "scenario": {
             "file": sc.doc.file,
             "overrides": sets,
@@ -710,6 +717,7 @@ pub fn execute(
         summary,
         analysis,
         error: error.map(|e| anyhow::anyhow!(e)),
+        thrown_track: thrown,
     })
 }
 

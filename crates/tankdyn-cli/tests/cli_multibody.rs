@@ -1,0 +1,362 @@
+//! `model = "multibody"` from the command line: a short run end to end, the measured
+//! sprocket-speed input, bad input for the new keys (located, exit 2), and `tankdyn verify`
+//! (its check logic on injected figures, and a reduced run). Every multibody run here is short
+//! (settling ≤ 0.5 s, run ≤ 1 s of simulated time): the model is slow.
+
+use std::path::Path;
+
+mod common;
+use common::{assert_bad_input, stderr, summary, tankdyn, tmp};
+
+const SHORT: &str = r#"name = "short multibody run"
+model = "multibody"
+duration = 1.0
+output_rate = 200.0
+speed = 1.5
+start = 8.0
+
+[outputs]
+plots = false
+
+[multibody]
+settle_time = 0.5
+analysis_start = 0.6
+
+[multibody.drive]
+type = "sprocket_speed"
+ramp = 0.5
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().to_string()
+}
+
+fn csv_header_and_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(String::from)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn short_multibody_run_writes_channels_and_a_sane_summary() {
+    let d = tmp("mb", "short");
+    let file = write(&d, "short.toml", SHORT);
+    let o = tankdyn(&d, &["run", &file, "--out", "res", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("model multibody: 235 bodies"), "{out}");
+
+    let (header, rows) = csv_header_and_rows(&d.join("res/timeseries.csv"));
+    for c in [
+        "time",
+        "hull.x",
+        "hull.z",
+        "hull.speed",
+        "hull.pitch",
+        "acc.above_wheel1",
+        "acc.wheel1",
+        "L.sprocket_speed",
+        "R.sprocket_speed",
+        "L.ground_force",
+        "R.ground_force",
+        "L.wheel1.load",
+        "R.wheel6.load",
+        "L.pin000.tension",
+        "R.pin097.tension",
+        "contacts.active",
+    ] {
+        assert!(header.iter().any(|h| h == c), "column {c} missing");
+    }
+    assert_eq!(rows.len(), 201, "1 s at 200 Hz plus t = 0");
+    assert!(rows.iter().all(|r| r.len() == header.len() && r.iter().all(|x| x.is_finite())));
+
+    let s = summary(&d.join("res"));
+    assert_eq!(s["status"], "completed");
+    assert_eq!(s["model"]["bodies"], 235);
+    assert_eq!(s["model"]["contact_elements"], 2352);
+    assert!(s["model"]["dof"].as_i64().unwrap() > 1000);
+    assert_eq!(s["run"]["steps"], 1000, "1 s at the default 1 ms step");
+    assert!(s["run"]["newton_iterations"].as_u64().unwrap() >= 1000);
+    assert!(s["run"]["real_time_factor"].as_f64().unwrap() > 0.0);
+    assert!(s["settle"]["time"].as_f64().unwrap() == 0.5);
+
+    // Moved as driven: the distance is the track laid by the sprocket, ∫ v_target dt =
+    // 1.5 m/s · (1 s − 0.5 s ramp / 2) = 1.125 m, less slip (~2 %, docs/tracked.md).
+    let ix = header.iter().position(|h| h == "hull.x").unwrap();
+    let dist = rows.last().unwrap()[ix] - rows[0][ix];
+    assert!(
+        (dist / 1.125 - 1.0).abs() < 0.05,
+        "distance {dist} m, track laid 1.125 m"
+    );
+    // The ground carries the weight (mean over the run; the launch pitches the hull).
+    let w = s["model"]["weight"].as_f64().unwrap();
+    let st = &s["statistics"];
+    let g = st["L.ground_force"]["mean"].as_f64().unwrap()
+        + st["R.ground_force"]["mean"].as_f64().unwrap();
+    assert!((g / w - 1.0).abs() < 0.03, "ground force {g} N, weight {w} N");
+    // The analysis window and its figures.
+    let a = &s["analysis"];
+    assert_eq!(a["from"], 0.6);
+    assert!(a["above_wheel1_acc"]["rms"].as_f64().unwrap() > 0.0);
+    assert!(a["speed_target_mean"].as_f64().unwrap() == 1.5);
+}
+
+#[test]
+fn measured_sprocket_speed_csv_is_the_sprocket_speed() {
+    let d = tmp("mb", "measured");
+    // A record with a header (units in brackets), comments, and the column chosen by name;
+    // rpm converted to rad/s.
+    let mut csv = String::from("# synthetic test record\nt [s],left [rpm],right [rpm]\n");
+    for k in 0..=40 {
+        let t = k as f64 * 0.01;
+        let rpm = 50.0 * t; // 0 .. 20 rpm over 0.4 s
+        csv.push_str(&format!("{t},{rpm},{}\n", 2.0 * rpm));
+    }
+    write(&d, "sprocket.csv", &csv);
+    let text = SHORT
+        .replace("duration = 1.0", "duration = 0.4")
+        .replace("settle_time = 0.5", "settle_time = 0.2")
+        .replace("analysis_start = 0.6", "analysis_start = 0.0")
+        .replace(
+            "type = \"sprocket_speed\"\nramp = 0.5\n",
+            "type = \"sprocket_speed\"\nfile = \"sprocket.csv\"\ntime_column = \"t\"\ncolumn = \"right\"\nunit = \"rpm\"\n",
+        );
+    let file = write(&d, "measured.toml", &text);
+    let o = tankdyn(&d, &["run", &file, "--out", "res", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
+    let (header, rows) = csv_header_and_rows(&d.join("res/timeseries.csv"));
+    let iw = header.iter().position(|h| h == "L.sprocket_speed").unwrap();
+    for r in rows.iter().filter(|r| r[0] > 0.05) {
+        let want = 2.0 * 50.0 * r[0] * std::f64::consts::PI / 30.0;
+        assert!(
+            (r[iw] - want).abs() < 0.02 * want + 1e-3,
+            "t = {}: sprocket {} rad/s, table {want} rad/s",
+            r[0],
+            r[iw]
+        );
+    }
+    let s = summary(&d.join("res"));
+    assert_eq!(s["drive"]["source"], "sprocket.csv");
+    assert_eq!(s["drive"]["column"], "right");
+}
+
+#[test]
+fn bad_multibody_keys_are_located() {
+    let d = tmp("mb", "badkeys");
+    let text = SHORT.replace("settle_time = 0.5", "settle_time = 0.5\nstepp = 0.001");
+    let file = write(&d, "bad.toml", &text);
+    let line = text.lines().position(|l| l.starts_with("stepp")).unwrap() + 1;
+    let o = tankdyn(&d, &["run", &file, "--quiet"]);
+    assert_bad_input(
+        &o,
+        &[
+            &format!("bad.toml:{line}"),
+            "key `multibody.stepp` unknown field",
+        ],
+    );
+    let file = write(&d, "ok.toml", SHORT);
+    let o = tankdyn(&d, &["run", &file, "--set", "multibody.step=0.003"]);
+    assert_bad_input(
+        &o,
+        &[
+            "--set multibody.step=0.003",
+            "key `multibody.step`",
+            "whole multiple of the step",
+        ],
+    );
+    let o = tankdyn(&d, &["run", &file, "--set", "multibody.drive.type=\"sprocket_torque\""]);
+    assert_bad_input(&o, &["multibody.drive.type", "needs a time table"]);
+    let o = tankdyn(&d, &["run", &file, "--set", "multibody.sides=[\"left\",\"left\"]"]);
+    assert_bad_input(&o, &["multibody.sides", "names the same track twice"]);
+    let o = tankdyn(&d, &["run", &file, "--set", "model=\"ride3\""]);
+    assert_bad_input(&o, &["key `multibody` is only used with model = \"multibody\""]);
+    let o = tankdyn(&d, &["sweep", &file, "--vary", "duration=1,2"]);
+    assert_bad_input(&o, &["key `model`", "ride model only"]);
+}
+
+#[test]
+fn bad_drive_files_are_located() {
+    let d = tmp("mb", "badfile");
+    let with_file = |file: &str, col: &str| {
+        SHORT.replace(
+            "type = \"sprocket_speed\"\nramp = 0.5\n",
+            &format!("type = \"sprocket_speed\"\nfile = \"{file}\"\ncolumn = \"{col}\"\n"),
+        )
+    };
+    let text = with_file("missing.csv", "w");
+    let line = text.lines().position(|l| l.starts_with("file =")).unwrap() + 1;
+    let f = write(&d, "a.toml", &text);
+    let o = tankdyn(&d, &["run", &f, "--quiet"]);
+    assert_bad_input(
+        &o,
+        &[
+            &format!("a.toml:{line}"),
+            "key `multibody.drive.file`",
+            "cannot read",
+            "missing.csv",
+        ],
+    );
+    write(&d, "s.csv", "t,w\n0,0\n0.5,1.0\n1.0,oops\n");
+    let f = write(&d, "b.toml", &with_file("s.csv", "omega"));
+    let o = tankdyn(&d, &["run", &f, "--quiet"]);
+    assert_bad_input(&o, &["multibody.drive.file", "no column `omega`", "t, w"]);
+    let f = write(&d, "c.toml", &with_file("s.csv", "w"));
+    let o = tankdyn(&d, &["run", &f, "--quiet"]);
+    assert_bad_input(&o, &["s.csv:4: column `w`: `oops` is not a number"]);
+    write(&d, "t.csv", "t,w\n0,0\n0.5,1.0\n0.5,2.0\n");
+    let f = write(&d, "e.toml", &with_file("t.csv", "w"));
+    let o = tankdyn(&d, &["run", &f, "--quiet"]);
+    assert_bad_input(&o, &["t.csv:4: column `t`: times must increase strictly"]);
+}
+
+fn figures(pitch_hz: f64, pitch_kind: &str, rms: [f64; 3], resolution: f64) -> serde_json::Value {
+    let run = |v: f64, rms: f64| {
+        serde_json::json!({
+            "speed_kmh": v, "completed": true, "rms_above_wheel1": rms,
+            "bounce_psd": {"frequency": 1.45, "resolution": resolution, "segments": 1},
+            "pitch_psd": {"frequency": 1.12, "resolution": resolution, "segments": 1},
+        })
+    };
+    serde_json::json!({
+        "vehicle": "T-72",
+        "eigen": {
+            "settle_time": 2.0, "coordinates": 1217, "wall_seconds": 1.0,
+            "hull_modes": [
+                {"frequency": pitch_hz, "damping_ratio": 0.2, "kind": pitch_kind,
+                 "bounce": 0.01, "pitch": 0.18, "roll": 0.0, "surge": 0.26},
+                {"frequency": 1.378, "damping_ratio": 0.26, "kind": "bounce",
+                 "bounce": 0.4, "pitch": 0.02, "roll": 0.0, "surge": 0.01},
+            ],
+        },
+        "ride": {"bounce": 1.510, "pitch": 1.059},
+        "runs": [run(10.0, rms[0]), run(20.0, rms[1]), run(30.0, rms[2])],
+    })
+}
+
+fn verify_on(d: &Path, name: &str, f: &serde_json::Value) -> (std::process::Output, serde_json::Value) {
+    let p = d.join(format!("{name}.json"));
+    std::fs::write(&p, f.to_string()).unwrap();
+    let out = d.join(name);
+    let o = tankdyn(
+        d,
+        &[
+            "verify",
+            "--figures",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let v = serde_json::from_str(&std::fs::read_to_string(out.join("verify.json")).unwrap()).unwrap();
+    (o, v)
+}
+
+fn status_of<'a>(v: &'a serde_json::Value, id: &str) -> &'a str {
+    v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("check {id} missing"))["status"]
+        .as_str()
+        .unwrap()
+}
+
+#[test]
+fn verify_checks_on_injected_figures() {
+    let d = tmp("mb", "verify_logic");
+    // A model that passes: pitch 1.10 Hz below bounce 1.378 Hz, both in 1–2 Hz and within
+    // 15 % of the ride model (1.059, 1.510), RMS growing, fine spectra.
+    let (o, v) = verify_on(&d, "good", &figures(1.10, "pitch", [0.3, 0.9, 1.4], 0.1));
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(v["status"], "pass");
+    assert_eq!(v["counts"]["fail"], 0);
+    // Today's multibody T-72 (docs/tracked.md): pitch is a 0.668 Hz surge+pitch mode.
+    let (o, v) = verify_on(&d, "today", &figures(0.668, "surge+pitch", [0.3, 0.9, 1.4], 0.1));
+    assert_eq!(o.status.code(), Some(1), "a failed check exits 1");
+    assert_eq!(status_of(&v, "a.modes.pitch"), "fail");
+    assert_eq!(status_of(&v, "c.ride.pitch"), "fail");
+    assert_eq!(status_of(&v, "a.modes.bounce"), "pass");
+    assert_eq!(status_of(&v, "a.modes.order"), "pass");
+    assert_eq!(status_of(&v, "c.ride.bounce"), "pass", "1.378 vs 1.510: −8.7 %");
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("a.modes.pitch") && table.contains("FAIL"), "{table}");
+    assert!(table.contains("0.668 Hz (surge+pitch"), "{table}");
+    assert!(stderr(&o).contains("check(s) failed"), "{}", stderr(&o));
+    // RMS not growing from 20 to 30 km/h.
+    let (o, v) = verify_on(&d, "rms", &figures(1.10, "pitch", [0.3, 0.9, 0.8], 0.1));
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(status_of(&v, "b.rms_grows"), "fail");
+    // Spectra too coarse to place a peak in 1–2 Hz: inconclusive, not a pass.
+    let (o, v) = verify_on(&d, "coarse", &figures(1.10, "pitch", [0.3, 0.9, 1.4], 0.5));
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(v["status"], "inconclusive");
+    assert_eq!(status_of(&v, "a.psd.bounce@20kmh"), "inconclusive");
+    // A thrown track fails (d).
+    let mut f = figures(1.10, "pitch", [0.3, 0.9, 1.4], 0.1);
+    f["runs"][2]["completed"] = false.into();
+    f["runs"][2]["thrown_track"] = true.into();
+    f["runs"][2]["error"] = "thrown track at t = 4.000 s: Left shoe 36 is 0.290 m off its track plane".into();
+    let (o, v) = verify_on(&d, "thrown", &f);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(status_of(&v, "d.no_thrown_track"), "fail");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("Left shoe 36"));
+}
+
+#[test]
+fn verify_bad_options_exit_2() {
+    let d = tmp("mb", "verify_bad");
+    let o = tankdyn(&d, &["verify", "--speeds", "20,10"]);
+    assert_bad_input(&o, &["--speeds: must increase"]);
+    let o = tankdyn(&d, &["verify", "--duration", "1", "--ramp", "2"]);
+    assert_bad_input(&o, &["--duration: must be longer than --ramp + 0.5 s"]);
+    let o = tankdyn(&d, &["verify", "--figures", "nothing.json"]);
+    assert_bad_input(&o, &["nothing.json: cannot read the figures"]);
+    std::fs::write(d.join("x.json"), "{\"runs\": 3}").unwrap();
+    let o = tankdyn(&d, &["verify", "--figures", "x.json"]);
+    assert_bad_input(&o, &["x.json: not a set of S1.13 figures"]);
+    let o = tankdyn(&d, &["verify", "--skip-modes", "--set", "multibody.step=0.003"]);
+    assert_bad_input(&o, &["multibody.step", "whole multiple of the step"]);
+}
+
+#[test]
+fn verify_reduced_runs_two_speeds_in_parallel_and_reports_the_resolution() {
+    // Two class D runs of 1 s (0.2 s settling, 0.2 s ramp, window 0.7–1.0 s), no
+    // eigen-analysis: the runs complete, the figures are real, and a 0.3 s window cannot
+    // resolve 1 Hz — the spectral checks must say inconclusive, not pass.
+    let d = tmp("mb", "verify_reduced");
+    let o = tankdyn(
+        &d,
+        &[
+            "verify", "--skip-modes", "--speeds", "10,20", "--duration", "1.0", "--settle",
+            "0.2", "--ramp", "0.2", "--jobs", "2", "--quiet", "--out", "v",
+        ],
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("v/verify.json")).unwrap()).unwrap();
+    assert_eq!(o.status.code(), Some(1), "inconclusive exits 1: {}", stderr(&o));
+    let runs = v["figures"]["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for r in runs {
+        assert_eq!(r["completed"], true, "{r}");
+        assert!(r["rms_above_wheel1"].as_f64().unwrap() > 0.0);
+        let res = r["bounce_psd"]["resolution"].as_f64().unwrap();
+        assert!((res - 1.0 / 0.3).abs() < 0.1, "1/(0.3 s window) = 3.33 Hz, got {res}");
+        assert!(d.join(r["results"].as_str().unwrap()).join("timeseries.csv").exists());
+    }
+    assert_eq!(status_of(&v, "a.psd.bounce@10kmh"), "inconclusive");
+    assert_eq!(status_of(&v, "a.modes.pitch"), "skipped");
+    assert_eq!(status_of(&v, "d.no_thrown_track"), "pass");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("resolution 3.333 Hz"));
+}
