@@ -4,8 +4,8 @@
 //! mass's surge/sway/bounce/roll/pitch/yaw), the hull's condensed static stiffness (surge,
 //! bounce, pitch entries), beside the 3-DOF ride model's modes of the same vehicle file.
 //!
-//! cargo run --release -p tankdyn-tracked --example modes -- [--preload N] [--tensioner-k N/m]
-//!     [--adjuster-k N/m] [--stick-k N/m] [--grade rad] [--settle s] [--no-eigen]
+//! cargo run --release -p tankdyn-tracked --example modes -- [--spring] [--preload N] [--tensioner-k N/m]
+//!     [--stick-k N/m] [--grade rad] [--settle s] [--no-eigen]
 
 use std::time::Instant;
 use tankdyn_spec::builtin::{self, BuiltinResolver};
@@ -31,11 +31,34 @@ fn main() {
             .and_then(|i| a.get(i + 1))
             .map(|s| s.parse().unwrap())
     };
-    if let Some(k) = arg("--tensioner-k") {
-        params.tensioner_stiffness = k;
+    // --spring: Chrono's Marder tensioner spring instead of the locked adjuster; --preload is
+    // its force (spring) or the static span tension (adjuster), --tensioner-k its stiffness
+    if a.iter().any(|x| x == "--spring") {
+        params.tensioner = Tensioner::marder_spring();
     }
-    if let Some(f) = arg("--preload") {
-        params.tensioner_force = Some(f);
+    match &mut params.tensioner {
+        Tensioner::Spring {
+            force, stiffness, ..
+        } => {
+            if let Some(f) = arg("--preload") {
+                *force = Some(f);
+            }
+            if let Some(k) = arg("--tensioner-k") {
+                *stiffness = k;
+            }
+        }
+        Tensioner::Locked {
+            pretension,
+            stiffness,
+            ..
+        } => {
+            if let Some(f) = arg("--preload") {
+                *pretension = Some(f);
+            }
+            if let Some(k) = arg("--tensioner-k") {
+                *stiffness = k;
+            }
+        }
     }
     if let Some(k) = arg("--stick-k") {
         params.stick_stiffness = k;
@@ -72,11 +95,12 @@ fn main() {
         let t = tm.tensions(k);
         let [pa, pb] = tm.sides[k].idler_span_pins;
         println!(
-            "{:?}: span tension at the idler {:.0} / {:.0} N, crank balance {:.0} N, min {:.0} max {:.0} N",
+            "{:?}: span tension at the idler {:.0} / {:.0} N, crank balance {:.0} N (a priori {:.0} N), min {:.0} max {:.0} N",
             tm.sides[k].side,
             t[pa],
             t[pb],
             tm.tension_from_crank_balance(k),
+            tm.sides[k].expected_tension,
             t.iter().cloned().fold(f64::INFINITY, f64::min),
             t.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
         );

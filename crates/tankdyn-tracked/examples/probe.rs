@@ -49,6 +49,41 @@ fn main() {
     println!("t=0 outputs: {:?}", o.wheel_loads);
     let r = tm.settle(args.iter().any(|a| a == "polish"));
     println!("settle: {r:?}");
+    if args.iter().any(|a| a == "history") {
+        // span tensions and the crank balance every 0.25 s after settling
+        let [pa, pb] = tm.sides[0].idler_span_pins;
+        let dt: f64 = args
+            .iter()
+            .find_map(|a| a.strip_prefix("dt=").map(|x| x.parse().unwrap()))
+            .unwrap_or(0.25);
+        let n = (4.0 / dt).round() as usize;
+        for _ in 0..n {
+            let mut rec = tankdyn_core::MemoryRecorder::default();
+            tm.run(dt, &mut rec, tankdyn_tracked::run::RunOptions::default())
+                .unwrap();
+            let t = tm.tensions(0);
+            if args.iter().any(|a| a == "pins") {
+                let line: Vec<String> = t.iter().map(|x| format!("{:.1}", x / 1e3)).collect();
+                let zs: Vec<String> = tm.sides[0]
+                    .shoes
+                    .iter()
+                    .map(|&b| format!("{:.0}", 1e3 * (tm.data.position(b).z - tm.origin.z)))
+                    .collect();
+                println!("pins [kN]: {}\nshoe z [mm]: {}", line.join(" "), zs.join(" "));
+            }
+            let f = tm.model.force_id("L_tensioner").unwrap();
+            let a = tankdyn_mbd::force_quantities(&tm.model, &tm.data, f);
+            println!(
+                "t {:.2} s: span {:.0} / {:.0} N, crank balance {:.0} N, crank angle {:.6} rad, rate {:.2e} rad/s",
+                tm.data.time,
+                t[pa],
+                t[pb],
+                tm.tension_from_crank_balance(0),
+                a[0],
+                a[1]
+            );
+        }
+    }
     let o = tm.outputs();
     println!(
         "wheel loads {:?}\nground {:?} weight {:.0}\nidler {:?} sprocket {:?} rollers {:?}",

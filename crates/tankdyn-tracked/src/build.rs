@@ -3,7 +3,7 @@
 
 use crate::contact::{ShoeGround, Side, SprocketPin, WheelShoe};
 use crate::geometry::{BeltPath, Circle, GeometryError, close_track};
-use crate::params::TrackedParams;
+use crate::params::{TrackedParams, Tensioner};
 use std::sync::Arc;
 use tankdyn_core::STANDARD_GRAVITY;
 use tankdyn_mbd::math::V3;
@@ -137,6 +137,12 @@ pub struct BuildOptions {
     /// (`rig_arm_angle(t)`, 0 = static position), no ground contact.
     pub rig: bool,
     pub rig_arm_angle: Option<TimeTable>,
+    /// On the rig: the shaker posts at rest as a flat floor under the bottom run at its
+    /// static height (the course's ground contact with friction). Without it the bottom run
+    /// hangs free below the wheels and swings like a skipping rope (~1.85 Hz on the T-72
+    /// rig, lifting 0.18 m off the wheels and snapping back: span tension 20.6–31 kN,
+    /// hardly damped) — a real track always rests on the ground or on the posts.
+    pub rig_floor: bool,
     /// Turret and gun as separate bodies (else lumped into the hull).
     pub armament_bodies: bool,
     /// Longitudinal grade of the ground the vehicle stands on [rad], + nose up, realised by
@@ -155,6 +161,7 @@ impl Default for BuildOptions {
             sides: Side::BOTH.to_vec(),
             rig: false,
             rig_arm_angle: None,
+            rig_floor: true,
             armament_bodies: true,
             grade: 0.0,
         }
@@ -418,7 +425,6 @@ pub fn build(
     }
 
     let weight_estimate = (vehicle.total_mass()) * g;
-    let tensioner_force = prm.tensioner_force.unwrap_or(0.1 * weight_estimate);
     let mut sides = Vec::new();
     let mut contacts: Vec<ContactInfo> = Vec::new();
     let mut torque_input = None;
@@ -646,20 +652,6 @@ pub fn build(
             arr(origin + ic),
             [0.0, 1.0, 0.0],
         ));
-        let mut ts = ForceSpec::torsion(
-            format!("{pf}_tensioner"),
-            "hull",
-            &cr_name,
-            arr(origin + pivot),
-            [0.0, 1.0, 0.0],
-            prm.tensioner_stiffness * lc * lc,
-            prm.tensioner_damping * lc * lc,
-        );
-        let t_pre = tensioner_force * lc;
-        if let ForceSpec::TorsionSpring { preload, .. } = &mut ts {
-            *preload = t_pre;
-        }
-        s.add_force(ts);
         // expected span tension: T_pre + [r × T(u1 + u2)]_y = 0
         let ip = path
             .pieces
@@ -672,7 +664,73 @@ pub fn build(
         let ux = u1[0] + u2[0];
         let uz = u1[1] + u2[1];
         let arm_factor = rvec.z * ux - rvec.x * uz;
-        let expected_tension = -t_pre / arm_factor;
+        // tensioner torque about the crank pivot: T = preload − k·α, α the crank rotation
+        let (t_pre, k_rot, c_rot, expected_tension) = match prm.tensioner {
+            Tensioner::Spring {
+                force,
+                stiffness,
+                damping,
+            } => {
+                let t_pre = force.unwrap_or(0.1 * weight_estimate) * lc;
+                (t_pre, stiffness * lc * lc, damping * lc * lc, -t_pre / arm_factor)
+            }
+            Tensioner::Locked {
+                pretension,
+                stiffness,
+                damping,
+            } => {
+                // the adjusting: a loop of n bushings in series stretches by T·n/k_b; the
+                // crank turns by α* = T·n/k_b/|m| to take it up (dL/dα = |m|), and its
+                // torque there must balance T·|m|: preload = T·|m| + k·α*
+                let t0 = pretension.unwrap_or(0.1 * weight_estimate * lc / arm_factor.abs());
+                let k_rot = stiffness * lc * lc;
+                let alpha = t0 * n_shoes as f64 / prm.bushing_stiffness / arm_factor.abs();
+                let t_pre = t0 * arm_factor.abs() + k_rot * alpha;
+                (t_pre, k_rot, damping * lc * lc, t0)
+            }
+        };
+        let mut ts = ForceSpec::torsion(
+            format!("{pf}_tensioner"),
+            "hull",
+            &cr_name,
+            arr(origin + pivot),
+            [0.0, 1.0, 0.0],
+            k_rot,
+            c_rot,
+        );
+        match prm.tensioner {
+            Tensioner::Spring { .. } => {
+                if let ForceSpec::TorsionSpring { preload, .. } = &mut ts {
+                    *preload = t_pre;
+                }
+            }
+            Tensioner::Locked { .. } => {
+                // the adjusting: the adjuster's torque is wound up smoothly ((1 − cos)/2)
+                // during the settling instead of as a step, which would ring the lightly
+                // damped in-plane vibration of the track (~2 Hz on the rig)
+                let tr = prm.adjusting_time.min(0.5 * options.settle_time).max(1e-3);
+                let ramp = TimeTable::smooth_ramp(t_pre, tr);
+                let f = FunctionSpec::Table {
+                    t: ramp.t,
+                    v: ramp.v,
+                };
+                s.add_force(ForceSpec::Torque {
+                    name: format!("{pf}_adjuster"),
+                    body: cr_name.clone(),
+                    direction: [0.0, 1.0, 0.0],
+                    frame: LoadFrame::World,
+                    magnitude: f.clone(),
+                });
+                s.add_force(ForceSpec::Torque {
+                    name: format!("{pf}_adjuster_reaction"),
+                    body: "hull".to_string(),
+                    direction: [0.0, -1.0, 0.0],
+                    frame: LoadFrame::World,
+                    magnitude: f,
+                });
+            }
+        }
+        s.add_force(ts);
 
         // ---- rollers
         let mut rollers = Vec::new();
@@ -861,7 +919,7 @@ pub fn build(
                 shoe: k,
                 partner: Partner::Sprocket,
             });
-            if !options.rig {
+            if !options.rig || options.rig_floor {
                 let ge = Arc::new(ShoeGround {
                     name: format!("{pf}_shoe{k:03}_ground"),
                     shoe,
@@ -898,7 +956,7 @@ pub fn build(
             shoes,
             pins: pin_forces,
             expected_tension,
-            tensioner: [t_pre, prm.tensioner_stiffness * lc * lc, arm_factor],
+            tensioner: [t_pre, k_rot, arm_factor],
             idler_span_pins,
             idler_offset: u,
             path,

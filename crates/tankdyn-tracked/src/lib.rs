@@ -22,5 +22,5 @@ pub use build::{
 };
 pub use contact::Side;
 pub use modes::{HullDof, HullMode, HullModeReport, hull_modes};
-pub use params::TrackedParams;
+pub use params::{Tensioner, TrackedParams};
 pub use run::{Outputs, RunReport, SettleReport};

@@ -7,6 +7,61 @@
 
 use tankdyn_mbd::{ContactJacobian, PenaltyLaw};
 
+/// The track tensioner at the idler crank. Forces and stiffnesses are given at the idler axle,
+/// tangent to the crank circle (the builder multiplies by the crank length for the torsion
+/// element at the crank pivot).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tensioner {
+    /// A locked mechanical adjuster (default). The T-72's idler crank is set by a screw/worm
+    /// adjuster and is rigid once set — no tensioner spring (the idler is not
+    /// spring-loaded); the static track tension is what the adjusting leaves. Modelled as a
+    /// stiff torsion element whose preload is the adjusting: the builder sets the crank's
+    /// reference angle so that the span tension at the idler would be `pretension` for a track
+    /// whose only compliance is its pin bushings in series (n_shoes/k_bushing); sag, contact
+    /// and wheel deflections change the settled value a little (reported by the rig test).
+    Locked {
+        /// Static span tension at the idler [N]; `None`: the span tension that Chrono's
+        /// Marder convention (an idler force of 10 % of the vehicle weight, DATA.md §2) gives
+        /// with this crank's moment balance (T-72: 21.9 kN). EST: no public T-72 figure.
+        pretension: Option<f64>,
+        /// Stiffness [N/m] at the idler. EST: a steel crank (0.25 m) on a worm-gear adjuster,
+        /// 10⁸ N/m (≈ 0.2 mm at 20 kN).
+        stiffness: f64,
+        /// Damping [N·s/m] at the idler. EST: structural, ζ ≈ 0.2 on the idler's mass.
+        damping: f64,
+    },
+    /// A preloaded spring at the idler (Chrono's Marder/M113 models).
+    Spring {
+        /// Force at the idler [N]; `None`: 10 % of the vehicle weight (Chrono's Marder,
+        /// DATA.md §2).
+        force: Option<f64>,
+        /// Stiffness [N/m] (2·10⁶, Chrono's Marder, DATA.md §2) and damping [N·s/m] (EST).
+        stiffness: f64,
+        damping: f64,
+    },
+}
+
+impl Default for Tensioner {
+    fn default() -> Self {
+        Tensioner::Locked {
+            pretension: None,
+            stiffness: 1.0e8,
+            damping: 5.0e4,
+        }
+    }
+}
+
+impl Tensioner {
+    /// Chrono's Marder tensioner spring (DATA.md §2): 10 % of the weight, 2·10⁶ N/m; damping EST.
+    pub fn marder_spring() -> Self {
+        Tensioner::Spring {
+            force: None,
+            stiffness: 2.0e6,
+            damping: 5.0e4,
+        }
+    }
+}
+
 /// Everything the builder needs beyond [`tankdyn_spec::VehicleSpec`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackedParams {
@@ -34,13 +89,14 @@ pub struct TrackedParams {
     /// (angle from +x towards +z) [rad]. EST.
     pub crank_length: f64,
     pub crank_angle: f64,
-    /// Tensioner force at the idler, tangent to the crank circle [N]; `None`: 10 % of the
-    /// vehicle weight (the convention of Chrono's Marder, DATA.md §2).
-    pub tensioner_force: Option<f64>,
-    /// Tensioner stiffness at the idler [N/m] (2·10⁶, as Chrono's Marder, DATA.md §2) and
-    /// damping [N·s/m] (0.05·k·1 s⁻¹... here 5·10⁴, EST).
-    pub tensioner_stiffness: f64,
-    pub tensioner_damping: f64,
+    /// The tensioner at the idler crank (see [`Tensioner`]).
+    pub tensioner: Tensioner,
+    /// Time over which a locked adjuster is wound up to its setting at the start of the
+    /// settling, (1 − cos)/2 [s] (at most half the settling time; 0: a step). Default 0:
+    /// with a 0.5–1 s ramp the vehicle's stick-friction anchors settled slightly asymmetric
+    /// (left/right wheel loads 1.4·10⁻³ apart) and the 0.7 Hz surge–pitch mode still rang at
+    /// 2 s; the rig's bottom run rests on its floor, so the step does not ring it.
+    pub adjusting_time: f64,
     // --- support rollers
     /// Roller centres x [m] (one per roller; the vehicle file gives the count) and their
     /// common height z [m]; EST: between stations 1–2, 3–4, 5–6, just under the top run.
@@ -119,9 +175,8 @@ impl Default for TrackedParams {
             idler_radius: 0.30,
             crank_length: 0.25,
             crank_angle: 60f64.to_radians(),
-            tensioner_force: None,
-            tensioner_stiffness: 2.0e6,
-            tensioner_damping: 5.0e4,
+            tensioner: Tensioner::default(),
+            adjusting_time: 0.0,
             roller_x: vec![1.58, 0.0, -1.58],
             roller_z: 0.40,
             roller_radius: 0.12,

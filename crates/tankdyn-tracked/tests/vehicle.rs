@@ -55,21 +55,85 @@ fn shaker_rig_track_tension_matches_the_tensioner() {
     let u = tm.data.rotation(sm.shoes[b]) * tankdyn_mbd::math::V3::x()
         - tm.data.rotation(sm.shoes[a]) * tankdyn_mbd::math::V3::x();
     let from_idler = f_idler.norm() / u.norm();
-    eprintln!("rig: tension from the idler load {from_idler:.0} N");
-    for k in [a, b] {
-        let err = (t[k] - from_idler).abs() / from_idler;
+    eprintln!("rig: tension from the idler load |F|/|u_a + u_b| {from_idler:.0} N");
+    // chain statics: along a chain supported by frictionless wheels the tension changes with
+    // height as the chain's weight per length w: T − w·z is the same at both span pins
+    // (their heights differ by ~0.8 m: ~1 kN)
+    let w = v.track.shoe_mass * STANDARD_GRAVITY / v.track.pitch;
+    let z_idler = tm.data.position(sm.idler).z;
+    let pin_z = |k: usize| {
+        let n = sm.shoes.len();
+        tm.data
+            .point(sm.shoes[(k + n - 1) % n], &tankdyn_mbd::math::V3::new(0.5 * tm.pitch, 0.0, 0.0))
+            .z
+    };
+    let t_at_idler: Vec<f64> = [a, b]
+        .iter()
+        .map(|&k| t[k] - w * (pin_z(k) - z_idler))
+        .collect();
+    eprintln!(
+        "rig: span pins at {:.3} / {:.3} m, tensions reduced to the idler centre height {:.0} / {:.0} N",
+        pin_z(a) - z_idler,
+        pin_z(b) - z_idler,
+        t_at_idler[0],
+        t_at_idler[1]
+    );
+    // the static moment balance of crank + idler + the chain between the span pins about
+    // the crank pivot: adjuster torque + weights + (r × F)_y = 0, F = T_a·u_a + T_b·u_b + W_seg
+    // the chain's pull on the idler (its normals pass through the idler centre), with
+    // T_a,b = T_c + w·(z_a,b − z_idler) — solved for T_c, the tension at the idler's height
+    let expected = {
+        use tankdyn_mbd::math::V3;
+        let d = &tm.data;
+        let g = STANDARD_GRAVITY;
+        let n = sm.shoes.len();
+        let f = tm.model.force_id("L_tensioner").unwrap();
+        let alpha = tankdyn_mbd::force_quantities(&tm.model, d, f)[0];
+        let [t0, kt, _] = sm.tensioner;
+        let (c, i) = (d.position(sm.crank), d.position(sm.idler));
+        let pivot = c - (i - c);
+        let (r, rc) = (i - pivot, c - pivot);
+        let m_i = tm.model.bodies[sm.idler.idx()].mass;
+        let m_c = tm.model.bodies[sm.crank.idx()].mass;
+        let u_a = -(d.rotation(sm.shoes[(a + n - 1) % n]) * V3::x());
+        let u_b = d.rotation(sm.shoes[b]) * V3::x();
+        let w_seg = -((b - a) as f64) * v.track.shoe_mass * g;
+        let my = |f: V3| r.z * f.x - r.x * f.z;
+        // M = t_spring + r_i × (−m_i g ẑ) + r_c × (−m_c g ẑ) + (r × F)_y, with
+        // (r × (0, 0, −W))_y = r.x·W
+        let known = t0 - kt * alpha
+            + r.x * m_i * g
+            + rc.x * m_c * g
+            + my(u_a * w * (pin_z(a) - z_idler) + u_b * w * (pin_z(b) - z_idler))
+            + r.x * (-w_seg);
+        -known / my(u_a + u_b)
+    };
+    eprintln!(
+        "rig: crank + idler + chain moment balance {expected:.0} N (without the chain's weight {:.0} N)",
+        tm.tension_from_crank_balance(0)
+    );
+    let err = (t_at_idler[0] - t_at_idler[1]).abs() / t_at_idler[0];
+    assert!(err < 0.01, "T − w·z differs between the spans: {t_at_idler:?} ({err:.4})");
+    // output check: the idler's contact load equals the chain segment's end pulls plus its
+    // weight, T_a·u_a + T_b·u_b + W_seg (bushing tensions against contact forces)
+    {
+        use tankdyn_mbd::math::V3;
+        let n = sm.shoes.len();
+        let u_a = -(tm.data.rotation(sm.shoes[(a + n - 1) % n]) * V3::x());
+        let u_b = tm.data.rotation(sm.shoes[b]) * V3::x();
+        let w_seg = V3::new(0.0, 0.0, -((b - a) as f64) * v.track.shoe_mass * STANDARD_GRAVITY);
+        let pull = u_a * t[a] + u_b * t[b] + w_seg;
+        let err = (pull - f_idler).norm() / f_idler.norm();
+        eprintln!("rig: idler load {f_idler:?} N vs chain statics {pull:?} N ({err:.4})");
+        assert!(err < 0.02, "idler load {f_idler:?} vs chain {pull:?} ({err:.4})");
+    }
+    for (&k, &tk) in [a, b].iter().zip(&t_at_idler) {
+        // the static moment balance with the adjuster torque (the rig is at rest: its bottom
+        // run rests on the posts' floor): measured 0.2–0.5 %
+        let err = (tk - expected).abs() / expected;
         assert!(
-            err < 0.03,
-            "pin {k}: {:.0} N vs idler load {from_idler:.0} N ({err:.3})",
-            t[k]
-        );
-        // the crank's moment balance with the tensioner torque: within 15 % (the rig still
-        // oscillates slowly at 1.5 s: 8–13 % gap, see docs/tracked.md "open items")
-        let err = (t[k] - expected).abs() / expected;
-        assert!(
-            err < 0.15,
-            "pin {k}: {:.0} N vs crank balance {expected:.0} N ({err:.3})",
-            t[k]
+            err < 0.02,
+            "pin {k}: {tk:.0} N (at the idler height) vs crank balance {expected:.0} N ({err:.4})"
         );
     }
     // a tensioned chain everywhere (no slack pin)
