@@ -36,12 +36,7 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 fn csv_header_and_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(String::from)
-        .collect();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
     let rows = lines
         .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
         .collect();
@@ -79,7 +74,10 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
         assert!(header.iter().any(|h| h == c), "column {c} missing");
     }
     assert_eq!(rows.len(), 201, "1 s at 200 Hz plus t = 0");
-    assert!(rows.iter().all(|r| r.len() == header.len() && r.iter().all(|x| x.is_finite())));
+    assert!(
+        rows.iter()
+            .all(|r| r.len() == header.len() && r.iter().all(|x| x.is_finite()))
+    );
 
     let s = summary(&d.join("res"));
     assert_eq!(s["status"], "completed");
@@ -104,7 +102,10 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
     let st = &s["statistics"];
     let g = st["L.ground_force"]["mean"].as_f64().unwrap()
         + st["R.ground_force"]["mean"].as_f64().unwrap();
-    assert!((g / w - 1.0).abs() < 0.03, "ground force {g} N, weight {w} N");
+    assert!(
+        (g / w - 1.0).abs() < 0.03,
+        "ground force {g} N, weight {w} N"
+    );
     // The analysis window and its figures.
     let a = &s["analysis"];
     assert_eq!(a["from"], 0.6);
@@ -175,12 +176,26 @@ fn bad_multibody_keys_are_located() {
             "whole multiple of the step",
         ],
     );
-    let o = tankdyn(&d, &["run", &file, "--set", "multibody.drive.type=\"sprocket_torque\""]);
+    let o = tankdyn(
+        &d,
+        &[
+            "run",
+            &file,
+            "--set",
+            "multibody.drive.type=\"sprocket_torque\"",
+        ],
+    );
     assert_bad_input(&o, &["multibody.drive.type", "needs a time table"]);
-    let o = tankdyn(&d, &["run", &file, "--set", "multibody.sides=[\"left\",\"left\"]"]);
+    let o = tankdyn(
+        &d,
+        &["run", &file, "--set", "multibody.sides=[\"left\",\"left\"]"],
+    );
     assert_bad_input(&o, &["multibody.sides", "names the same track twice"]);
     let o = tankdyn(&d, &["run", &file, "--set", "model=\"ride3\""]);
-    assert_bad_input(&o, &["key `multibody` is only used with model = \"multibody\""]);
+    assert_bad_input(
+        &o,
+        &["key `multibody` is only used with model = \"multibody\""],
+    );
     let o = tankdyn(&d, &["sweep", &file, "--vary", "duration=1,2"]);
     assert_bad_input(&o, &["key `model`", "ride model only"]);
 }
@@ -244,7 +259,11 @@ fn figures(pitch_hz: f64, pitch_kind: &str, rms: [f64; 3], resolution: f64) -> s
     })
 }
 
-fn verify_on(d: &Path, name: &str, f: &serde_json::Value) -> (std::process::Output, serde_json::Value) {
+fn verify_on(
+    d: &Path,
+    name: &str,
+    f: &serde_json::Value,
+) -> (std::process::Output, serde_json::Value) {
     let p = d.join(format!("{name}.json"));
     std::fs::write(&p, f.to_string()).unwrap();
     let out = d.join(name);
@@ -258,7 +277,8 @@ fn verify_on(d: &Path, name: &str, f: &serde_json::Value) -> (std::process::Outp
             out.to_str().unwrap(),
         ],
     );
-    let v = serde_json::from_str(&std::fs::read_to_string(out.join("verify.json")).unwrap()).unwrap();
+    let v =
+        serde_json::from_str(&std::fs::read_to_string(out.join("verify.json")).unwrap()).unwrap();
     (o, v)
 }
 
@@ -283,15 +303,26 @@ fn verify_checks_on_injected_figures() {
     assert_eq!(v["status"], "pass");
     assert_eq!(v["counts"]["fail"], 0);
     // Today's multibody T-72 (docs/tracked.md): pitch is a 0.668 Hz surge+pitch mode.
-    let (o, v) = verify_on(&d, "today", &figures(0.668, "surge+pitch", [0.3, 0.9, 1.4], 0.1));
+    let (o, v) = verify_on(
+        &d,
+        "today",
+        &figures(0.668, "surge+pitch", [0.3, 0.9, 1.4], 0.1),
+    );
     assert_eq!(o.status.code(), Some(1), "a failed check exits 1");
     assert_eq!(status_of(&v, "a.modes.pitch"), "fail");
     assert_eq!(status_of(&v, "c.ride.pitch"), "fail");
     assert_eq!(status_of(&v, "a.modes.bounce"), "pass");
     assert_eq!(status_of(&v, "a.modes.order"), "pass");
-    assert_eq!(status_of(&v, "c.ride.bounce"), "pass", "1.378 vs 1.510: −8.7 %");
+    assert_eq!(
+        status_of(&v, "c.ride.bounce"),
+        "pass",
+        "1.378 vs 1.510: −8.7 %"
+    );
     let table = String::from_utf8_lossy(&o.stdout);
-    assert!(table.contains("a.modes.pitch") && table.contains("FAIL"), "{table}");
+    assert!(
+        table.contains("a.modes.pitch") && table.contains("FAIL"),
+        "{table}"
+    );
     assert!(table.contains("0.668 Hz (surge+pitch"), "{table}");
     assert!(stderr(&o).contains("check(s) failed"), "{}", stderr(&o));
     // RMS not growing from 20 to 30 km/h.
@@ -307,7 +338,8 @@ fn verify_checks_on_injected_figures() {
     let mut f = figures(1.10, "pitch", [0.3, 0.9, 1.4], 0.1);
     f["runs"][2]["completed"] = false.into();
     f["runs"][2]["thrown_track"] = true.into();
-    f["runs"][2]["error"] = "thrown track at t = 4.000 s: Left shoe 36 is 0.290 m off its track plane".into();
+    f["runs"][2]["error"] =
+        "thrown track at t = 4.000 s: Left shoe 36 is 0.290 m off its track plane".into();
     let (o, v) = verify_on(&d, "thrown", &f);
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(status_of(&v, "d.no_thrown_track"), "fail");
@@ -326,7 +358,10 @@ fn verify_bad_options_exit_2() {
     std::fs::write(d.join("x.json"), "{\"runs\": 3}").unwrap();
     let o = tankdyn(&d, &["verify", "--figures", "x.json"]);
     assert_bad_input(&o, &["x.json: not a set of S1.13 figures"]);
-    let o = tankdyn(&d, &["verify", "--skip-modes", "--set", "multibody.step=0.003"]);
+    let o = tankdyn(
+        &d,
+        &["verify", "--skip-modes", "--set", "multibody.step=0.003"],
+    );
     assert_bad_input(&o, &["multibody.step", "whole multiple of the step"]);
 }
 
@@ -339,21 +374,46 @@ fn verify_reduced_runs_two_speeds_in_parallel_and_reports_the_resolution() {
     let o = tankdyn(
         &d,
         &[
-            "verify", "--skip-modes", "--speeds", "10,20", "--duration", "1.0", "--settle",
-            "0.2", "--ramp", "0.2", "--jobs", "2", "--quiet", "--out", "v",
+            "verify",
+            "--skip-modes",
+            "--speeds",
+            "10,20",
+            "--duration",
+            "1.0",
+            "--settle",
+            "0.2",
+            "--ramp",
+            "0.2",
+            "--jobs",
+            "2",
+            "--quiet",
+            "--out",
+            "v",
         ],
     );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("v/verify.json")).unwrap()).unwrap();
-    assert_eq!(o.status.code(), Some(1), "inconclusive exits 1: {}", stderr(&o));
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "inconclusive exits 1: {}",
+        stderr(&o)
+    );
     let runs = v["figures"]["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     for r in runs {
         assert_eq!(r["completed"], true, "{r}");
         assert!(r["rms_above_wheel1"].as_f64().unwrap() > 0.0);
         let res = r["bounce_psd"]["resolution"].as_f64().unwrap();
-        assert!((res - 1.0 / 0.3).abs() < 0.1, "1/(0.3 s window) = 3.33 Hz, got {res}");
-        assert!(d.join(r["results"].as_str().unwrap()).join("timeseries.csv").exists());
+        assert!(
+            (res - 1.0 / 0.3).abs() < 0.1,
+            "1/(0.3 s window) = 3.33 Hz, got {res}"
+        );
+        assert!(
+            d.join(r["results"].as_str().unwrap())
+                .join("timeseries.csv")
+                .exists()
+        );
     }
     assert_eq!(status_of(&v, "a.psd.bounce@10kmh"), "inconclusive");
     assert_eq!(status_of(&v, "a.modes.pitch"), "skipped");

@@ -308,7 +308,10 @@ impl MultibodySpec {
             );
         }
         if self.sides.is_empty() {
-            c.push("sides", "must name at least one track (\"left\", \"right\")");
+            c.push(
+                "sides",
+                "must name at least one track (\"left\", \"right\")",
+            );
         }
         if self.sides.len() == 2 && self.sides[0] == self.sides[1] {
             c.push("sides", "names the same track twice");

@@ -9,7 +9,8 @@ fn load(text: &str, sets: &[&str]) -> Result<tankdyn_spec::LoadedScenario, Strin
     load_scenario("mb.toml", text, &BuiltinResolver, &sets).map_err(|e| e.to_string())
 }
 
-const BASE: &str = "name = \"mb\"\nmodel = \"multibody\"\nduration = 1.0\noutput_rate = 200.0\nspeed = 2.0\n";
+const BASE: &str =
+    "name = \"mb\"\nmodel = \"multibody\"\nduration = 1.0\noutput_rate = 200.0\nspeed = 2.0\n";
 
 #[test]
 fn multibody_defaults() {
@@ -68,24 +69,39 @@ fn bad_multibody_values_are_located() {
 #[test]
 fn unknown_keys_and_values() {
     let e = load(&format!("{BASE}[multibody]\nsettle = 1.0\n"), &[]).unwrap_err();
-    assert!(e.contains("mb.toml:7: key `multibody.settle` unknown field"), "{e}");
+    assert!(
+        e.contains("mb.toml:7: key `multibody.settle` unknown field"),
+        "{e}"
+    );
     let e = load(&format!("{BASE}[multibody]\nsides = [\"middle\"]\n"), &[]).unwrap_err();
-    assert!(e.contains("multibody.sides[0]") && e.contains("unknown variant"), "{e}");
+    assert!(
+        e.contains("multibody.sides[0]") && e.contains("unknown variant"),
+        "{e}"
+    );
     let e = load(
         &format!("{BASE}[multibody.drive]\ntype = \"rocket\"\n"),
         &[],
     )
     .unwrap_err();
-    assert!(e.contains("multibody.drive.type") && e.contains("unknown variant"), "{e}");
+    assert!(
+        e.contains("multibody.drive.type") && e.contains("unknown variant"),
+        "{e}"
+    );
     let e = load(BASE, &["multibody.step=0"]).unwrap_err();
-    assert!(e.contains("--set multibody.step=0: key `multibody.step`"), "{e}");
+    assert!(
+        e.contains("--set multibody.step=0: key `multibody.step`"),
+        "{e}"
+    );
 }
 
 #[test]
 fn multibody_table_needs_the_multibody_model() {
     let text = BASE.replace("\"multibody\"", "\"ride3\"") + "[multibody]\nstep = 0.001\n";
     let e = load(&text, &[]).unwrap_err();
-    assert!(e.contains("key `multibody` is only used with model = \"multibody\""), "{e}");
+    assert!(
+        e.contains("key `multibody` is only used with model = \"multibody\""),
+        "{e}"
+    );
 }
 
 #[test]
@@ -94,9 +110,15 @@ fn table_and_file_rules() {
         "{BASE}[multibody.drive]\ntype = \"sprocket_speed\"\ntable = [[0.0, 1.0], [0.0, 2.0]]\nfile = \"x.csv\"\n"
     );
     let e = load(&text, &[]).unwrap_err();
-    assert!(e.contains("multibody.drive.table[1][0]") && e.contains("increase strictly"), "{e}");
+    assert!(
+        e.contains("multibody.drive.table[1][0]") && e.contains("increase strictly"),
+        "{e}"
+    );
     assert!(e.contains("give `file` or `table`, not both"), "{e}");
     let text = format!("{BASE}[multibody.drive]\ntable = [[0.0, 1.0], [1.0, 2.0]]\n");
     let e = load(&text, &[]).unwrap_err();
-    assert!(e.contains("key `multibody.drive.table` is only used with"), "{e}");
+    assert!(
+        e.contains("key `multibody.drive.table` is only used with"),
+        "{e}"
+    );
 }

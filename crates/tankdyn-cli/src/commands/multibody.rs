@@ -58,7 +58,11 @@ fn ramp_factor(t: f64, ramp: f64) -> f64 {
 /// The speed schedule times the smooth start, sampled every 10 ms (finer during the ramp),
 /// times `scale`.
 fn speed_table(speed: &SpeedSchedule, ramp: f64, duration: f64, scale: f64) -> TimeTable {
-    let dt = if ramp > 0.0 { (ramp / 32.0).min(0.01) } else { 0.01 };
+    let dt = if ramp > 0.0 {
+        (ramp / 32.0).min(0.01)
+    } else {
+        0.01
+    };
     let n = (duration / dt).ceil() as usize + 1;
     let t: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
     let v = t
@@ -70,7 +74,12 @@ fn speed_table(speed: &SpeedSchedule, ramp: f64, duration: f64, scale: f64) -> T
 
 /// Header names of a CSV file with units in brackets removed (`t [s]` → `t`).
 fn header_name(h: &str) -> String {
-    h.split('[').next().unwrap_or("").trim().trim_matches('"').to_string()
+    h.split('[')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .trim_matches('"')
+        .to_string()
 }
 
 fn split_fields(line: &str) -> Vec<&str> {
@@ -121,10 +130,7 @@ pub fn table_from_csv(
                     .position(|x| x == n)
                     .map(|i| (i, n.clone()))
                     .ok_or_else(|| {
-                        format!(
-                            "{file}: no column `{n}` (the header has: {})",
-                            h.join(", ")
-                        )
+                        format!("{file}: no column `{n}` (the header has: {})", h.join(", "))
                     }),
                 None => Err(format!(
                     "{file}: column `{n}` named but the file has no header line"
@@ -144,9 +150,9 @@ pub fn table_from_csv(
                     f.len()
                 )
             })?;
-            let x: f64 = s.parse().map_err(|_| {
-                format!("{file}:{line}: column `{name}`: `{s}` is not a number")
-            })?;
+            let x: f64 = s
+                .parse()
+                .map_err(|_| format!("{file}:{line}: column `{name}`: `{s}` is not a number"))?;
             if !x.is_finite() {
                 return Err(format!("{file}:{line}: column `{name}`: must be finite"));
             }
@@ -320,7 +326,9 @@ struct MbRecorder<'a> {
 impl Recorder for MbRecorder<'_> {
     fn begin(&mut self, channels: &[Channel]) {
         let pin = |c: &Channel| c.name.ends_with(".tension") && c.name.contains(".pin");
-        self.to_mem = (0..channels.len()).filter(|&i| !pin(&channels[i])).collect();
+        self.to_mem = (0..channels.len())
+            .filter(|&i| !pin(&channels[i]))
+            .collect();
         self.to_csv = if self.keep_pins {
             (0..channels.len()).collect()
         } else {
@@ -506,14 +514,14 @@ pub fn analyse(
         ..level(&dev)
     };
     let nps = nperseg.unwrap_or_else(|| default_nperseg(n)).min(n);
-    let mut peak = |name: &str, d: i32, what: &str| match spectral_peak(&col(name), fs, nps, d, name)
-    {
-        Ok((p, _)) => Some(p),
-        Err(e) => {
-            a.notes.push(format!("{what} spectrum of {name}: {e}"));
-            None
-        }
-    };
+    let mut peak =
+        |name: &str, d: i32, what: &str| match spectral_peak(&col(name), fs, nps, d, name) {
+            Ok((p, _)) => Some(p),
+            Err(e) => {
+                a.notes.push(format!("{what} spectrum of {name}: {e}"));
+                None
+            }
+        };
     let b = peak("hull.z", 1, "bounce");
     let p = peak("hull.pitch", 1, "pitch");
     let w = peak("acc.above_wheel1", 0, "acceleration");
@@ -669,14 +677,7 @@ pub fn execute(
         ));
         from = 0.5 * s.duration;
     }
-    let mut analysis = analyse(
-        &mem,
-        from,
-        weight,
-        target,
-        s.mb.drive.ramp,
-        nperseg,
-    );
+    let mut analysis = analyse(&mem, from, weight, target, s.mb.drive.ramp, nperseg);
     if let Some(n) = window_note {
         analysis.notes.insert(0, n);
     }
@@ -721,12 +722,7 @@ pub fn execute(
     })
 }
 
-fn plots(
-    mem: &MemoryRecorder,
-    out: &Path,
-    a: &Analysis,
-    nperseg: Option<usize>,
-) -> Vec<String> {
+fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>) -> Vec<String> {
     use tankdyn_plot::{Series, Trace};
     let mut notes = Vec::new();
     let col = |n: &str| mem.column(n).unwrap_or_default();
@@ -751,7 +747,8 @@ fn plots(
             y: &u,
         },
     ];
-    if let Err(e) = tankdyn_plot::time_histories(&out.join("hull_motion.png"), "Hull motion", &traces)
+    if let Err(e) =
+        tankdyn_plot::time_histories(&out.join("hull_motion.png"), "Hull motion", &traces)
     {
         notes.push(format!("hull_motion.png not written: {e}"));
     }
@@ -782,15 +779,19 @@ fn plots(
         .collect();
     if idx.len() > 16 {
         let fs = (idx.len() - 1) as f64 / (mem.time[*idx.last().unwrap()] - mem.time[idx[0]]);
-        let nps = nperseg.unwrap_or_else(|| default_nperseg(idx.len())).min(idx.len());
+        let nps = nperseg
+            .unwrap_or_else(|| default_nperseg(idx.len()))
+            .min(idx.len());
         let win = |c: &[f64]| idx.iter().map(|&i| c[i]).collect::<Vec<_>>();
-        let spectra: Vec<(&str, tankdyn_signal::spectral::Spectrum)> = [
-            ("acc.above_wheel1", &aw, 0),
-            ("acc.wheel1", &a1, 0),
-        ]
-        .into_iter()
-        .filter_map(|(n, c, d)| spectral_peak(&win(c), fs, nps, d, n).ok().map(|(_, s)| (n, s)))
-        .collect();
+        let spectra: Vec<(&str, tankdyn_signal::spectral::Spectrum)> =
+            [("acc.above_wheel1", &aw, 0), ("acc.wheel1", &a1, 0)]
+                .into_iter()
+                .filter_map(|(n, c, d)| {
+                    spectral_peak(&win(c), fs, nps, d, n)
+                        .ok()
+                        .map(|(_, s)| (n, s))
+                })
+                .collect();
         let series: Vec<Series> = spectra
             .iter()
             .map(|(n, sp)| Series {
@@ -888,8 +889,14 @@ pub fn run_command(
     ] {
         println!("  {n:<22} {:>12.5e} {:>12.5e} {u:>8}", l.rms, l.peak);
     }
-    println!("  bounce (hull z rate PSD peak): {}", fmt_peak(&a.bounce_psd));
-    println!("  pitch (pitch rate PSD peak):   {}", fmt_peak(&a.pitch_psd));
+    println!(
+        "  bounce (hull z rate PSD peak): {}",
+        fmt_peak(&a.bounce_psd)
+    );
+    println!(
+        "  pitch (pitch rate PSD peak):   {}",
+        fmt_peak(&a.pitch_psd)
+    );
     println!(
         "  acc.above_wheel1 PSD peak:     {}",
         fmt_peak(&a.above_wheel1_psd)

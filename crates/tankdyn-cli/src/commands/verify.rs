@@ -228,7 +228,11 @@ fn band_check(id: String, what: &str, f: Option<f64>) -> Check {
         Some(f) => Check {
             id,
             rule,
-            status: if in_band(f) { Status::Pass } else { Status::Fail },
+            status: if in_band(f) {
+                Status::Pass
+            } else {
+                Status::Fail
+            },
             measured: format!("{f:.3} Hz"),
         },
         None => Check {
@@ -306,8 +310,14 @@ pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Ch
     // (a) spectra of the runs
     if f.runs.is_empty() {
         for (id, rule) in [
-            ("a.psd", "bounce and pitch spectral peaks in 1–2 Hz, pitch below bounce"),
-            ("b.rms_grows", "RMS hull acceleration above wheel 1 grows with speed"),
+            (
+                "a.psd",
+                "bounce and pitch spectral peaks in 1–2 Hz, pitch below bounce",
+            ),
+            (
+                "b.rms_grows",
+                "RMS hull acceleration above wheel 1 grows with speed",
+            ),
             ("d.no_thrown_track", "no thrown track (every run completed)"),
         ] {
             c.push(skipped(id, rule, "class D runs not run"));
@@ -452,12 +462,18 @@ pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Ch
         (
             "bounce",
             f.ride.bounce,
-            f.eigen.as_ref().and_then(|e| e.bounce()).map(|m| m.frequency),
+            f.eigen
+                .as_ref()
+                .and_then(|e| e.bounce())
+                .map(|m| m.frequency),
         ),
         (
             "pitch",
             f.ride.pitch,
-            f.eigen.as_ref().and_then(|e| e.pitch()).map(|m| m.frequency),
+            f.eigen
+                .as_ref()
+                .and_then(|e| e.pitch())
+                .map(|m| m.frequency),
         ),
     ] {
         let id = format!("c.ride.{what}");
@@ -607,14 +623,24 @@ fn class_d_run(
 
 fn validate(a: &Args) -> anyhow::Result<()> {
     let mut p = Vec::new();
-    if a.speeds.is_empty() || a.speeds.iter().any(|v| !(v.is_finite() && *v > 0.0 && *v <= 100.0)) {
-        p.push(format!("--speeds: each speed must lie in (0, 100] km/h (got {:?})", a.speeds));
+    if a.speeds.is_empty()
+        || a.speeds
+            .iter()
+            .any(|v| !(v.is_finite() && *v > 0.0 && *v <= 100.0))
+    {
+        p.push(format!(
+            "--speeds: each speed must lie in (0, 100] km/h (got {:?})",
+            a.speeds
+        ));
     }
     if a.speeds.windows(2).any(|w| w[1] <= w[0]) {
         p.push(format!("--speeds: must increase (got {:?})", a.speeds));
     }
     if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1000.0) {
-        p.push(format!("--duration: must lie in (0, 1000] s (got {})", a.duration));
+        p.push(format!(
+            "--duration: must lie in (0, 1000] s (got {})",
+            a.duration
+        ));
     }
     if !(a.ramp.is_finite() && a.ramp >= 0.0) {
         p.push(format!("--ramp: must be >= 0 s (got {})", a.ramp));
@@ -636,10 +662,16 @@ fn validate(a: &Args) -> anyhow::Result<()> {
         }
     }
     if !(a.ride_tolerance.is_finite() && a.ride_tolerance > 0.0) {
-        p.push(format!("--ride-tolerance: must be > 0 (got {})", a.ride_tolerance));
+        p.push(format!(
+            "--ride-tolerance: must be > 0 (got {})",
+            a.ride_tolerance
+        ));
     }
     if !(a.max_resolution.is_finite() && a.max_resolution > 0.0) {
-        p.push(format!("--max-resolution: must be > 0 Hz (got {})", a.max_resolution));
+        p.push(format!(
+            "--max-resolution: must be > 0 Hz (got {})",
+            a.max_resolution
+        ));
     }
     if a.jobs == Some(0) {
         p.push("--jobs: must be >= 1".into());
@@ -724,7 +756,10 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             e.coordinates,
             e.hull_modes
                 .iter()
-                .map(|m| format!("{} {:.3} Hz (ζ {:.2})", m.kind, m.frequency, m.damping_ratio))
+                .map(|m| format!(
+                    "{} {:.3} Hz (ζ {:.2})",
+                    m.kind, m.frequency, m.damping_ratio
+                ))
                 .collect::<Vec<_>>()
                 .join(", ")
         );
@@ -810,7 +845,11 @@ fn compute(a: &Args, out: &std::path::Path) -> anyhow::Result<Figures> {
     }
     let threads = a
         .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1))
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
         .min(jobs.len().max(1));
     let multi = (!a.quiet).then(indicatif::MultiProgress::new);
     let queue = Mutex::new(jobs.into_iter());
