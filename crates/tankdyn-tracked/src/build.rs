@@ -256,6 +256,8 @@ pub struct TrackedModel {
     /// after every step.
     pub(crate) ground_elems: Vec<Arc<ShoeGround>>,
     pub(crate) track_width: f64,
+    /// The elevation cylinder, if built (the vehicle file gives its data).
+    pub elevation: Option<ElevationCylinder>,
 }
 
 impl TrackedModel {
@@ -367,12 +369,22 @@ pub fn build(
             arr(world(0.0, 0.0, 0.0)),
         ));
     }
+    let mut carrier_id = hull;
+    let mut trunnion_friction: Option<Arc<TrunnionFriction>> = None;
+    let mut elevation: Option<ElevationCylinder> = None;
     if options.armament_bodies {
         if let Some(t) = &vehicle.turret {
             let (j, pr) = inertia(&t.inertia);
-            add_body(
+            // the elevation cylinder and piston are bodies of their own: their mass comes
+            // out of the turret's (the file's turret mass includes the elevation drive)
+            let m_cyl = if vehicle.gun.is_some() && hydraulic_cylinder(vehicle).is_some() {
+                prm.cylinder_mass + prm.piston_mass
+            } else {
+                0.0
+            };
+            carrier_id = add_body(
                 &mut s,
-                BodySpec::new("turret", t.mass, j)
+                BodySpec::new("turret", t.mass - m_cyl, j)
                     .products(pr)
                     .at(arr(world(t.cg[0], t.cg[1], t.cg[2]))),
             );
@@ -386,7 +398,7 @@ pub fn build(
         }
         if let Some(gun) = &vehicle.gun {
             let (j, pr) = inertia(&gun.inertia);
-            add_body(
+            let gun_id = add_body(
                 &mut s,
                 BodySpec::new("gun", gun.mass, j)
                     .products(pr)
@@ -405,22 +417,114 @@ pub fn build(
                 tr,
                 [0.0, 1.0, 0.0],
             ));
-            // the gun's static unbalance moment is held by the locked elevation drive
             let unbalance = gun.mass * g * (gun.cg[0] - gun.trunnion[0]);
-            let mut el = ForceSpec::torsion(
-                "elevation_drive",
-                carrier,
-                "gun",
-                tr,
-                [0.0, 1.0, 0.0],
-                prm.elevation_stiffness,
-                prm.elevation_damping,
-            );
-            if let ForceSpec::TorsionSpring { preload, .. } = &mut el {
-                // gravity on a CG ahead of the trunnion gives a +y torque (nose down); hold it
-                *preload = -unbalance;
+            if let Some(h) = hydraulic_cylinder(vehicle) {
+                // J12–J16: cylinder pivoted on the turret, piston pivoted on the gun, a
+                // prismatic joint between them, the locked oil column as a spring-damper
+                // along the cylinder axis (both chambers closed: k = A²β(1/V_a + 1/V_b)),
+                // the trunnion friction (J11) as regularised Coulomb plus viscous torque
+                let pa = world(
+                    gun.trunnion[0] + h.turret_anchor[0],
+                    gun.trunnion[1],
+                    gun.trunnion[2] + h.turret_anchor[1],
+                );
+                let pb = world(
+                    gun.trunnion[0] + h.gun_anchor[0],
+                    gun.trunnion[1],
+                    gun.trunnion[2] + h.gun_anchor[1],
+                );
+                let len = (pb - pa).norm();
+                let e = (pb - pa) / len;
+                let rod = |m: f64, l: f64| [m * l * l / 12.0, m * l * l / 12.0, 0.02 * m];
+                // bodies along the axis (z of their frame along e)
+                let pitch_axis = e.x.atan2(e.z);
+                let orient = [0.0, pitch_axis, 0.0];
+                add_body(
+                    &mut s,
+                    BodySpec::new("elevation_cylinder", prm.cylinder_mass, rod(prm.cylinder_mass, 0.6 * len))
+                        .at(arr(pa + 0.3 * len * e))
+                        .euler_zyx(orient),
+                );
+                add_body(
+                    &mut s,
+                    BodySpec::new("elevation_piston", prm.piston_mass, rod(prm.piston_mass, 0.5 * len))
+                        .at(arr(pa + 0.75 * len * e))
+                        .euler_zyx(orient),
+                );
+                s.add_joint(JointSpec::revolute(
+                    "elevation_cylinder_mount",
+                    carrier,
+                    "elevation_cylinder",
+                    arr(pa),
+                    [0.0, 1.0, 0.0],
+                ));
+                s.add_joint(JointSpec::revolute(
+                    "elevation_piston_eye",
+                    "gun",
+                    "elevation_piston",
+                    arr(pb),
+                    [0.0, 1.0, 0.0],
+                ));
+                s.add_joint(JointSpec::prismatic(
+                    "elevation_piston_slide",
+                    "elevation_cylinder",
+                    "elevation_piston",
+                    arr(pa + 0.6 * len * e),
+                    arr(e),
+                ));
+                let k = h.stiffness();
+                s.add_force(ForceSpec::spring(
+                    "elevation_oil_column",
+                    "elevation_cylinder",
+                    "elevation_piston",
+                    arr(pa),
+                    arr(pb),
+                    k,
+                    prm.cylinder_damping,
+                ));
+                s.add_force(ForceSpec::torsion(
+                    "trunnion_viscous",
+                    carrier,
+                    "gun",
+                    tr,
+                    [0.0, 1.0, 0.0],
+                    0.0,
+                    h.trunnion_viscous,
+                ));
+                // pushed after the track's contacts (the `contacts` list describes those)
+                trunnion_friction = Some(Arc::new(TrunnionFriction {
+                    name: "trunnion_friction".into(),
+                    carrier: carrier_id,
+                    gun: gun_id,
+                    at: V3::new(tr[0], tr[1], tr[2]),
+                    coulomb: h.trunnion_coulomb,
+                    slip_rate: prm.trunnion_slip_rate,
+                }));
+                elevation = Some(ElevationCylinder {
+                    stiffness: k,
+                    lever: h.lever(),
+                    axis_vertical: e.z,
+                    unbalance,
+                    piston_mass: prm.piston_mass,
+                });
+            } else {
+                // no cylinder data in the file: the locked elevation drive as an equivalent
+                // torsion spring-damper whose preload holds the gun's static unbalance
+                let mut el = ForceSpec::torsion(
+                    "elevation_drive",
+                    carrier,
+                    "gun",
+                    tr,
+                    [0.0, 1.0, 0.0],
+                    prm.elevation_stiffness,
+                    prm.elevation_damping,
+                );
+                if let ForceSpec::TorsionSpring { preload, .. } = &mut el {
+                    // gravity on a CG ahead of the trunnion gives a +y torque (nose down)
+                    *preload = -unbalance;
+                }
+                s.add_force(el);
             }
-            s.add_force(el);
         }
     }
 
@@ -968,6 +1072,9 @@ pub fn build(
         .iter()
         .map(|p| (p.name.clone(), V3::new(p.at[0], p.at[1], p.at[2])))
         .collect();
+    if let Some(tf) = trunnion_friction {
+        s.contacts.push(tf);
+    }
     let model = s.compile()?;
     let data = tankdyn_mbd::Data::new(&model);
     Ok(TrackedModel {
@@ -988,7 +1095,138 @@ pub fn build(
         driver_integral: 0.0,
         ground_elems,
         track_width: vehicle.track.width,
+        elevation,
     })
+}
+
+/// The elevation cylinder of the vehicle file's armament (`[armament.gun.drive.hydraulic]`,
+/// `[armament.gun.trunnion]`): mounts relative to the trunnion in the gun plane [forward, up]
+/// [m], piston area [m²], chamber volume [m³], bulk modulus [Pa]; trunnion friction [N·m],
+/// viscous [N·m·s/rad].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HydraulicCylinder {
+    turret_anchor: [f64; 2],
+    gun_anchor: [f64; 2],
+    piston_area: f64,
+    chamber_volume: f64,
+    bulk_modulus: f64,
+    trunnion_coulomb: f64,
+    trunnion_viscous: f64,
+}
+
+impl HydraulicCylinder {
+    /// Axial stiffness of the locked oil column, both chambers closed: A²β(1/V + 1/V) [N/m].
+    fn stiffness(&self) -> f64 {
+        2.0 * self.piston_area.powi(2) * self.bulk_modulus / self.chamber_volume
+    }
+    /// Lever dL/dε of the cylinder length about the trunnion at zero elevation [m].
+    fn lever(&self) -> f64 {
+        let [u, w] = self.gun_anchor;
+        let v = [u - self.turret_anchor[0], w - self.turret_anchor[1]];
+        (v[0] * -w + v[1] * u) / v[0].hypot(v[1])
+    }
+}
+
+fn hydraulic_cylinder(vehicle: &VehicleSpec) -> Option<HydraulicCylinder> {
+    let a = vehicle.armament.as_ref()?;
+    let num = |p: &str| a.pointer(p).and_then(|x| x.as_f64());
+    let pair = |p: &str| -> Option<[f64; 2]> {
+        let v = a.pointer(p)?.as_array()?;
+        Some([v.first()?.as_f64()?, v.get(1)?.as_f64()?])
+    };
+    let h = "/gun/drive/hydraulic";
+    let c = HydraulicCylinder {
+        turret_anchor: pair(&format!("{h}/turret_anchor"))?,
+        gun_anchor: pair(&format!("{h}/gun_anchor"))?,
+        piston_area: num(&format!("{h}/piston_area"))?,
+        chamber_volume: num(&format!("{h}/chamber_volume"))?,
+        bulk_modulus: num(&format!("{h}/bulk_modulus"))?,
+        trunnion_coulomb: num("/gun/trunnion/coulomb").unwrap_or(0.0),
+        trunnion_viscous: num("/gun/trunnion/viscous").unwrap_or(0.0),
+    };
+    (c.piston_area > 0.0 && c.chamber_volume > 0.0 && c.bulk_modulus > 0.0 && c.lever().abs() > 1e-3)
+        .then_some(c)
+}
+
+/// The locked elevation cylinder as built: oil-column stiffness [N/m], lever dL/dε [m], the
+/// cylinder axis's vertical component [-], the gun's static unbalance about the trunnion
+/// m_g·g·(x_cg − x_trunnion) [N·m] (+ nose down) and the piston's mass [kg].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElevationCylinder {
+    pub stiffness: f64,
+    pub lever: f64,
+    pub axis_vertical: f64,
+    pub unbalance: f64,
+    pub piston_mass: f64,
+}
+
+impl ElevationCylinder {
+    /// Static nose-down deflection of the gun on the locked oil column [rad]: the column
+    /// carries the gun's pull M/lever plus the piston's weight along the axis.
+    pub fn static_deflection(&self) -> f64 {
+        let f = self.unbalance / self.lever
+            + self.piston_mass * tankdyn_core::STANDARD_GRAVITY * self.axis_vertical;
+        f / self.stiffness / self.lever
+    }
+}
+
+/// Trunnion friction (J11): a regularised Coulomb torque −M_c·ω/max(|ω|, ω_s) about the
+/// trunnion axis (world y through `at`) on the gun relative to its carrier, applied as a
+/// couple of two point forces 0.5 m either side of the axis (so that the engine's contact
+/// interface gives the iteration matrix its damping slope M_c/ω_s).
+#[derive(Debug)]
+pub struct TrunnionFriction {
+    pub name: String,
+    pub carrier: BodyId,
+    pub gun: BodyId,
+    /// A point on the trunnion axis (world, initial) [m]; the axis is the carrier's y.
+    pub at: V3,
+    /// Coulomb friction moment [N·m] and regularisation rate [rad/s].
+    pub coulomb: f64,
+    pub slip_rate: f64,
+}
+
+impl tankdyn_mbd::ContactElement for TrunnionFriction {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn bodies(&self) -> [BodyId; 2] {
+        [self.carrier, self.gun]
+    }
+    fn evaluate(
+        &self,
+        _time: f64,
+        a: &tankdyn_mbd::BodyState,
+        b: &tankdyn_mbd::BodyState,
+        out: &mut Vec<tankdyn_mbd::ContactForce>,
+    ) {
+        if self.coulomb <= 0.0 {
+            return;
+        }
+        let axis = a.r * V3::y();
+        let w_rel = (b.r * b.w - a.r * a.w).dot(&axis);
+        let ws = self.slip_rate.max(1e-9);
+        let m = -self.coulomb * w_rel / w_rel.abs().max(ws);
+        let slope = if w_rel.abs() < ws { self.coulomb / ws } else { 0.0 };
+        // the trunnion point moves with the gun (it is on both bodies' axis)
+        let c = b.point(&(b.r.transpose() * (self.at - b.x)));
+        let arm = 0.5;
+        let e = a.r * V3::x();
+        let n = axis.cross(&e); // (axis × e): a force f·n at c + arm·e and −f·n at c − arm·e
+        // give the moment 2·arm·f about the axis
+        let f = m / (2.0 * arm);
+        for (sgn, p) in [(1.0, c + arm * e), (-1.0, c - arm * e)] {
+            out.push(tankdyn_mbd::ContactForce {
+                point: p,
+                force: sgn * f * n,
+                normal: sgn * n,
+                stiffness: 0.0,
+                damping: slope / (2.0 * arm * arm),
+                potential: 0.0,
+                dissipation: -m * w_rel * 0.5,
+            });
+        }
+    }
 }
 
 use tankdyn_mbd::PenaltyLaw;

@@ -149,6 +149,19 @@ pub struct TrackedParams {
     /// trunnion friction as a viscous torque. EST.
     pub elevation_stiffness: f64,
     pub elevation_damping: f64,
+    /// Elevation cylinder body and piston-with-rod masses [kg] (taken out of the turret's
+    /// mass). EST: an Ø 80 mm bore (the file's 5·10⁻³ m² piston) steel cylinder ~0.5 m long
+    /// with its mounts ≈ 30 kg; piston with rod ≈ 10 kg.
+    pub cylinder_mass: f64,
+    pub piston_mass: f64,
+    /// Damping of the locked cylinder along its axis [N·s/m]. EST: the former equivalent
+    /// trunnion damping 2·10⁴ N·m·s/rad over the 0.3 m lever squared (2.2·10⁵), i.e. oil
+    /// friction, seal drag and the closed valve's leakage.
+    pub cylinder_damping: f64,
+    /// Regularisation rate of the trunnion's Coulomb friction [rad/s]: below it the
+    /// friction is viscous with slope M_c/ω_s. EST: 10⁻³ rad/s (0.06 °/s, below the
+    /// 0.05–3.5 °/s guidance rates of DATA.md §1 only at its lower end).
+    pub trunnion_slip_rate: f64,
     // --- solver
     /// Integration step [s] (generalised-α). 1 ms: ωh ≈ 2 for a shoe on its bushings.
     pub step: f64,
@@ -218,6 +231,10 @@ impl Default for TrackedParams {
             step: 1e-3,
             rho_inf: 0.8,
             tolerance: 1e-6,
+            cylinder_mass: 30.0,
+            piston_mass: 10.0,
+            cylinder_damping: 2.2e5,
+            trunnion_slip_rate: 1.0e-3,
             contact_jacobian: ContactJacobian::BlockDiagonal,
         }
     }

@@ -154,7 +154,9 @@ fn vehicle_at_rest_settles_to_its_weight_and_does_not_creep() {
         },
     )
     .unwrap();
-    assert_eq!(tm.model.n_bodies(), 1 + 2 + 2 * (6 + 6 + 1 + 2 + 3 + 98));
+    // hull, turret, gun, elevation cylinder and piston; per side arms, wheels, sprocket,
+    // crank, idler, rollers, shoes
+    assert_eq!(tm.model.n_bodies(), 1 + 4 + 2 * (6 + 6 + 1 + 2 + 3 + 98));
     assert!((tm.total_mass - v.total_mass()).abs() < 1e-6 * v.total_mass());
     let rep = tm.settle(false).unwrap();
     let o = tm.outputs();
@@ -202,6 +204,49 @@ fn vehicle_at_rest_settles_to_its_weight_and_does_not_creep() {
     }
     for i in 0..6 {
         assert!((o.wheel_loads[0][i] - o.wheel_loads[1][i]).abs() < 1e-3 * mean);
+    }
+    // the gun on its locked elevation cylinder (J12–J16): the oil column k = 2A²β/V carries
+    // the unbalance moment through the lever, so the gun sinks by (M/lever + m_p g)/(k·lever)
+    // (0.17 mrad), and the piston stays on the cylinder's axis (prismatic joint)
+    {
+        use tankdyn_mbd::math::V3;
+        let el = tm.elevation.expect("the T-72 file has the cylinder data");
+        let (turret, gun) = (
+            tm.model.body_id("turret").unwrap(),
+            tm.model.body_id("gun").unwrap(),
+        );
+        let rel = tm.data.rotation(turret).transpose() * tm.data.rotation(gun);
+        let sink = rel[(0, 2)].atan2(rel[(0, 0)]);
+        // the unbalance in the settled pose (hull pitch, gun sink) from the positions
+        let gs = v.gun.as_ref().unwrap();
+        let rg = tm.data.rotation(gun);
+        let p_tr = tm.data.position(gun)
+            - rg * V3::new(gs.cg[0] - gs.trunnion[0], 0.0, gs.cg[2] - gs.trunnion[2]);
+        let m_now = (tm.data.position(gun) - p_tr)
+            .cross(&V3::new(0.0, 0.0, -gs.mass * STANDARD_GRAVITY))
+            .dot(&(tm.data.rotation(turret) * V3::y()));
+        let expected = tankdyn_tracked::build::ElevationCylinder {
+            unbalance: m_now,
+            ..el
+        }
+        .static_deflection();
+        eprintln!(
+            "gun: sinks {:.4e} rad on the oil column (k {:.3e} N/m, lever {:.3} m, unbalance {:.0} N·m, {m_now:.0} N·m in the settled pose): expected {expected:.4e} rad",
+            sink, el.stiffness, el.lever, el.unbalance
+        );
+        assert!(expected > 0.0 && expected < 1e-3);
+        assert!(
+            (sink - expected).abs() < 0.03 * expected,
+            "gun deflection {sink:e} vs {expected:e} rad"
+        );
+        let (cyl, pis) = (
+            tm.model.body_id("elevation_cylinder").unwrap(),
+            tm.model.body_id("elevation_piston").unwrap(),
+        );
+        let axis = tm.data.rotation(cyl) * V3::z();
+        let d = tm.data.position(pis) - tm.data.position(cyl);
+        let off = (d - axis * d.dot(&axis)).norm();
+        assert!(off < 1e-6, "piston {off:e} m off the cylinder axis");
     }
     // no creep: 1 s more at rest
     let x0 = o.hull_x;
