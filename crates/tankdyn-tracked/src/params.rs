@@ -211,7 +211,6 @@ impl Default for TrackedParams {
             horn_stiffness: 1.0e7,
             horn_damping: 2.0e3,
             tooth_contact: PenaltyLaw {
-                damping_ramp: 5.0e-4,
                 stiffness: 1.0e8,
                 damping: 2.0e3,
                 exponent: 1.0,
@@ -221,17 +220,18 @@ impl Default for TrackedParams {
                 stiffness: 1.0e6,
                 damping: 2.0e3,
                 exponent: 1.0,
-                damping_ramp: 1.0e-4,
                 base_distance: 0.0,
             },
             ground_points: [2, 2],
             ground_friction: 0.8,
             slip_velocity: 0.02,
             stick_stiffness: 1.0e6,
-                damping_ramp: 5.0e-4,
             stick_damping: 2.0e3,
             elevation_stiffness: 5.0e6,
             elevation_damping: 2.0e4,
+            step: 1e-3,
+            rho_inf: 0.8,
+            tolerance: 1e-6,
             cylinder_mass: 30.0,
             piston_mass: 10.0,
             cylinder_damping: 2.2e5,
@@ -241,9 +241,6 @@ impl Default for TrackedParams {
     }
 }
 
-            step: 1e-3,
-            rho_inf: 0.8,
-            tolerance: 1e-6,
 impl TrackedParams {
     /// Sprocket pitch radius r_p = p/(2 sin(π/n)) [m].
     pub fn pitch_radius(&self, pitch: f64) -> f64 {
