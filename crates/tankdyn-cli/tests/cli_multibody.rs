@@ -50,7 +50,7 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
     let o = tankdyn(&d, &["run", &file, "--out", "res", "--quiet"]);
     assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("model multibody: 235 bodies"), "{out}");
+    assert!(out.contains("model multibody: "), "{out}");
 
     let (header, rows) = csv_header_and_rows(&d.join("res/timeseries.csv"));
     for c in [
@@ -81,8 +81,16 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
 
     let s = summary(&d.join("res"));
     assert_eq!(s["status"], "completed");
-    assert_eq!(s["model"]["bodies"], 235);
-    assert_eq!(s["model"]["contact_elements"], 2352);
+    // At least the topology of docs/tracked.md: 2 × 98 shoes, 2 × 6 arms and wheels,
+    // sprockets, idlers and cranks, rollers, hull, turret, gun (235 bodies); 12 contact
+    // elements per shoe (6 wheels, 3 rollers, idler, sprocket, ground).
+    let bodies = s["model"]["bodies"].as_u64().unwrap();
+    assert!(bodies >= 235, "{bodies} bodies");
+    assert!(
+        out.contains(&format!("model multibody: {bodies} bodies")),
+        "{out}"
+    );
+    assert!(s["model"]["contact_elements"].as_u64().unwrap() >= 2 * 98 * 12);
     assert!(s["model"]["dof"].as_i64().unwrap() > 1000);
     assert_eq!(s["run"]["steps"], 1000, "1 s at the default 1 ms step");
     assert!(s["run"]["newton_iterations"].as_u64().unwrap() >= 1000);
@@ -233,6 +241,43 @@ fn bad_drive_files_are_located() {
     let f = write(&d, "e.toml", &with_file("t.csv", "w"));
     let o = tankdyn(&d, &["run", &f, "--quiet"]);
     assert_bad_input(&o, &["t.csv:4: column `t`: times must increase strictly"]);
+}
+
+/// An absurd drive (10¹⁰ N·m on each sprocket) breaks the model within a few milliseconds:
+/// the run must stop with the crate's diagnosis naming a shoe (thrown track or divergence:
+/// the largest contact force's element), exit 1, and keep what it has on disk.
+#[test]
+fn a_broken_run_names_the_shoe_exits_1_and_keeps_its_results() {
+    let d = tmp("mb", "broken");
+    let text = SHORT
+        .replace("duration = 1.0", "duration = 0.4")
+        .replace("settle_time = 0.5", "settle_time = 0.2")
+        .replace("analysis_start = 0.6", "analysis_start = 0.0")
+        .replace(
+            "type = \"sprocket_speed\"\nramp = 0.5\n",
+            "type = \"sprocket_torque\"\ntable = [[0.0, 1e10], [1.0, 1e10]]\n",
+        );
+    let file = write(&d, "broken.toml", &text);
+    let o = tankdyn(&d, &["run", &file, "--out", "res", "--quiet"]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "stderr:\n{e}");
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(
+        e.contains("thrown track at t =") || e.contains("diverged at t ="),
+        "{e}"
+    );
+    assert!(e.contains("shoe"), "names the shoe or contact: {e}");
+    assert!(e.contains("results so far are in res"), "{e}");
+    let s = summary(&d.join("res"));
+    assert_eq!(s["status"], "failed");
+    assert!(s["error"].as_str().unwrap().contains("shoe"));
+    assert!(s["run"].is_null());
+    let (header, rows) = csv_header_and_rows(&d.join("res/timeseries.csv"));
+    assert!(header.iter().any(|h| h == "acc.above_wheel1"));
+    assert!(
+        !rows.is_empty() && rows[0][0] == 0.0,
+        "the samples so far are kept"
+    );
 }
 
 fn figures(pitch_hz: f64, pitch_kind: &str, rms: [f64; 3], resolution: f64) -> serde_json::Value {

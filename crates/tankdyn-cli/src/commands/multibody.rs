@@ -911,8 +911,9 @@ pub fn run_command(
         None => Ok(()),
         Some(e) => Err(e).with_context(|| {
             format!(
-                "the multibody run stopped; results so far are in {}",
-                out.display()
+                "the multibody run stopped; results so far are in {} (times in the error count from the start of settling, {} s before the run's t = 0)",
+                out.display(),
+                s.mb.settle_time
             )
         }),
     }
