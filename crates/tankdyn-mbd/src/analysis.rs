@@ -76,7 +76,7 @@ pub fn static_equilibrium(
     let m = model.rows.len();
     d.vel.iter_mut().for_each(|v| *v = 0.0);
     d.acc.iter_mut().for_each(|v| *v = 0.0);
-    let mut lu = SparseLu::new(&model.pattern)?;
+    let mut lu = SparseLu::new(&model.pattern, model.solver.linear_solver)?;
     let t = d.time;
     let mut rhs = vec![0.0; nq + m];
     let mut vals = vec![0.0; model.pattern.nnz()];

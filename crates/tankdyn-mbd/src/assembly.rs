@@ -35,7 +35,7 @@ pub(crate) fn assemble_positions(
     // longer an iteration matrix
     let mut lu = match d.lu.take() {
         Some(l) => l,
-        None => SparseLu::new(&model.pattern)?,
+        None => SparseLu::new(&model.pattern, model.solver.linear_solver)?,
     };
     let r = assemble_positions_with(model, d, &mut lu, t, tol, max_iter);
     d.lu = Some(lu);
@@ -122,7 +122,7 @@ pub(crate) fn assemble_velocities(model: &Model, d: &mut Data, t: f64) -> Result
     eval_constraints(model, d, t);
     let mut lu = match d.lu.take() {
         Some(l) => l,
-        None => SparseLu::new(&model.pattern)?,
+        None => SparseLu::new(&model.pattern, model.solver.linear_solver)?,
     };
     d.lu_h = 0.0;
     let mut vals = vec![0.0; model.pattern.nnz()];

@@ -75,12 +75,26 @@ pub trait ContactElement: Send + Sync + std::fmt::Debug {
     fn jacobian(&self) -> ContactJacobian {
         ContactJacobian::Coupled
     }
+    /// Broad phase, called by the integrator once per step at the predicted state: `false`
+    /// promises that the pair cannot touch during a step of length `h` from here (the
+    /// element must allow for its relative motion over the step, e.g. 2·|v_rel|·h plus a few
+    /// millimetres for the Newton corrections), so `evaluate` is skipped for that step. The
+    /// default, `true`, evaluates the element at every iteration.
+    fn may_touch(&self, _a: &BodyState, _b: &BodyState, _h: f64) -> bool {
+        true
+    }
     /// Pushes the current contact forces (none when separated) into `out`.
     fn evaluate(&self, time: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>);
 }
 
 /// The penalty law of S1.5: F = τ·(δ1 − δ)^e − ε·δ̇ for δ ≤ δ1, else 0 (clamped at F ≥ 0 so
 /// that damping cannot pull the surfaces together).
+///
+/// With `damping_ramp` d > 0 the damping rises smoothly over the first d of penetration,
+/// ε·S(pen/d) with S(x) = x²(3 − 2x) (the STEP of Adams' IMPACT function): the seed's law
+/// jumps by ε·|δ̇| at touch-down, which makes Newton cycle between "touching" and "not
+/// touching" iterates (measured on the tracked T-72 at 20 km/h: 19 of 1500 steps rejected
+/// with d = 0, none with d = 0.5 mm). d = 0 is the seed's law exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PenaltyLaw {
     /// τ, stiffness coefficient [N/m^e].
@@ -91,6 +105,8 @@ pub struct PenaltyLaw {
     pub exponent: f64,
     /// δ1, base distance at which force starts [m].
     pub base_distance: f64,
+    /// d, penetration over which the damping rises from 0 to ε [m] (0: the seed's law).
+    pub damping_ramp: f64,
 }
 
 impl PenaltyLaw {
@@ -101,13 +117,35 @@ impl PenaltyLaw {
         if pen <= 0.0 {
             return None;
         }
-        let el = self.stiffness * pen.powf(self.exponent);
-        let f = el - self.damping * delta_dot;
+        // pen^e and pen^(e−1) without `powf` for the common exponents 1, 1.5 and 2
+        let (pe, pe1) = if self.exponent == 1.0 {
+            (pen, 1.0)
+        } else if self.exponent == 1.5 {
+            let r = pen.sqrt();
+            (pen * r, r)
+        } else if self.exponent == 2.0 {
+            (pen * pen, pen)
+        } else {
+            let pe1 = pen.powf(self.exponent - 1.0);
+            (pe1 * pen, pe1)
+        };
+        // damping ramp: ε·S(pen/d), S(x) = x²(3 − 2x) for pen < d (Adams' IMPACT STEP)
+        let (c, dc) = if pen < self.damping_ramp {
+            let x = pen / self.damping_ramp;
+            (
+                self.damping * x * x * (3.0 - 2.0 * x),
+                self.damping * 6.0 * x * (1.0 - x) / self.damping_ramp,
+            )
+        } else {
+            (self.damping, 0.0)
+        };
+        let f = self.stiffness * pe - c * delta_dot;
         if f <= 0.0 {
             return Some((0.0, 0.0, 0.0));
         }
-        let k = self.stiffness * self.exponent * pen.powf(self.exponent - 1.0);
-        Some((f, k, self.damping))
+        // ∂F/∂pen = τ·e·pen^(e−1) − ε·S′·δ̇ (≥ 0 kept for the iteration matrix)
+        let k = self.stiffness * self.exponent * pe1 - dc * delta_dot;
+        Some((f, k.max(0.0), c))
     }
     /// Elastic energy τ·(δ1 − δ)^(e+1)/(e+1) [J].
     pub fn energy(&self, delta: f64) -> f64 {

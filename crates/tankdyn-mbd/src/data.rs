@@ -83,6 +83,10 @@ pub struct Data {
     pub(crate) phi: Vec<f64>,
     pub(crate) jac: Vec<[f64; 12]>,
     pub(crate) contact_buf: Vec<ContactForce>,
+    /// Contacts the broad phase kept for the current step ([`ContactElement::may_touch`]);
+    /// used by `eval_forces` while `cull` is set (inside an integrator step only).
+    pub(crate) contact_candidates: Vec<u32>,
+    pub(crate) cull: bool,
     // ---- linear algebra
     pub(crate) vals: Vec<f64>,
     pub(crate) rhs: Vec<f64>,
@@ -156,6 +160,8 @@ impl Data {
             phi: vec![0.0; m],
             jac: vec![[0.0; 12]; m],
             contact_buf: Vec::with_capacity(16),
+            contact_candidates: Vec::with_capacity(model.contacts.len()),
+            cull: false,
             vals: vec![0.0; model.pattern.nnz()],
             rhs: vec![0.0; model.pattern.n],
             lu: None,
@@ -750,7 +756,18 @@ pub(crate) fn eval_forces(model: &Model, d: &mut Data, t: f64, mut tan: Option<T
             }
         }
     }
-    for (ci, ce) in model.contacts.iter().enumerate() {
+    let n_eval = if d.cull {
+        d.contact_candidates.len()
+    } else {
+        model.contacts.len()
+    };
+    for k in 0..n_eval {
+        let ci = if d.cull {
+            d.contact_candidates[k] as usize
+        } else {
+            k
+        };
+        let ce = &model.contacts[ci];
         let [ba, bb] = ce.bodies();
         let (sa, sb) = (d.body_state(ba), d.body_state(bb));
         d.contact_buf.clear();

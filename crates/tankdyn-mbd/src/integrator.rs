@@ -43,7 +43,7 @@ pub(crate) fn regularisation(model: &Model) -> f64 {
 
 fn lu_of(model: &Model, d: &mut Data) -> Result<(), MbdError> {
     if d.lu.is_none() {
-        d.lu = Some(SparseLu::new(&model.pattern)?);
+        d.lu = Some(SparseLu::new(&model.pattern, model.solver.linear_solver)?);
     }
     Ok(())
 }
@@ -161,6 +161,15 @@ fn attempt(
         d.acc[i] = d.acc_n[i];
     }
     d.update_positions();
+    // broad phase: contacts that cannot touch during this step are skipped in every iteration
+    d.contact_candidates.clear();
+    for (ci, ce) in model.contacts.iter().enumerate() {
+        let [ba, bb] = ce.bodies();
+        if !model.solver.broad_phase || ce.may_touch(&d.body_state(ba), &d.body_state(bb), h) {
+            d.contact_candidates.push(ci as u32);
+        }
+    }
+    d.cull = true;
     let eps = regularisation(model);
     let mut need_factor = !(allow_reuse
         && model.solver.reuse_jacobian
@@ -203,11 +212,12 @@ fn attempt(
             rhs[nq + r] = -d.phi[r];
         }
         if need_factor {
-            lu_of(model, d)?;
-            let lu = d.lu.as_mut().unwrap();
-            if let Err(e) = lu.factor(&model.pattern, &vals) {
+            let factored = lu_of(model, d)
+                .and_then(|()| d.lu.as_mut().unwrap().factor(&model.pattern, &vals));
+            if let Err(e) = factored {
                 d.rhs = rhs;
                 d.vals = vals;
+                d.cull = false;
                 return Err(e);
             }
             d.lu_h = h;
@@ -217,11 +227,15 @@ fn attempt(
         d.lu.as_mut().unwrap().solve(&mut rhs);
         stats.iterations = it + 1;
         let mut norm = 0.0f64;
+        let mut worst_i = 0usize;
         let mut finite = true;
         for i in 0..nq {
             let dq = rhs[i];
             finite &= dq.is_finite();
-            norm = norm.max(dq.abs());
+            if dq.abs() > norm {
+                norm = dq.abs();
+                worst_i = i;
+            }
             d.dqh[i] += dq;
             d.vel[i] += gamma_p * dq;
             d.acc[i] += beta_p * dq;
@@ -234,8 +248,8 @@ fn attempt(
         stats.constraint_residual = phi_max;
         if d.debug {
             eprintln!(
-                "t={:.6} h={:.3e} it={it} |dq|={norm:.3e} |phi|={phi_max:.3e} refac={}",
-                d.time, h, stats.factorizations
+                "t={:.6} h={:.3e} it={it} |dq|={norm:.3e} |phi|={phi_max:.3e} refac={} worst={}[{}]",
+                d.time, h, stats.factorizations, model.bodies[worst_i / 6].name, worst_i % 6
             );
         }
         if !finite {
@@ -257,13 +271,14 @@ fn attempt(
             break;
         }
         // modified Newton: refactorise when convergence is slow
-        if it >= 1 && norm > 0.25 * prev_norm {
+        if it >= 1 && norm > model.solver.refactor_ratio * prev_norm {
             need_factor = true;
         }
         prev_norm = norm;
     }
     d.rhs = rhs;
     d.vals = vals;
+    d.cull = false;
     if let Attempt::Converged = result {
         // a final evaluation is not needed: positions/velocities are updated; angles kept
         for i in 0..nq {

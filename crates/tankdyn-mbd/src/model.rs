@@ -184,6 +184,9 @@ pub struct SolverSettings {
     pub max_iter: usize,
     pub reuse_jacobian: bool,
     pub error_tolerance: Option<f64>,
+    pub refactor_ratio: f64,
+    pub linear_solver: crate::spec::LinearSolver,
+    pub broad_phase: bool,
 }
 
 /// The immutable compiled mechanism. One model can serve many runs, each with its own
@@ -284,6 +287,9 @@ impl MechanismSpec {
         ck.positive("solver.tolerance", s.tolerance);
         if s.max_iterations == 0 {
             ck.push("solver.max_iterations", "must be >= 1");
+        }
+        if !(s.refactor_ratio > 0.0 && s.refactor_ratio <= 1.0) {
+            ck.push("solver.refactor_ratio", "must be in (0, 1]");
         }
         if let Some(m) = s.min_step {
             ck.positive("solver.min_step", m);
@@ -1085,6 +1091,9 @@ impl MechanismSpec {
                 max_iter: s.max_iterations,
                 reuse_jacobian: s.reuse_jacobian,
                 error_tolerance: s.error_tolerance,
+                refactor_ratio: s.refactor_ratio,
+                linear_solver: s.linear_solver,
+                broad_phase: s.broad_phase,
             },
             inputs,
             redundant: vec![],

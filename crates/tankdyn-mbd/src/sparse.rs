@@ -7,7 +7,11 @@ use crate::contact::ContactJacobian;
 use crate::error::MbdError;
 use crate::model::Model;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
+use crate::spec::LinearSolver;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::lu::{
+    LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par};
 use std::collections::HashMap;
@@ -199,9 +203,19 @@ impl std::fmt::Debug for SparseLu {
 }
 
 impl SparseLu {
-    pub fn new(p: &Pattern) -> Result<Self, MbdError> {
+    pub fn new(p: &Pattern, kind: LinearSolver) -> Result<Self, MbdError> {
         let sym = SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx);
-        let symbolic = factorize_symbolic_lu(sym, Default::default())
+        let mut prm: LuSymbolicParams = Default::default();
+        match kind {
+            LinearSolver::Auto => {}
+            LinearSolver::Supernodal => {
+                prm.supernodal_flop_ratio_threshold = SupernodalThreshold::FORCE_SUPERNODAL
+            }
+            LinearSolver::Simplicial => {
+                prm.supernodal_flop_ratio_threshold = SupernodalThreshold::FORCE_SIMPLICIAL
+            }
+        }
+        let symbolic = factorize_symbolic_lu(sym, prm)
             .map_err(|e| MbdError::Linear(format!("{e:?}")))?;
         let fact_buf = MemBuffer::new(
             symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),

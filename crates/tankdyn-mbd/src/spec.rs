@@ -85,6 +85,36 @@ pub struct SolverSpec {
     /// absent: steps are then only cut when Newton fails.
     #[serde(default)]
     pub error_tolerance: Option<f64>,
+    /// Modified Newton refactorises the iteration matrix when an iteration reduces the
+    /// correction by less than this factor (|Δq_k| > ratio·|Δq_k−1|), in (0, 1]. 0.25 suits
+    /// exact Jacobians; with [`crate::ContactJacobian::BlockDiagonal`] contacts the iteration
+    /// contracts by ~0.1–0.4 whatever the matrix's age, and a larger ratio avoids useless
+    /// refactorisations.
+    #[serde(default = "d_refactor")]
+    pub refactor_ratio: f64,
+    /// Sparse LU variant (faer): `auto` lets faer choose from its flop estimate;
+    /// `supernodal` is faster for the tracked vehicle's matrix (dense 6×6 blocks).
+    #[serde(default)]
+    pub linear_solver: LinearSolver,
+    /// Broad phase: skip, for a whole step, the contacts whose
+    /// [`crate::ContactElement::may_touch`] says they cannot touch during it (default on;
+    /// off evaluates every contact at every iteration — for checking the broad phase).
+    #[serde(default = "d_true")]
+    pub broad_phase: bool,
+}
+
+/// Which sparse LU factorisation faer runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinearSolver {
+    #[default]
+    Auto,
+    Supernodal,
+    Simplicial,
+}
+
+fn d_refactor() -> f64 {
+    0.25
 }
 
 fn d_h() -> f64 {
@@ -118,6 +148,9 @@ impl Default for SolverSpec {
             max_iterations: d_iter(),
             reuse_jacobian: true,
             error_tolerance: None,
+            refactor_ratio: d_refactor(),
+            linear_solver: LinearSolver::Auto,
+            broad_phase: true,
         }
     }
 }

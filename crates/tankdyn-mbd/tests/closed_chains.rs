@@ -116,6 +116,7 @@ fn bushing_ring_settles_on_the_ground_through_switching_contacts() {
         damping: 2e4,
         exponent: 1.5,
         base_distance: 0.1,
+        damping_ramp: 0.0,
     };
     for k in 0..n {
         let (a, b) = (p[k], p[(k + 1) % n]);

@@ -32,6 +32,7 @@ fn penalty_law_values() {
         damping: 100.0,
         exponent: 1.5,
         base_distance: 0.2,
+        damping_ramp: 0.0,
     };
     assert!(law.force(0.25, 0.0).is_none());
     let (f, k, c) = law.force(0.19, 0.0).unwrap();
@@ -42,6 +43,48 @@ fn penalty_law_values() {
     assert_eq!(law.force(0.1999, 10.0).unwrap().0, 0.0);
 }
 
+/// The damping ramp: no force jump at touch-down, the full law beyond the ramp, the seed's
+/// law for d = 0, and the iteration-matrix stiffness equal to a central difference of F.
+#[test]
+fn penalty_law_damping_ramp_is_continuous_and_its_derivative_is_right() {
+    let seed = PenaltyLaw {
+        stiffness: 2e8,
+        damping: 5e3,
+        exponent: 1.5,
+        base_distance: 0.375,
+        damping_ramp: 0.0,
+    };
+    let ramped = PenaltyLaw {
+        damping_ramp: 5e-4,
+        ..seed
+    };
+    let v = -0.3; // approaching at 0.3 m/s
+    // seed law: the damping force appears in full at the first touch
+    let (f0, _, _) = seed.force(0.375 - 1e-9, v).unwrap();
+    assert!((f0 - 5e3 * 0.3).abs() < 1.0, "{f0}");
+    // ramped: starts from the elastic force only
+    let (f1, _, c1) = ramped.force(0.375 - 1e-9, v).unwrap();
+    assert!(f1 < 1e-3 && c1 < 1e-6, "{f1} {c1}");
+    // beyond the ramp both laws agree
+    let a = seed.force(0.375 - 1e-3, v).unwrap();
+    let b = ramped.force(0.375 - 1e-3, v).unwrap();
+    assert_eq!(a, b);
+    // stiffness = ∂F/∂pen inside the ramp (central difference)
+    for pen in [1e-4, 2.5e-4, 4e-4] {
+        let d = 0.375 - pen;
+        let (_, k, c) = ramped.force(d, v).unwrap();
+        let e = 1e-9;
+        let fp = ramped.force(d - e, v).unwrap().0;
+        let fm = ramped.force(d + e, v).unwrap().0;
+        let k_fd = (fp - fm) / (2.0 * e);
+        assert!((k - k_fd).abs() < 1e-5 * k_fd.abs(), "pen {pen}: {k} vs {k_fd}");
+        // damping coefficient = −∂F/∂δ̇
+        let g = 1e-6;
+        let c_fd = -(ramped.force(d, v + g).unwrap().0 - ramped.force(d, v - g).unwrap().0) / (2.0 * g);
+        assert!((c - c_fd).abs() < 1e-6 * c_fd.abs(), "pen {pen}: {c} vs {c_fd}");
+    }
+}
+
 #[test]
 fn ball_settles_at_the_static_penetration_of_the_penalty_law() {
     let law = PenaltyLaw {
@@ -49,6 +92,7 @@ fn ball_settles_at_the_static_penetration_of_the_penalty_law() {
         damping: 3e3,
         exponent: 1.5,
         base_distance: 0.1,
+        damping_ramp: 0.0,
     };
     let model = ball(law, 0.15, 2.0);
     let mut data = Data::new(&model);

@@ -168,6 +168,47 @@ impl Profile {
         (z, dzdt * self.inv_ds)
     }
 
+    /// Largest elevation of the interpolant on [a, b] [m] (exact: the cubic of every grid
+    /// interval that overlaps [a, b] is maximised at its ends and stationary points; outside
+    /// the grid the end values, as in [`Profile::eval`]). For broad-phase contact tests.
+    pub fn max_z_between(&self, a: f64, b: f64) -> f64 {
+        let (a, b) = if a <= b { (a, b) } else { (b, a) };
+        let mut m = self.eval(a).0.max(self.eval(b).0);
+        let xa = ((a - self.s0) * self.inv_ds).max(0.0).min(self.x_max);
+        let xb = ((b - self.s0) * self.inv_ds).max(0.0).min(self.x_max);
+        if !(xa.is_finite() && xb.is_finite()) {
+            return f64::NAN;
+        }
+        let (ja, jb) = (xa.floor() as usize, (xb.ceil() as usize).min(self.coef.len() - 1));
+        for j in ja..=jb {
+            let c = &self.coef[j.min(self.coef.len() - 1)];
+            let (t0, t1) = ((xa - j as f64).max(0.0), (xb - j as f64).min(1.0));
+            if t0 > t1 {
+                continue;
+            }
+            let cubic = |t: f64| c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+            m = m.max(cubic(t0)).max(cubic(t1));
+            // stationary points: c1 + 2 c2 t + 3 c3 t² = 0
+            let (qa, qb, qc) = (3.0 * c[3], 2.0 * c[2], c[1]);
+            let mut try_t = |t: f64| {
+                if t > t0 && t < t1 {
+                    m = m.max(cubic(t));
+                }
+            };
+            if qa.abs() > 1e-300 {
+                let disc = qb * qb - 4.0 * qa * qc;
+                if disc >= 0.0 {
+                    let r = disc.sqrt();
+                    try_t((-qb + r) / (2.0 * qa));
+                    try_t((-qb - r) / (2.0 * qa));
+                }
+            } else if qb.abs() > 1e-300 {
+                try_t(-qc / qb);
+            }
+        }
+        m
+    }
+
     /// True when `other` has the same grid (s0, ds and node count).
     pub fn same_grid(&self, other: &Profile) -> bool {
         self.s0 == other.s0 && self.ds == other.ds && self.coef.len() == other.coef.len()

@@ -212,3 +212,31 @@ fn batch_lookups_equal_eval_on_the_grid() {
     let _ = p.eval_at(usize::MAX, 0.5);
     assert!(p.eval_inside(f64::NAN).0.is_nan());
 }
+
+/// `max_z_between` (exact per-interval maximisation of the cubics) against brute-force dense
+/// sampling of `eval` on random intervals of a rough random profile, including intervals
+/// that reach outside the grid.
+#[test]
+fn max_z_between_matches_dense_sampling() {
+    let n = 60;
+    let mut state = 12345u64;
+    let mut rnd = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let z: Vec<f64> = (0..n).map(|_| 0.1 * rnd()).collect();
+    let slope: Vec<f64> = (0..n).map(|_| 3.0 * rnd()).collect();
+    let p = tankdyn_terrain::Profile::from_nodes(-1.0, 0.05, z, slope).unwrap();
+    for _ in 0..200 {
+        let a = -1.3 + 3.6 * (rnd() + 1.0) / 2.0;
+        let b = a + 0.4 * (rnd() + 1.0) / 2.0;
+        let exact = p.max_z_between(a, b);
+        let k = 20_000;
+        let sampled = (0..=k)
+            .map(|i| p.eval(a + (b - a) * i as f64 / k as f64).0)
+            .fold(f64::NEG_INFINITY, f64::max);
+        // sampling can only miss a maximum, never exceed it; at this density by < 1e-7 m
+        assert!(exact >= sampled - 1e-12, "[{a}, {b}]: {exact} < sampled {sampled}");
+        assert!(exact - sampled < 1e-7, "[{a}, {b}]: {exact} vs sampled {sampled}");
+    }
+}

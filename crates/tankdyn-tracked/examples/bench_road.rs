@@ -4,7 +4,8 @@
 //! vehicle settles, stays on the ground, and moves as driven.
 //!
 //! cargo run --release -p tankdyn-tracked --example bench_road -- [--speed 20] [--duration 4]
-//!     [--ramp 2] [--class D] [--step 1e-3] [--tol 1e-7] [--vs 0.01] [--flat] [--coupled]
+//!     [--ramp 2] [--class D] [--step 1e-3] [--tol 1e-7] [--vs 0.01] [--flat] [--coupled] [--refactor 0.5]
+//!     [--no-broad-phase]
 
 use std::time::Instant;
 use tankdyn_core::{MemoryRecorder, STANDARD_GRAVITY};
@@ -42,6 +43,8 @@ fn main() {
     params.step = arg("--step", params.step);
     params.tolerance = arg("--tol", params.tolerance);
     params.slip_velocity = arg("--vs", params.slip_velocity);
+    params.refactor_ratio = arg("--refactor", params.refactor_ratio);
+    params.broad_phase = !std::env::args().any(|a| a == "--no-broad-phase");
     if std::env::args().any(|a| a == "--coupled") {
         params.contact_jacobian = tankdyn_mbd::ContactJacobian::Coupled;
     }

@@ -44,6 +44,13 @@ impl Side {
     }
 }
 
+/// Broad-phase allowance for a step of length h at relative speed `speed` [m/s]: twice the
+/// distance travelled at the predicted speed plus 5 mm for the Newton corrections (the
+/// speed changes by a·h, ~2 mm at 200 m/s² over 1 ms, within the factor 2).
+fn broad_phase_margin(speed: f64, h: f64) -> f64 {
+    2.0 * speed * h + 0.005
+}
+
 fn dissipation(law: &PenaltyLaw, delta: f64, f: f64, delta_dot: f64) -> f64 {
     let pen = (law.base_distance - delta).max(0.0);
     (law.stiffness * pen.powf(law.exponent) - f) * delta_dot
@@ -81,6 +88,13 @@ impl ContactElement for WheelShoe {
     }
     fn jacobian(&self) -> ContactJacobian {
         self.jacobian
+    }
+    fn may_touch(&self, a: &BodyState, b: &BodyState, h: f64) -> bool {
+        // the guide face lies within `ext` of the shoe's origin; contact needs the wheel
+        // centre within `radius` of the face
+        let ext = self.half_length + self.guide_offset.abs();
+        let speed = (a.v - b.v).norm() + b.w.norm() * ext;
+        (a.x - b.x).norm() < self.radius + ext + broad_phase_margin(speed, h)
     }
     fn evaluate(&self, _t: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
         let q = b.r.transpose() * (a.x - b.x);
@@ -160,6 +174,13 @@ impl ContactElement for SprocketPin {
     }
     fn jacobian(&self) -> ContactJacobian {
         self.jacobian
+    }
+    fn may_touch(&self, a: &BodyState, b: &BodyState, h: f64) -> bool {
+        let pw = b.point(&self.pin);
+        let q = a.r.transpose() * (pw - a.x);
+        let speed = (b.velocity_at(&pw) - a.velocity_at(&pw)).norm();
+        (q.x.hypot(q.z) - self.pitch_radius).abs()
+            < self.tooth_radius + self.pin_radius + broad_phase_margin(speed, h)
     }
     fn evaluate(&self, _t: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
         let pw = b.point(&self.pin);
@@ -372,6 +393,14 @@ impl ContactElement for ShoeGround {
     fn bodies(&self) -> [BodyId; 2] {
         [tankdyn_mbd::GROUND, self.shoe]
     }
+    fn may_touch(&self, _a: &BodyState, b: &BodyState, h: f64) -> bool {
+        // lowest point of the ground face against the highest ground under the shoe's reach
+        let ext = self.points.iter().map(|p| p.norm()).fold(0.0, f64::max);
+        let margin = broad_phase_margin(b.v.norm() + (b.r * b.w).norm() * ext, h);
+        let reach = ext + margin;
+        let ground = self.profile().max_z_between(b.x.x - reach, b.x.x + reach);
+        b.x.z - reach < ground + self.law.base_distance.max(0.0)
+    }
     fn evaluate(&self, _t: f64, _a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
         let anchors = self.anchors.lock().unwrap();
         for (k, s) in self.points.iter().enumerate() {
@@ -430,6 +459,7 @@ mod tests {
 
     fn law(tau: f64, e: f64, d1: f64) -> PenaltyLaw {
         PenaltyLaw {
+            damping_ramp: 0.0,
             stiffness: tau,
             damping: 0.0,
             exponent: e,

@@ -175,6 +175,11 @@ pub struct TrackedParams {
     /// may touch any shoe of its side) out of the sparsity pattern; `Coupled` is the exact
     /// linearisation with every wheel–shoe pair in the pattern (see docs/tracked.md, numerics).
     pub contact_jacobian: ContactJacobian,
+    /// Modified Newton refactorises when an iteration shrinks the correction by less than
+    /// this factor (engine `SolverSpec::refactor_ratio`; see docs/tracked.md, numerics).
+    pub refactor_ratio: f64,
+    /// Engine broad phase for the contacts (`SolverSpec::broad_phase`).
+    pub broad_phase: bool,
 }
 
 impl Default for TrackedParams {
@@ -206,6 +211,7 @@ impl Default for TrackedParams {
                 damping: 5.0e3,
                 exponent: 1.5,
                 base_distance: 0.0,
+                damping_ramp: 5.0e-4,
             },
             horn_gap: 0.01,
             horn_stiffness: 1.0e7,
@@ -215,12 +221,14 @@ impl Default for TrackedParams {
                 damping: 2.0e3,
                 exponent: 1.0,
                 base_distance: 0.0,
+                damping_ramp: 1.0e-4,
             },
             ground_contact: PenaltyLaw {
                 stiffness: 1.0e6,
                 damping: 2.0e3,
                 exponent: 1.0,
                 base_distance: 0.0,
+                damping_ramp: 5.0e-4,
             },
             ground_points: [2, 2],
             ground_friction: 0.8,
@@ -229,14 +237,16 @@ impl Default for TrackedParams {
             stick_damping: 2.0e3,
             elevation_stiffness: 5.0e6,
             elevation_damping: 2.0e4,
-            step: 1e-3,
-            rho_inf: 0.8,
-            tolerance: 1e-6,
             cylinder_mass: 30.0,
             piston_mass: 10.0,
             cylinder_damping: 2.2e5,
             trunnion_slip_rate: 1.0e-3,
+            step: 1e-3,
+            rho_inf: 0.8,
+            tolerance: 1e-6,
             contact_jacobian: ContactJacobian::BlockDiagonal,
+            refactor_ratio: 0.5,
+            broad_phase: true,
         }
     }
 }
