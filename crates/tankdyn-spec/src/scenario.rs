@@ -504,6 +504,26 @@ impl ScenarioSpec {
                 }
             }
             ModelKind::Multibody => {
+                // Ride-model options that the multibody model has no use for: an error rather
+                // than silently ignored.
+                if self.solver.substeps != 1 {
+                    c.push(
+                        "solver.substeps",
+                        "is a ride-model option; the multibody model's step is `multibody.step`",
+                    );
+                }
+                if self.outputs.points.is_some() {
+                    c.push(
+                        "outputs.points",
+                        "is a ride-model option; the multibody model records the point `above_wheel_1`",
+                    );
+                }
+                if !self.outputs.wheel_loads {
+                    c.push(
+                        "outputs.wheel_loads",
+                        "is a ride-model option; the multibody model always records the wheel loads (`multibody.pin_tensions` drops the pin tensions)",
+                    );
+                }
                 let mb = self.multibody.clone().unwrap_or_default();
                 c.extend_prefixed("multibody", mb.validate(self.duration, self.output_rate));
             }

@@ -122,3 +122,22 @@ fn table_and_file_rules() {
         "{e}"
     );
 }
+
+#[test]
+fn ride_model_options_are_refused_for_multibody() {
+    let text = format!(
+        "{BASE}[solver]\nsubsteps = 4\n[outputs]\npoints = [\"driver\"]\nwheel_loads = false\n"
+    );
+    let e = load(&text, &[]).unwrap_err();
+    for (needle, key) in [
+        ("substeps", "solver.substeps"),
+        ("points", "outputs.points"),
+        ("wheel_loads", "outputs.wheel_loads"),
+    ] {
+        let want = format!(
+            "mb.toml:{}: key `{key}` is a ride-model option",
+            line_of(&text, needle)
+        );
+        assert!(e.contains(&want), "`{want}` missing from:\n{e}");
+    }
+}
