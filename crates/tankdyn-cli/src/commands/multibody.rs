@@ -383,6 +383,10 @@ pub struct Analysis {
     /// `None` when the drive is not derived from `speed`).
     pub speed_mean: f64,
     pub speed_target_mean: Option<f64>,
+    /// Mean sprocket speed × pitch radius over the window (the speed the track is laid at)
+    /// [m/s], and the slip 1 − speed/that [-].
+    pub sprocket_implied_speed: f64,
+    pub slip: Option<f64>,
     /// Mean total vertical ground force over the weight [-].
     pub ground_force_over_weight: f64,
     pub above_wheel1_acc: Level,
@@ -463,6 +467,7 @@ pub fn analyse(
     target: Option<&SpeedSchedule>,
     ramp: f64,
     nperseg: Option<usize>,
+    pitch_radius: f64,
 ) -> Analysis {
     let idx: Vec<usize> = (0..mem.time.len())
         .filter(|&i| mem.time[i] >= from - 1e-9)
@@ -496,6 +501,17 @@ pub fn analyse(
             .sum::<f64>()
             / idx.len() as f64
     });
+    let ws = {
+        let l = col("L.sprocket_speed");
+        if l.is_empty() {
+            col("R.sprocket_speed")
+        } else {
+            l
+        }
+    };
+    a.sprocket_implied_speed = pitch_radius * ws.iter().sum::<f64>() / ws.len().max(1) as f64;
+    a.slip = (a.sprocket_implied_speed.abs() > 1e-3)
+        .then(|| 1.0 - a.speed_mean / a.sprocket_implied_speed);
     let gl = col("L.ground_force");
     let gr = col("R.ground_force");
     let n = idx.len();
@@ -595,7 +611,7 @@ pub fn execute(
                 vehicle.name
             ),
             _ => input(format!(
-                "{}: vehicle `{}` gives no multibody model: {e}",
+                "{}: vehicle `{}` gives no multibody model: {e} (the running-gear positions the vehicle file does not give — sprocket, idler, crank, rollers — are the T-72 defaults of tankdyn-tracked's TrackedParams, docs/tracked.md)",
                 sc.vehicle.doc.file, vehicle.name
             )),
         }
@@ -638,6 +654,9 @@ pub fn execute(
     match settle {
         Err(e) => error = Some(format!("settling failed: {e}")),
         Ok(_) => {
+            if let Some(b) = &bar {
+                b.set_message("running");
+            }
             let b2 = bar.clone();
             let mut on_progress = move |p: tankdyn_tracked::run::Progress| {
                 if let Some(b) = &b2 {
@@ -677,7 +696,15 @@ pub fn execute(
         ));
         from = 0.5 * s.duration;
     }
-    let mut analysis = analyse(&mem, from, weight, target, s.mb.drive.ramp, nperseg);
+    let mut analysis = analyse(
+        &mem,
+        from,
+        weight,
+        target,
+        s.mb.drive.ramp,
+        nperseg,
+        s.pitch_radius,
+    );
     if let Some(n) = window_note {
         analysis.notes.insert(0, n);
     }
@@ -870,11 +897,15 @@ pub fn run_command(
         );
     }
     println!(
-        "  from t = {:.2} s: speed {:.3} m/s{}, ground force {:.3} × weight",
+        "  from t = {:.2} s: speed {:.3} m/s{}, sprocket-implied {:.3} m/s{}, ground force {:.3} × weight",
         a.from,
         a.speed_mean,
         a.speed_target_mean
             .map(|v| format!(" (target {v:.3})"))
+            .unwrap_or_default(),
+        a.sprocket_implied_speed,
+        a.slip
+            .map(|v| format!(" (slip {:.1} %)", 100.0 * v))
             .unwrap_or_default(),
         a.ground_force_over_weight
     );
