@@ -84,6 +84,19 @@ fn main() {
             );
         }
     }
+    if let (Some(el), Some(turret), Some(gun)) = (
+        tm.elevation,
+        tm.model.body_id("turret"),
+        tm.model.body_id("gun"),
+    ) {
+        let rel = tm.data.rotation(turret).transpose() * tm.data.rotation(gun);
+        println!(
+            "gun sink {:.5e} rad (static {:.5e} rad), gun rate rel. {:.2e} rad/s",
+            rel[(0, 2)].atan2(rel[(0, 0)]),
+            el.static_deflection(),
+            (tm.data.angular_velocity(gun) - tm.data.angular_velocity(turret)).norm()
+        );
+    }
     let o = tm.outputs();
     println!(
         "wheel loads {:?}\nground {:?} weight {:.0}\nidler {:?} sprocket {:?} rollers {:?}",

@@ -17,6 +17,11 @@
 //! bounce m_s δz², pitch J_yy δθ² … divided by their sum. A mode whose fore-aft share leads is
 //! `Surge`, even if it carries pitch too (`secondary`); `pitch_centre_height` tells about which
 //! height the hull rotates in a surge–pitch mode.
+//!
+//! Limitation: the engine's [`Mode::shape`] is the real part of the complex eigenvector as the
+//! eigen-solver scaled it; for a damped mode whose components are not in phase the shares
+//! depend on that phase (the T-72's ζ ≈ 0.2 surge–pitch mode: surge 0.48/pitch 0.44 in one
+//! engine version, 0.41/0.57 in the next). Frequencies and damping ratios are unaffected.
 
 use crate::build::TrackedModel;
 use nalgebra::{DMatrix, DVector};
@@ -177,20 +182,16 @@ pub fn classify(
             continue;
         }
         let q: [f64; 6] = std::array::from_fn(|i| sh[6 * h + i]);
-        let e: [f64; 6] = std::array::from_fn(|i| w[i] * q[i] * q[i]);
-        let sum: f64 = e.iter().sum();
-        if sum <= 0.0 {
+        let Some(HullShares {
+            shares,
+            kind,
+            secondary,
+            hull_shape,
+            pitch_centre_height,
+        }) = hull_shares(q, w)
+        else {
             continue;
-        }
-        let shares: [f64; 6] = std::array::from_fn(|i| e[i] / sum);
-        let mut order: Vec<usize> = (0..6).collect();
-        order.sort_by(|&a, &b| shares[b].total_cmp(&shares[a]));
-        let kind = HullDof::ALL[order[0]];
-        let secondary = (shares[order[1]] > 0.25).then(|| HullDof::ALL[order[1]]);
-        let scale: [f64; 6] = std::array::from_fn(|i| (w[i] / ms).sqrt());
-        let mx = (0..6).fold(0.0f64, |a, i| a.max((q[i] * scale[i]).abs()));
-        let hull_shape: [f64; 6] = std::array::from_fn(|i| q[i] / mx);
-        let pitch_centre_height = (shares[HullDof::Pitch as usize] > 0.05).then(|| -q[0] / q[4]);
+        };
         out.push(HullMode {
             frequency: m.frequency,
             damped_frequency: m.damped_frequency,
@@ -204,6 +205,35 @@ pub fn classify(
         });
     }
     out
+}
+
+/// Shares of one hull motion q = [δx δy δz δφ δθ δψ] with the weights w = [m m m J_xx J_yy J_zz].
+struct HullShares {
+    shares: [f64; 6],
+    kind: HullDof,
+    secondary: Option<HullDof>,
+    hull_shape: [f64; 6],
+    pitch_centre_height: Option<f64>,
+}
+
+fn hull_shares(q: [f64; 6], w: [f64; 6]) -> Option<HullShares> {
+    let e: [f64; 6] = std::array::from_fn(|i| w[i] * q[i] * q[i]);
+    let sum: f64 = e.iter().sum();
+    if sum <= 0.0 || !sum.is_finite() {
+        return None;
+    }
+    let shares: [f64; 6] = std::array::from_fn(|i| e[i] / sum);
+    let mut order: Vec<usize> = (0..6).collect();
+    order.sort_by(|&a, &b| shares[b].total_cmp(&shares[a]));
+    let scale: [f64; 6] = std::array::from_fn(|i| (w[i] / w[0]).sqrt());
+    let mx = (0..6).fold(0.0f64, |a, i| a.max((q[i] * scale[i]).abs()));
+    Some(HullShares {
+        shares,
+        kind: HullDof::ALL[order[0]],
+        secondary: (shares[order[1]] > 0.25).then(|| HullDof::ALL[order[1]]),
+        hull_shape: std::array::from_fn(|i| q[i] / mx),
+        pitch_centre_height: (shares[HullDof::Pitch as usize] > 0.05).then(|| -q[0] / q[4]),
+    })
 }
 
 /// Linearises the model about its current state (call after [`TrackedModel::settle`]),
@@ -247,4 +277,47 @@ pub fn hull_stiffness(tm: &TrackedModel, lin: &Linearization) -> Option<[[f64; 6
     }
     let k = comp.try_inverse()?;
     Some(std::array::from_fn(|i| std::array::from_fn(|j| k[(i, j)])))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const W: [f64; 6] = [34_000.0, 34_000.0, 34_000.0, 30_000.0, 130_000.0, 150_000.0];
+
+    #[test]
+    fn pitch_about_a_point_below_the_cg_is_surge_plus_pitch_with_that_centre() {
+        // rotation δθ (+ nose down) about a point h below the CG: δx_cg = h·δθ
+        let (h, th) = (2.0, 1e-3);
+        let s = hull_shares([h * th, 0.0, 0.0, 0.0, th, 0.0], W).unwrap();
+        let surge = W[0] * h * h / (W[0] * h * h + W[4]);
+        assert!((s.shares[0] - surge).abs() < 1e-12);
+        assert!((s.shares[4] - (1.0 - surge)).abs() < 1e-12);
+        // m h² = 136 000 > J_yy = 130 000: surge leads, pitch secondary
+        assert_eq!(s.kind, HullDof::Surge);
+        assert_eq!(s.secondary, Some(HullDof::Pitch));
+        assert!((s.pitch_centre_height.unwrap() + h).abs() < 1e-12);
+        // about the CG itself: pure pitch, centre at the CG
+        let s = hull_shares([0.0, 0.0, 0.0, 0.0, th, 0.0], W).unwrap();
+        assert_eq!((s.kind, s.secondary), (HullDof::Pitch, None));
+        assert_eq!(s.pitch_centre_height, Some(0.0));
+    }
+
+    #[test]
+    fn pure_motions_and_the_shape_scaling() {
+        for (i, dof) in HullDof::ALL.iter().enumerate() {
+            let mut q = [0.0; 6];
+            q[i] = -0.3;
+            let s = hull_shares(q, W).unwrap();
+            assert_eq!(s.kind, *dof);
+            assert!((s.shares[i] - 1.0).abs() < 1e-15 && s.secondary.is_none());
+            // scaled so that the largest weighted component is ±1
+            assert!((s.hull_shape[i] * (W[i] / W[0]).sqrt() + 1.0).abs() < 1e-12);
+        }
+        // bounce with a little roll: the pitch centre is not reported without pitch
+        let s = hull_shares([0.0, 0.0, 1.0, 0.1, 0.0, 0.0], W).unwrap();
+        assert_eq!(s.kind, HullDof::Bounce);
+        assert!(s.pitch_centre_height.is_none());
+        assert!(hull_shares([0.0; 6], W).is_none());
+    }
 }

@@ -136,6 +136,51 @@ fn shaker_rig_track_tension_matches_the_tensioner() {
             "pin {k}: {tk:.0} N (at the idler height) vs crank balance {expected:.0} N ({err:.4})"
         );
     }
+    // the gun on its locked elevation cylinder (J12–J16), the turret held by the rig's hull:
+    // the oil column k = 2A²β/V carries the unbalance moment through the lever, so the gun
+    // sinks by (M/lever + m_p g)/(k·lever) (0.17 mrad; measured within 10⁻⁴ — on the vehicle
+    // at rest after 2 s the hull's residual motion still moves it by ~1 %), and the piston
+    // stays on the cylinder's axis (prismatic joint)
+    {
+        use tankdyn_mbd::math::V3;
+        let el = tm.elevation.expect("the T-72 file has the cylinder data");
+        let (turret, gun) = (
+            tm.model.body_id("turret").unwrap(),
+            tm.model.body_id("gun").unwrap(),
+        );
+        let rel = tm.data.rotation(turret).transpose() * tm.data.rotation(gun);
+        let sink = rel[(0, 2)].atan2(rel[(0, 0)]);
+        // the unbalance in the settled pose (hull pitch, gun sink) from the positions
+        let gs = v.gun.as_ref().unwrap();
+        let rg = tm.data.rotation(gun);
+        let p_tr = tm.data.position(gun)
+            - rg * V3::new(gs.cg[0] - gs.trunnion[0], 0.0, gs.cg[2] - gs.trunnion[2]);
+        let m_now = (tm.data.position(gun) - p_tr)
+            .cross(&V3::new(0.0, 0.0, -gs.mass * STANDARD_GRAVITY))
+            .dot(&(tm.data.rotation(turret) * V3::y()));
+        let expected = tankdyn_tracked::build::ElevationCylinder {
+            unbalance: m_now,
+            ..el
+        }
+        .static_deflection();
+        eprintln!(
+            "gun: sinks {:.4e} rad on the oil column (k {:.3e} N/m, lever {:.3} m, unbalance {:.0} N·m, {m_now:.0} N·m in the settled pose): expected {expected:.4e} rad",
+            sink, el.stiffness, el.lever, el.unbalance
+        );
+        assert!(expected > 0.0 && expected < 1e-3);
+        assert!(
+            (sink - expected).abs() < 2e-3 * expected,
+            "gun deflection {sink:e} vs {expected:e} rad"
+        );
+        let (cyl, pis) = (
+            tm.model.body_id("elevation_cylinder").unwrap(),
+            tm.model.body_id("elevation_piston").unwrap(),
+        );
+        let axis = tm.data.rotation(cyl) * V3::z();
+        let d = tm.data.position(pis) - tm.data.position(cyl);
+        let off = (d - axis * d.dot(&axis)).norm();
+        assert!(off < 1e-6, "piston {off:e} m off the cylinder axis");
+    }
     // a tensioned chain everywhere (no slack pin)
     assert!(t.iter().all(|&x| x > 0.3 * expected), "{t:?}");
 }
@@ -204,49 +249,6 @@ fn vehicle_at_rest_settles_to_its_weight_and_does_not_creep() {
     }
     for i in 0..6 {
         assert!((o.wheel_loads[0][i] - o.wheel_loads[1][i]).abs() < 1e-3 * mean);
-    }
-    // the gun on its locked elevation cylinder (J12–J16): the oil column k = 2A²β/V carries
-    // the unbalance moment through the lever, so the gun sinks by (M/lever + m_p g)/(k·lever)
-    // (0.17 mrad), and the piston stays on the cylinder's axis (prismatic joint)
-    {
-        use tankdyn_mbd::math::V3;
-        let el = tm.elevation.expect("the T-72 file has the cylinder data");
-        let (turret, gun) = (
-            tm.model.body_id("turret").unwrap(),
-            tm.model.body_id("gun").unwrap(),
-        );
-        let rel = tm.data.rotation(turret).transpose() * tm.data.rotation(gun);
-        let sink = rel[(0, 2)].atan2(rel[(0, 0)]);
-        // the unbalance in the settled pose (hull pitch, gun sink) from the positions
-        let gs = v.gun.as_ref().unwrap();
-        let rg = tm.data.rotation(gun);
-        let p_tr = tm.data.position(gun)
-            - rg * V3::new(gs.cg[0] - gs.trunnion[0], 0.0, gs.cg[2] - gs.trunnion[2]);
-        let m_now = (tm.data.position(gun) - p_tr)
-            .cross(&V3::new(0.0, 0.0, -gs.mass * STANDARD_GRAVITY))
-            .dot(&(tm.data.rotation(turret) * V3::y()));
-        let expected = tankdyn_tracked::build::ElevationCylinder {
-            unbalance: m_now,
-            ..el
-        }
-        .static_deflection();
-        eprintln!(
-            "gun: sinks {:.4e} rad on the oil column (k {:.3e} N/m, lever {:.3} m, unbalance {:.0} N·m, {m_now:.0} N·m in the settled pose): expected {expected:.4e} rad",
-            sink, el.stiffness, el.lever, el.unbalance
-        );
-        assert!(expected > 0.0 && expected < 1e-3);
-        assert!(
-            (sink - expected).abs() < 0.03 * expected,
-            "gun deflection {sink:e} vs {expected:e} rad"
-        );
-        let (cyl, pis) = (
-            tm.model.body_id("elevation_cylinder").unwrap(),
-            tm.model.body_id("elevation_piston").unwrap(),
-        );
-        let axis = tm.data.rotation(cyl) * V3::z();
-        let d = tm.data.position(pis) - tm.data.position(cyl);
-        let off = (d - axis * d.dot(&axis)).norm();
-        assert!(off < 1e-6, "piston {off:e} m off the cylinder axis");
     }
     // no creep: 1 s more at rest
     let x0 = o.hull_x;
@@ -346,4 +348,61 @@ fn speed_target_driver_brings_the_vehicle_to_the_target() {
         (mean / target - 1.0).abs() < 0.1,
         "speed {mean} vs {target}"
     );
+}
+
+#[test]
+fn hull_modes_at_rest_first_is_surge_pitch_about_a_low_centre_and_bounce_in_band() {
+    use tankdyn_tracked::modes::{classify, hull_stiffness, sprung_inertia};
+    let v = common::t72();
+    let course = Course::flat(60.0).unwrap();
+    let mut tm = build(
+        &v,
+        &course,
+        BuildOptions {
+            start_x: 20.0,
+            settle_time: 2.5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    tm.settle(false).unwrap();
+    let lin = tankdyn_mbd::linearize(&tm.model, &mut tm.data).unwrap();
+    let modes = tankdyn_mbd::modes(&lin).unwrap();
+    let hull: Vec<HullMode> = classify(&tm, &modes, 0.3, 4.0, 0.5);
+    for m in &hull {
+        eprintln!(
+            "{:.3} Hz ζ {:.3} {:?}+{:?} shares {:.2?} centre {:?}",
+            m.frequency, m.damping_ratio, m.kind, m.secondary, m.shares, m.pitch_centre_height
+        );
+    }
+    // the first mode of the sprung mass: surge with pitch about a centre below the ground
+    // (the held sprocket restrains the hull through the track near the ground line)
+    let first = &hull[0];
+    let cg_above_ground = tm.data.position(tm.hull).z - tm.course.left.eval(20.0).0;
+    // (shares from the real part of the engine's complex mode shape: for this ζ ≈ 0.2 mode
+    // they depend on the eigenvector's phase — surge 0.48/pitch 0.44 or 0.41/0.57 between two
+    // engine versions — so only "both large" is asserted)
+    assert!(
+        first.share(HullDof::Surge) > 0.25 && first.share(HullDof::Pitch) > 0.25,
+        "{first:?}"
+    );
+    let centre = first.pitch_centre_height.unwrap();
+    assert!(centre < -cg_above_ground, "centre {centre} m, CG {cg_above_ground} m above ground");
+    // Rayleigh bound: the surge–pitch pair of the hull's condensed stiffness with the sprung
+    // inertia only (the other hull motions held, unsprung masses without inertia) is stiffer
+    // than the full model: its lower frequency bounds the first mode from above
+    let kh = hull_stiffness(&tm, &lin).expect("stick friction: no free rigid-body motion");
+    let (ms, js) = sprung_inertia(&tm);
+    let (kx, kt, kxt, j) = (kh[0][0], kh[4][4], kh[0][4], js[(1, 1)]);
+    let tr = kx / ms + kt / j;
+    let det = (kx * kt - kxt * kxt) / (ms * j);
+    let f2 = (0.5 * (tr - (tr * tr - 4.0 * det).sqrt())).sqrt() / std::f64::consts::TAU;
+    eprintln!("condensed k_xx {kx:.3e} k_θθ {kt:.3e} k_xθ {kxt:.3e}: 2-DOF {f2:.3} Hz");
+    assert!(first.frequency < f2, "{} Hz vs the bound {f2} Hz", first.frequency);
+    // bounce: in the band, above the first mode
+    let bounce = hull
+        .iter()
+        .find(|m| m.kind == HullDof::Bounce)
+        .expect("a bounce mode");
+    assert!(bounce.frequency > 1.0 && bounce.frequency < 2.0 && bounce.frequency > first.frequency);
 }
