@@ -117,18 +117,7 @@ impl PenaltyLaw {
         if pen <= 0.0 {
             return None;
         }
-        // pen^e and pen^(e−1) without `powf` for the common exponents 1, 1.5 and 2
-        let (pe, pe1) = if self.exponent == 1.0 {
-            (pen, 1.0)
-        } else if self.exponent == 1.5 {
-            let r = pen.sqrt();
-            (pen * r, r)
-        } else if self.exponent == 2.0 {
-            (pen * pen, pen)
-        } else {
-            let pe1 = pen.powf(self.exponent - 1.0);
-            (pe1 * pen, pe1)
-        };
+        let (pe, pe1) = self.powers(pen);
         // damping ramp: ε·S(pen/d), S(x) = x²(3 − 2x) for pen < d (Adams' IMPACT STEP)
         let (c, dc) = if pen < self.damping_ramp {
             let x = pen / self.damping_ramp;
@@ -150,7 +139,26 @@ impl PenaltyLaw {
     /// Elastic energy τ·(δ1 − δ)^(e+1)/(e+1) [J].
     pub fn energy(&self, delta: f64) -> f64 {
         let pen = (self.base_distance - delta).max(0.0);
-        self.stiffness * pen.powf(self.exponent + 1.0) / (self.exponent + 1.0)
+        self.stiffness * self.powers(pen).0 * pen / (self.exponent + 1.0)
+    }
+    /// Elastic part τ·(δ1 − δ)^e [N] (0 when separated).
+    pub fn elastic(&self, delta: f64) -> f64 {
+        self.stiffness * self.powers((self.base_distance - delta).max(0.0)).0
+    }
+    /// (pen^e, pen^(e−1)) for pen ≥ 0, without `powf` for the common exponents 1, 1.5, 2.
+    #[inline]
+    fn powers(&self, pen: f64) -> (f64, f64) {
+        if self.exponent == 1.0 {
+            (pen, 1.0)
+        } else if self.exponent == 1.5 {
+            let r = pen.sqrt();
+            (pen * r, r)
+        } else if self.exponent == 2.0 {
+            (pen * pen, pen)
+        } else {
+            let pe = pen.powf(self.exponent);
+            (pe, if pen > 0.0 { pe / pen } else { 0.0 })
+        }
     }
 }
 

@@ -4,6 +4,7 @@
 //! analysis, optional reuse of the numeric factorisation (modified Newton), and step halving
 //! when Newton fails.
 
+use crate::spec::Convergence;
 use crate::data::{
     Data, StepStats, Tangent, add_constraint_geometric_stiffness, add_mass_and_constraints,
     b_times, constraint_time_derivative, dynamic_residual, eval_constraints, eval_forces, v3s,
@@ -262,7 +263,12 @@ fn attempt(
         // converged, or stagnating at the round-off floor just above the tolerance (singular
         // configurations of redundant loops)
         let floor = it >= 3 && norm <= 100.0 * tol && norm > 0.7 * prev_norm && !need_factor;
-        if (norm <= tol || floor) && phi_max <= tol.max(1e-10) * 10.0 {
+        let theta = norm / prev_norm; // prev_norm = ∞ at it = 0 → θ = 0, not used
+        let contracted = model.solver.convergence == Convergence::Contraction
+            && it >= 1
+            && theta < 1.0
+            && theta / (1.0 - theta) * norm <= tol;
+        if (norm <= tol || floor || contracted) && phi_max <= tol.max(1e-10) * 10.0 {
             result = Attempt::Converged;
             break;
         }

@@ -187,6 +187,7 @@ pub struct SolverSettings {
     pub refactor_ratio: f64,
     pub linear_solver: crate::spec::LinearSolver,
     pub broad_phase: bool,
+    pub convergence: crate::spec::Convergence,
 }
 
 /// The immutable compiled mechanism. One model can serve many runs, each with its own
@@ -1094,6 +1095,7 @@ impl MechanismSpec {
                 refactor_ratio: s.refactor_ratio,
                 linear_solver: s.linear_solver,
                 broad_phase: s.broad_phase,
+                convergence: s.convergence,
             },
             inputs,
             redundant: vec![],

@@ -101,6 +101,24 @@ pub struct SolverSpec {
     /// off evaluates every contact at every iteration — for checking the broad phase).
     #[serde(default = "d_true")]
     pub broad_phase: bool,
+    /// Newton's stopping test (see [`Convergence`]).
+    #[serde(default)]
+    pub convergence: Convergence,
+}
+
+/// When a Newton iteration counts as converged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Convergence {
+    /// The last correction is within the tolerance: ‖Δq_k‖∞ ≤ tol.
+    #[default]
+    Increment,
+    /// Also accepted: the remaining error estimated from the contraction rate
+    /// θ = ‖Δq_k‖/‖Δq_k−1‖ < 1 is within the tolerance, θ/(1 − θ)·‖Δq_k‖∞ ≤ tol (Hairer &
+    /// Wanner, Solving ODEs II, §IV.8). For linearly converging iterations (modified Newton,
+    /// block-diagonal contacts) this saves the last iteration, whose correction is already
+    /// far below the tolerance.
+    Contraction,
 }
 
 /// Which sparse LU factorisation faer runs.
@@ -151,6 +169,7 @@ impl Default for SolverSpec {
             refactor_ratio: d_refactor(),
             linear_solver: LinearSolver::Auto,
             broad_phase: true,
+            convergence: Convergence::Increment,
         }
     }
 }

@@ -5,7 +5,7 @@
 //!
 //! cargo run --release -p tankdyn-tracked --example bench_road -- [--speed 20] [--duration 4]
 //!     [--ramp 2] [--class D] [--step 1e-3] [--tol 1e-7] [--vs 0.01] [--flat] [--coupled] [--refactor 0.5]
-//!     [--no-broad-phase]
+//!     [--no-broad-phase] [--increment]
 
 use std::time::Instant;
 use tankdyn_core::{MemoryRecorder, STANDARD_GRAVITY};
@@ -23,6 +23,13 @@ fn arg<T: std::str::FromStr>(name: &str, default: T) -> T {
         .and_then(|i| a.get(i + 1))
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
+}
+
+/// CPU time of this thread [s] from /proc/thread-self/schedstat (Linux; None elsewhere): on a
+/// shared machine wall time includes waiting for a core, CPU time does not.
+fn cpu_seconds() -> Option<f64> {
+    let t = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(t.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
 }
 
 fn main() {
@@ -45,6 +52,9 @@ fn main() {
     params.slip_velocity = arg("--vs", params.slip_velocity);
     params.refactor_ratio = arg("--refactor", params.refactor_ratio);
     params.broad_phase = !std::env::args().any(|a| a == "--no-broad-phase");
+    if std::env::args().any(|a| a == "--increment") {
+        params.convergence = tankdyn_mbd::Convergence::Increment;
+    }
     if std::env::args().any(|a| a == "--coupled") {
         params.contact_jacobian = tankdyn_mbd::ContactJacobian::Coupled;
     }
@@ -92,6 +102,7 @@ fn main() {
             p.sim_time, p.duration, p.wall_seconds, p.real_time_factor
         )
     };
+    let cpu0 = cpu_seconds();
     let rep = tm
         .run(
             duration,
@@ -103,6 +114,7 @@ fn main() {
             },
         )
         .expect("run");
+    let cpu = cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
     let t = &rec.time;
     let u = rec.series("hull.speed");
     let z = rec.series("hull.z");
@@ -144,6 +156,14 @@ fn main() {
         rep.rejected_steps,
         rep.mean_active_contacts
     );
+    if let Some(c) = cpu {
+        println!(
+            "cpu {c:.2} s → {:.2} s per simulated s (real-time factor {:.3} on one core), {:.3} ms/step",
+            c / duration,
+            duration / c,
+            1e3 * c / steps
+        );
+    }
     println!(
         "speed {u_mean:.3} m/s (sprocket-implied {speed:.3}); RMS hull acc above wheel 1 {rms_acc:.3} m/s²; ground force mean {:.3}·W, min {:.3}·W; hull z {:.3}..{:.3} m (start {z_top0:.3})",
         g_mean / weight,

@@ -52,8 +52,7 @@ fn broad_phase_margin(speed: f64, h: f64) -> f64 {
 }
 
 fn dissipation(law: &PenaltyLaw, delta: f64, f: f64, delta_dot: f64) -> f64 {
-    let pen = (law.base_distance - delta).max(0.0);
-    (law.stiffness * pen.powf(law.exponent) - f) * delta_dot
+    (law.elastic(delta) - f) * delta_dot
 }
 
 /// A wheel (body a) on a shoe's guide face (body b).

@@ -180,6 +180,9 @@ pub struct TrackedParams {
     pub refactor_ratio: f64,
     /// Engine broad phase for the contacts (`SolverSpec::broad_phase`).
     pub broad_phase: bool,
+    /// Newton's stopping test (engine `SolverSpec::convergence`): `Contraction` accepts an
+    /// iterate whose error estimated from the contraction rate is within the tolerance.
+    pub convergence: tankdyn_mbd::Convergence,
 }
 
 impl Default for TrackedParams {
@@ -247,6 +250,7 @@ impl Default for TrackedParams {
             contact_jacobian: ContactJacobian::BlockDiagonal,
             refactor_ratio: 0.5,
             broad_phase: true,
+            convergence: tankdyn_mbd::Convergence::Contraction,
         }
     }
 }
