@@ -160,6 +160,35 @@ fn measured_sprocket_speed_csv_is_the_sprocket_speed() {
     assert_eq!(s["drive"]["column"], "right");
 }
 
+/// The built-in sprocket-speed scenario reads its embedded synthetic record (not a file in
+/// the working directory).
+#[test]
+fn builtin_sprocket_speed_scenario_uses_its_embedded_record() {
+    let d = tmp("mb", "builtin_record");
+    let o = tankdyn(
+        &d,
+        &[
+            "run",
+            "t72_mb_sprocket_speed",
+            "--set",
+            "duration=0.2",
+            "--set",
+            "multibody.settle_time=0.1",
+            "--set",
+            "multibody.analysis_start=0",
+            "--set",
+            "outputs.plots=false",
+            "--quiet",
+            "--out",
+            "res",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
+    let s = summary(&d.join("res"));
+    assert_eq!(s["drive"]["source"], "t72_sprocket_speed_synthetic.csv");
+    assert_eq!(s["drive"]["column"], "omega_left");
+}
+
 #[test]
 fn bad_multibody_keys_are_located() {
     let d = tmp("mb", "badkeys");

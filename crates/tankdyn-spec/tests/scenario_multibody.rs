@@ -141,3 +141,24 @@ fn ride_model_options_are_refused_for_multibody() {
         assert!(e.contains(&want), "`{want}` missing from:\n{e}");
     }
 }
+
+/// Every shipped scenario file loads and validates (the multibody ones included).
+#[test]
+fn every_shipped_scenario_file_is_valid() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut multibody = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "toml") {
+            continue;
+        }
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let sc = load_scenario(&format!("builtin:{name}"), &text, &BuiltinResolver, &[])
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        if sc.spec.model == ModelKind::Multibody {
+            multibody += 1;
+        }
+    }
+    assert!(multibody >= 6, "{multibody} multibody scenarios");
+}
