@@ -5,7 +5,8 @@
 //! bounce, pitch entries), beside the 3-DOF ride model's modes of the same vehicle file.
 //!
 //! cargo run --release -p tankdyn-tracked --example modes -- [--spring] [--preload N] [--tensioner-k N/m]
-//!     [--stick-k N/m] [--grade rad] [--settle s] [--no-eigen]
+//!     [--stick-k N/m] [--grade rad] [--settle s] [--no-eigen] [--rig] [--free-sprocket]
+//!     [--drive-speed m/s [--drive-time s]]
 
 use std::time::Instant;
 use tankdyn_spec::builtin::{self, BuiltinResolver};
@@ -82,6 +83,11 @@ fn main() {
             },
             drive: if a.iter().any(|x| x == "--free-sprocket") {
                 Drive::SprocketTorque(TimeTable::constant(0.0))
+            } else if let Some(vd) = arg("--drive-speed") {
+                // prescribed sprocket speed for vd m/s (smooth 0.8 s ramp), linearised while
+                // driving after --drive-time s
+                let r_p = TrackedParams::default().pitch_radius(v.track.pitch);
+                Drive::SprocketSpeed(TimeTable::smooth_ramp(vd / r_p, 0.8))
             } else {
                 Drive::Locked
             },
@@ -91,6 +97,21 @@ fn main() {
     .unwrap();
     let s = tm.settle(false).unwrap();
     println!("settled: {s:?}");
+    if arg("--drive-speed").is_some() {
+        let mut rec = tankdyn_core::MemoryRecorder::default();
+        let r = tm
+            .run(
+                arg("--drive-time").unwrap_or(2.0),
+                &mut rec,
+                tankdyn_tracked::run::RunOptions::default(),
+            )
+            .unwrap();
+        let o = tm.outputs();
+        println!(
+            "driving: {r:?}\n  speed {:.3} m/s, sprocket {:.3} rad/s",
+            o.speed, o.sprocket_speed[0]
+        );
+    }
     for k in 0..tm.sides.len() {
         let t = tm.tensions(k);
         let [pa, pb] = tm.sides[k].idler_span_pins;
