@@ -475,7 +475,7 @@ pub fn build(
                     arr(e),
                 ));
                 let k = h.stiffness();
-                s.add_force(ForceSpec::spring(
+                let mut col = ForceSpec::spring(
                     "elevation_oil_column",
                     "elevation_cylinder",
                     "elevation_piston",
@@ -483,7 +483,13 @@ pub fn build(
                     arr(pb),
                     k,
                     prm.cylinder_damping,
-                ));
+                );
+                if let ForceSpec::SpringDamper { actuator, .. } = &mut col {
+                    // the drive's hydraulic force beyond the locked column (input
+                    // `elevation_force` [N], + pulls the mounts together; 0 by default)
+                    *actuator = Some(FunctionSpec::Input("elevation_force".into()));
+                }
+                s.add_force(col);
                 s.add_force(ForceSpec::torsion(
                     "trunnion_viscous",
                     carrier,
@@ -1079,6 +1085,8 @@ pub fn build(
     }
     let model = s.compile()?;
     let data = tankdyn_mbd::Data::new(&model);
+    // the driver writes its torque into this input (the elevation cylinder has one too)
+    let torque_input = torque_input.and_then(|_| model.input_index("drive_torque"));
     Ok(TrackedModel {
         model,
         data,
