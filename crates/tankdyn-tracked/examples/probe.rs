@@ -69,7 +69,11 @@ fn main() {
                     .iter()
                     .map(|&b| format!("{:.0}", 1e3 * (tm.data.position(b).z - tm.origin.z)))
                     .collect();
-                println!("pins [kN]: {}\nshoe z [mm]: {}", line.join(" "), zs.join(" "));
+                println!(
+                    "pins [kN]: {}\nshoe z [mm]: {}",
+                    line.join(" "),
+                    zs.join(" ")
+                );
             }
             let f = tm.model.force_id("L_tensioner").unwrap();
             let a = tankdyn_mbd::force_quantities(&tm.model, &tm.data, f);

@@ -3,7 +3,7 @@
 
 use crate::contact::{ShoeGround, Side, SprocketPin, WheelShoe};
 use crate::geometry::{BeltPath, Circle, GeometryError, close_track};
-use crate::params::{TrackedParams, Tensioner};
+use crate::params::{Tensioner, TrackedParams};
 use std::sync::Arc;
 use tankdyn_core::STANDARD_GRAVITY;
 use tankdyn_mbd::math::V3;
@@ -443,15 +443,23 @@ pub fn build(
                 let orient = [0.0, pitch_axis, 0.0];
                 add_body(
                     &mut s,
-                    BodySpec::new("elevation_cylinder", prm.cylinder_mass, rod(prm.cylinder_mass, 0.6 * len))
-                        .at(arr(pa + 0.3 * len * e))
-                        .euler_zyx(orient),
+                    BodySpec::new(
+                        "elevation_cylinder",
+                        prm.cylinder_mass,
+                        rod(prm.cylinder_mass, 0.6 * len),
+                    )
+                    .at(arr(pa + 0.3 * len * e))
+                    .euler_zyx(orient),
                 );
                 add_body(
                     &mut s,
-                    BodySpec::new("elevation_piston", prm.piston_mass, rod(prm.piston_mass, 0.5 * len))
-                        .at(arr(pa + 0.75 * len * e))
-                        .euler_zyx(orient),
+                    BodySpec::new(
+                        "elevation_piston",
+                        prm.piston_mass,
+                        rod(prm.piston_mass, 0.5 * len),
+                    )
+                    .at(arr(pa + 0.75 * len * e))
+                    .euler_zyx(orient),
                 );
                 s.add_joint(JointSpec::revolute(
                     "elevation_cylinder_mount",
@@ -784,7 +792,12 @@ pub fn build(
                 damping,
             } => {
                 let t_pre = force.unwrap_or(0.1 * weight_estimate) * lc;
-                (t_pre, stiffness * lc * lc, damping * lc * lc, -t_pre / arm_factor)
+                (
+                    t_pre,
+                    stiffness * lc * lc,
+                    damping * lc * lc,
+                    -t_pre / arm_factor,
+                )
             }
             Tensioner::Locked {
                 pretension,
@@ -1154,7 +1167,10 @@ fn hydraulic_cylinder(vehicle: &VehicleSpec) -> Option<HydraulicCylinder> {
         trunnion_coulomb: num("/gun/trunnion/coulomb").unwrap_or(0.0),
         trunnion_viscous: num("/gun/trunnion/viscous").unwrap_or(0.0),
     };
-    (c.piston_area > 0.0 && c.chamber_volume > 0.0 && c.bulk_modulus > 0.0 && c.lever().abs() > 1e-3)
+    (c.piston_area > 0.0
+        && c.chamber_volume > 0.0
+        && c.bulk_modulus > 0.0
+        && c.lever().abs() > 1e-3)
         .then_some(c)
 }
 
@@ -1217,7 +1233,11 @@ impl tankdyn_mbd::ContactElement for TrunnionFriction {
         let w_rel = (b.r * b.w - a.r * a.w).dot(&axis);
         let ws = self.slip_rate.max(1e-9);
         let m = -self.coulomb * w_rel / w_rel.abs().max(ws);
-        let slope = if w_rel.abs() < ws { self.coulomb / ws } else { 0.0 };
+        let slope = if w_rel.abs() < ws {
+            self.coulomb / ws
+        } else {
+            0.0
+        };
         // the trunnion point moves with the gun (it is on both bodies' axis)
         let c = b.point(&(b.r.transpose() * (self.at - b.x)));
         let arm = 0.5;

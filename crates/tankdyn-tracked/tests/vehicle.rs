@@ -64,7 +64,10 @@ fn shaker_rig_track_tension_matches_the_tensioner() {
     let pin_z = |k: usize| {
         let n = sm.shoes.len();
         tm.data
-            .point(sm.shoes[(k + n - 1) % n], &tankdyn_mbd::math::V3::new(0.5 * tm.pitch, 0.0, 0.0))
+            .point(
+                sm.shoes[(k + n - 1) % n],
+                &tankdyn_mbd::math::V3::new(0.5 * tm.pitch, 0.0, 0.0),
+            )
             .z
     };
     let t_at_idler: Vec<f64> = [a, b]
@@ -113,7 +116,10 @@ fn shaker_rig_track_tension_matches_the_tensioner() {
         tm.tension_from_crank_balance(0)
     );
     let err = (t_at_idler[0] - t_at_idler[1]).abs() / t_at_idler[0];
-    assert!(err < 0.01, "T − w·z differs between the spans: {t_at_idler:?} ({err:.4})");
+    assert!(
+        err < 0.01,
+        "T − w·z differs between the spans: {t_at_idler:?} ({err:.4})"
+    );
     // output check: the idler's contact load equals the chain segment's end pulls plus its
     // weight, T_a·u_a + T_b·u_b + W_seg (bushing tensions against contact forces)
     {
@@ -121,11 +127,18 @@ fn shaker_rig_track_tension_matches_the_tensioner() {
         let n = sm.shoes.len();
         let u_a = -(tm.data.rotation(sm.shoes[(a + n - 1) % n]) * V3::x());
         let u_b = tm.data.rotation(sm.shoes[b]) * V3::x();
-        let w_seg = V3::new(0.0, 0.0, -((b - a) as f64) * v.track.shoe_mass * STANDARD_GRAVITY);
+        let w_seg = V3::new(
+            0.0,
+            0.0,
+            -((b - a) as f64) * v.track.shoe_mass * STANDARD_GRAVITY,
+        );
         let pull = u_a * t[a] + u_b * t[b] + w_seg;
         let err = (pull - f_idler).norm() / f_idler.norm();
         eprintln!("rig: idler load {f_idler:?} N vs chain statics {pull:?} N ({err:.4})");
-        assert!(err < 0.02, "idler load {f_idler:?} vs chain {pull:?} ({err:.4})");
+        assert!(
+            err < 0.02,
+            "idler load {f_idler:?} vs chain {pull:?} ({err:.4})"
+        );
     }
     for (&k, &tk) in [a, b].iter().zip(&t_at_idler) {
         // the static moment balance with the adjuster torque (the rig is at rest: its bottom
@@ -387,7 +400,10 @@ fn hull_modes_at_rest_first_is_surge_pitch_about_a_low_centre_and_bounce_in_band
         "{first:?}"
     );
     let centre = first.pitch_centre_height.unwrap();
-    assert!(centre < -cg_above_ground, "centre {centre} m, CG {cg_above_ground} m above ground");
+    assert!(
+        centre < -cg_above_ground,
+        "centre {centre} m, CG {cg_above_ground} m above ground"
+    );
     // Rayleigh bound: the surge–pitch pair of the hull's condensed stiffness with the sprung
     // inertia only (the other hull motions held, unsprung masses without inertia) is stiffer
     // than the full model: its lower frequency bounds the first mode from above
@@ -398,7 +414,11 @@ fn hull_modes_at_rest_first_is_surge_pitch_about_a_low_centre_and_bounce_in_band
     let det = (kx * kt - kxt * kxt) / (ms * j);
     let f2 = (0.5 * (tr - (tr * tr - 4.0 * det).sqrt())).sqrt() / std::f64::consts::TAU;
     eprintln!("condensed k_xx {kx:.3e} k_θθ {kt:.3e} k_xθ {kxt:.3e}: 2-DOF {f2:.3} Hz");
-    assert!(first.frequency < f2, "{} Hz vs the bound {f2} Hz", first.frequency);
+    assert!(
+        first.frequency < f2,
+        "{} Hz vs the bound {f2} Hz",
+        first.frequency
+    );
     // bounce: in the band, above the first mode
     let bounce = hull
         .iter()
