@@ -58,11 +58,13 @@ fn ramp_factor(t: f64, ramp: f64) -> f64 {
 /// The speed schedule times the smooth start, sampled every 10 ms (finer during the ramp),
 /// times `scale`.
 fn speed_table(speed: &SpeedSchedule, ramp: f64, duration: f64, scale: f64) -> TimeTable {
+    // at most ~2·10⁵ rows, however long the run
     let dt = if ramp > 0.0 {
         (ramp / 32.0).min(0.01)
     } else {
         0.01
-    };
+    }
+    .max(duration / 2e5);
     let n = (duration / dt).ceil() as usize + 1;
     let t: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
     let v = t
