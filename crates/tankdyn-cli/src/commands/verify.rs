@@ -55,7 +55,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.25)]
     pub max_resolution: f64,
     /// Settling before the eigen-analysis [s].
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.5)]
     pub modes_settle: f64,
     /// Largest relative difference to the 3-DOF ride model's bounce and pitch frequencies
     /// for check (c) [-].
@@ -91,14 +91,20 @@ pub struct ModeFigure {
     /// Undamped natural frequency [Hz] and damping ratio [-].
     pub frequency: f64,
     pub damping_ratio: f64,
-    /// `bounce`, `pitch`, `roll` or `surge+pitch` (surge share larger than the others).
+    /// The largest share's motion (`bounce`, `pitch`, `roll`, `surge`, `sway`, `yaw`), or
+    /// `surge+pitch` when surge leads with pitch second (`tankdyn_tracked::modes`).
     pub kind: String,
-    /// Hull shares of the mode shape (max-abs 1 over all bodies): vertical z, pitch × half
-    /// the wheelbase, roll × 1.4 m, surge x [m-equivalent].
+    /// Kinetic-energy shares of the sprung mass's bounce, pitch, roll and surge [-].
     pub bounce: f64,
     pub pitch: f64,
     pub roll: f64,
     pub surge: f64,
+    /// Share of the mode's kinetic energy in the sprung mass [-].
+    #[serde(default)]
+    pub sprung_share: Option<f64>,
+    /// Height above the hull CG of the line that does not move fore-aft [m].
+    #[serde(default)]
+    pub pitch_centre_height: Option<f64>,
 }
 
 /// Figures of the eigen-analysis about the settled state.
@@ -106,7 +112,7 @@ pub struct ModeFigure {
 pub struct EigenFigures {
     pub settle_time: f64,
     pub coordinates: usize,
-    /// Hull modes between 0.3 and 4 Hz (hull share ≥ 0.05), lowest first.
+    /// Hull modes between 0.3 and 4 Hz (sprung share ≥ 0.5), lowest first.
     pub hull_modes: Vec<ModeFigure>,
     pub wall_seconds: f64,
 }
@@ -282,8 +288,19 @@ pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Ch
             );
             if let Some(m) = p {
                 pc.measured = format!(
-                    "{:.3} Hz ({}; shares: pitch {:.2}, surge {:.2}, bounce {:.2})",
-                    m.frequency, m.kind, m.pitch, m.surge, m.bounce
+                    "{:.3} Hz ({}; energy shares pitch {:.2}, surge {:.2}, bounce {:.2}{})",
+                    m.frequency,
+                    m.kind,
+                    m.pitch,
+                    m.surge,
+                    m.bounce,
+                    m.pitch_centre_height
+                        .map(|h| format!(
+                            "; rotation centre {:.2} m {} the hull CG",
+                            h.abs(),
+                            if h < 0.0 { "below" } else { "above" }
+                        ))
+                        .unwrap_or_default()
                 );
             }
             c.push(pc);
@@ -511,8 +528,10 @@ pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Ch
 }
 
 /// Hull modes of the eigen-analysis about the settled state (flat ground, sprockets held),
-/// classified by the hull's share of each mode shape.
+/// classified by `tankdyn_tracked::modes` (kinetic-energy shares of the sprung mass; modes
+/// with a sprung share ≥ 0.5 between 0.3 and 4 Hz).
 fn eigen_figures(vehicle: &tankdyn_spec::VehicleSpec, settle: f64) -> anyhow::Result<EigenFigures> {
+    use tankdyn_tracked::HullDof;
     let t0 = Instant::now();
     let course = tankdyn_terrain::Course::flat(60.0).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut tm = tankdyn_tracked::build(
@@ -528,52 +547,32 @@ fn eigen_figures(vehicle: &tankdyn_spec::VehicleSpec, settle: f64) -> anyhow::Re
     .map_err(|e| anyhow::anyhow!("building the multibody model: {e}"))?;
     tm.settle(false)
         .map_err(|e| anyhow::anyhow!("settling for the eigen-analysis: {e}"))?;
-    let lin = tankdyn_mbd::linearize(&tm.model, &mut tm.data)
-        .map_err(|e| anyhow::anyhow!("linearisation: {e}"))?;
-    let modes = tankdyn_mbd::modes(&lin).map_err(|e| anyhow::anyhow!("eigen-analysis: {e}"))?;
-    let h = tm.hull.idx();
-    let wheels = vehicle.wheels();
-    let xs: Vec<f64> = wheels.iter().map(|w| w.centre[0]).collect();
-    let half_base = 0.5
-        * (xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-            - xs.iter().cloned().fold(f64::INFINITY, f64::min));
-    let half_track = 0.5 * vehicle.suspension.track_spacing;
-    let mut hull_modes = Vec::new();
-    for m in modes
+    let report = tankdyn_tracked::hull_modes(&mut tm, 0.3, 4.0, 0.5)
+        .map_err(|e| anyhow::anyhow!("eigen-analysis: {e}"))?;
+    let hull_modes = report
+        .modes
         .iter()
-        .filter(|m| m.frequency > 0.3 && m.frequency < 4.0)
-    {
-        let sh = &m.shape;
-        let bounce = sh[6 * h + 2].abs();
-        let pitch = sh[6 * h + 4].abs() * half_base;
-        let roll = sh[6 * h + 3].abs() * half_track;
-        let surge = sh[6 * h].abs();
-        if bounce.max(pitch).max(roll) < 0.05 {
-            continue;
-        }
-        let kind = if surge > bounce.max(pitch).max(roll) {
-            "surge+pitch"
-        } else if bounce >= pitch && bounce >= roll {
-            "bounce"
-        } else if pitch >= roll {
-            "pitch"
-        } else {
-            "roll"
-        };
-        hull_modes.push(ModeFigure {
-            frequency: m.frequency,
-            damping_ratio: m.damping_ratio,
-            kind: kind.into(),
-            bounce,
-            pitch,
-            roll,
-            surge,
-        });
-    }
-    hull_modes.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
+        .map(|m| {
+            let kind = match (m.kind, m.secondary) {
+                (HullDof::Surge, Some(HullDof::Pitch)) => "surge+pitch".to_string(),
+                (k, _) => k.name().to_string(),
+            };
+            ModeFigure {
+                frequency: m.frequency,
+                damping_ratio: m.damping_ratio,
+                kind,
+                bounce: m.share(HullDof::Bounce),
+                pitch: m.share(HullDof::Pitch),
+                roll: m.share(HullDof::Roll),
+                surge: m.share(HullDof::Surge),
+                sprung_share: Some(m.sprung_share),
+                pitch_centre_height: m.pitch_centre_height,
+            }
+        })
+        .collect();
     Ok(EigenFigures {
         settle_time: settle,
-        coordinates: lin.basis.ncols(),
+        coordinates: report.coordinates,
         hull_modes,
         wall_seconds: t0.elapsed().as_secs_f64(),
     })
