@@ -11,7 +11,7 @@
 use std::time::Instant;
 use tankdyn_spec::builtin::{self, BuiltinResolver};
 use tankdyn_spec::load_vehicle;
-use tankdyn_tracked::modes::{classify, hull_stiffness, sprung_inertia};
+use tankdyn_tracked::modes::{classify_complex, hull_stiffness, sprung_inertia};
 use tankdyn_tracked::*;
 
 fn main() {
@@ -209,7 +209,14 @@ fn main() {
         }
         return;
     }
-    for m in classify(&tm, &modes, 0.3, 4.0, 0.05) {
+    let t2 = Instant::now();
+    let hull = classify_complex(&tm, &lin, &modes, 0.3, 4.0, 0.05);
+    println!(
+        "complex shapes of {} modes in {:.1} s",
+        hull.len(),
+        t2.elapsed().as_secs_f64()
+    );
+    for m in hull {
         let sh: Vec<String> = HullDof::ALL
             .iter()
             .map(|d| format!("{} {:.2}", d.name(), m.share(*d)))

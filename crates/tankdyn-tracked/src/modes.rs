@@ -18,13 +18,15 @@
 //! `Surge`, even if it carries pitch too (`secondary`); `pitch_centre_height` tells about which
 //! height the hull rotates in a surge–pitch mode.
 //!
-//! Limitation: the engine's [`Mode::shape`] is the real part of the complex eigenvector as the
-//! eigen-solver scaled it; for a damped mode whose components are not in phase the shares
-//! depend on that phase (the T-72's ζ ≈ 0.2 surge–pitch mode: surge 0.48/pitch 0.44 in one
-//! engine version, 0.41/0.57 in the next). Frequencies and damping ratios are unaffected.
+//! The engine's [`Mode::shape`] is the real part of the complex eigenvector as the
+//! eigen-solver scaled it; for a damped mode whose components are not in phase, shares from it
+//! ([`classify`]) depend on that phase (the T-72's ζ ≈ 0.2 surge–pitch mode: surge 0.48/pitch
+//! 0.44 in one engine version, 0.41/0.57 in the next). [`hull_modes`] therefore recomputes
+//! each candidate's complex shape by inverse iteration ([`complex_shape`]) and takes the shares
+//! from its magnitudes ([`classify_complex`]).
 
 use crate::build::TrackedModel;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Complex, DMatrix, DVector};
 use tankdyn_mbd::math::{M3, V3};
 use tankdyn_mbd::{BodyId, Linearization, MbdError, Mode};
 
@@ -238,7 +240,8 @@ fn hull_shares(q: [f64; 6], w: [f64; 6]) -> Option<HullShares> {
 
 /// Linearises the model about its current state (call after [`TrackedModel::settle`]),
 /// computes its modes and classifies those in [f_min, f_max] Hz with a sprung share of at
-/// least `min_sprung_share`. Dense eigen-analysis: ~15–25 s for the T-72 (1217 coordinates).
+/// least `min_sprung_share` by their complex shapes ([`classify_complex`]). Dense
+/// eigen-analysis: ~20 s for the T-72 (1217 coordinates), plus ~1 s per candidate mode.
 pub fn hull_modes(
     tm: &mut TrackedModel,
     f_min: f64,
@@ -251,11 +254,138 @@ pub fn hull_modes(
     let modes = tankdyn_mbd::modes(&lin)?;
     let t2 = t0.elapsed().as_secs_f64() - t1;
     Ok(HullModeReport {
-        modes: classify(tm, &modes, f_min, f_max, min_sprung_share),
+        modes: classify_complex(tm, &lin, &modes, f_min, f_max, min_sprung_share),
         coordinates: lin.basis.ncols(),
         linearize_seconds: t1,
         eigen_seconds: t2,
     })
+}
+
+/// The complex shape of the mode with eigenvalue `s` in the independent coordinates: inverse
+/// iteration on (s²M + sC + K)·z = 0 (two solves with one complex LU), scaled to ‖z‖ = 1.
+/// `None` if the factorisation fails.
+pub fn complex_shape(lin: &Linearization, s: Complex<f64>) -> Option<DVector<Complex<f64>>> {
+    let n = lin.m.nrows();
+    let c = |x: f64| Complex::new(x, 0.0);
+    let a = DMatrix::from_fn(n, n, |i, j| {
+        c(lin.m[(i, j)]) * s * s + c(lin.c[(i, j)]) * s + c(lin.k[(i, j)])
+    });
+    let lu = a.lu();
+    let mut z = DVector::from_fn(n, |i, _| c(1.0 + 0.1 * ((i * 7919) % 13) as f64));
+    let a_norm = (0..n)
+        .map(|i| (0..n).map(|j| lu_entry(lin, s, i, j).norm()).sum::<f64>())
+        .fold(0.0f64, f64::max);
+    for _ in 0..2 {
+        let b = DVector::from_fn(n, |i, _| {
+            (0..n)
+                .map(|j| c(lin.m[(i, j)]) * z[j])
+                .sum::<Complex<f64>>()
+        });
+        z = lu.solve(&b)?;
+        let nz = z.norm();
+        if !(nz.is_finite() && nz > 0.0) {
+            return None;
+        }
+        z.unscale_mut(nz);
+    }
+    // an eigenvector: ‖A(s)·z‖ small against ‖A(s)‖ (‖z‖ = 1)
+    let res = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| lu_entry(lin, s, i, j) * z[j])
+                .sum::<Complex<f64>>()
+                .norm()
+        })
+        .fold(0.0f64, f64::max);
+    (res <= 1e-6 * a_norm).then_some(z)
+}
+
+fn lu_entry(lin: &Linearization, s: Complex<f64>, i: usize, j: usize) -> Complex<f64> {
+    s * s * lin.m[(i, j)] + s * lin.c[(i, j)] + Complex::new(lin.k[(i, j)], 0.0)
+}
+
+/// As [`classify`], but with the shares from the magnitudes of each mode's complex shape
+/// ([`complex_shape`], for the modes whose real-part shape gives a sprung share of at least
+/// half the minimum): independent of the eigenvector's phase. `hull_shape` is the real part
+/// after turning the largest weighted hull component real; the pitch centre is
+/// −Re(δx/δθ).
+pub fn classify_complex(
+    tm: &TrackedModel,
+    lin: &Linearization,
+    modes: &[Mode],
+    f_min: f64,
+    f_max: f64,
+    min_sprung_share: f64,
+) -> Vec<HullMode> {
+    let (ms, js) = sprung_inertia(tm);
+    let sprung = sprung_bodies(tm);
+    let h = tm.hull.idx();
+    let w = [ms, ms, ms, js[(0, 0)], js[(1, 1)], js[(2, 2)]];
+    let candidates = classify(tm, modes, f_min, f_max, 0.5 * min_sprung_share);
+    let mut out = Vec::new();
+    for (m, cand) in modes
+        .iter()
+        .filter(|m| m.frequency >= f_min && m.frequency <= f_max)
+        .filter_map(|m| {
+            candidates
+                .iter()
+                .find(|c| c.frequency == m.frequency && c.damping_ratio == m.damping_ratio)
+                .map(|c| (m, c))
+        })
+    {
+        let Some(z) = complex_shape(lin, Complex::new(m.re, m.im)) else {
+            out.push(cand.clone());
+            continue;
+        };
+        let zr = DVector::from_fn(z.len(), |i, _| z[i].re);
+        let zi = DVector::from_fn(z.len(), |i, _| z[i].im);
+        let (qr, qi) = (&lin.basis * zr, &lin.basis * zi);
+        let q: Vec<Complex<f64>> = (0..qr.len()).map(|i| Complex::new(qr[i], qi[i])).collect();
+        let mut total = 0.0;
+        let mut spr = 0.0;
+        for (b, body) in tm.model.bodies.iter().enumerate() {
+            let mut e = 0.0;
+            for i in 0..3 {
+                e += body.mass * q[6 * b + i].norm_sqr();
+                for j in 0..3 {
+                    e += body.inertia[(i, j)] * (q[6 * b + 3 + i].conj() * q[6 * b + 3 + j]).re;
+                }
+            }
+            total += e;
+            if sprung.iter().any(|s| s.idx() == b) {
+                spr += e;
+            }
+        }
+        let sprung_share = if total > 0.0 { spr / total } else { 0.0 };
+        if sprung_share < min_sprung_share {
+            continue;
+        }
+        let qh: [Complex<f64>; 6] = std::array::from_fn(|i| q[6 * h + i]);
+        let mag: [f64; 6] = std::array::from_fn(|i| qh[i].norm());
+        let Some(sh) = hull_shares(mag, w) else {
+            continue;
+        };
+        // turn the largest weighted hull component real and positive
+        let imax = (0..6)
+            .max_by(|&a, &b| (w[a] * mag[a] * mag[a]).total_cmp(&(w[b] * mag[b] * mag[b])))
+            .unwrap();
+        let rot = qh[imax].conj() / qh[imax].norm();
+        let scale: [f64; 6] = std::array::from_fn(|i| (w[i] / w[0]).sqrt());
+        let mx = (0..6).fold(0.0f64, |a, i| a.max(mag[i] * scale[i]));
+        out.push(HullMode {
+            frequency: m.frequency,
+            damped_frequency: m.damped_frequency,
+            damping_ratio: m.damping_ratio,
+            kind: sh.kind,
+            secondary: sh.secondary,
+            shares: sh.shares,
+            sprung_share,
+            hull_shape: std::array::from_fn(|i| (qh[i] * rot).re / mx),
+            pitch_centre_height: (sh.shares[HullDof::Pitch as usize] > 0.05)
+                .then(|| -(qh[0] / qh[4]).re),
+        });
+    }
+    out
 }
 
 /// The hull's condensed static stiffness: the 6×6 matrix K_h with f = K_h·δq_h for a load

@@ -365,7 +365,7 @@ fn speed_target_driver_brings_the_vehicle_to_the_target() {
 
 #[test]
 fn hull_modes_at_rest_first_is_surge_pitch_about_a_low_centre_and_bounce_in_band() {
-    use tankdyn_tracked::modes::{classify, hull_stiffness, sprung_inertia};
+    use tankdyn_tracked::modes::{classify_complex, hull_stiffness, sprung_inertia};
     let v = common::t72();
     let course = Course::flat(60.0).unwrap();
     let mut tm = build(
@@ -381,7 +381,7 @@ fn hull_modes_at_rest_first_is_surge_pitch_about_a_low_centre_and_bounce_in_band
     tm.settle(false).unwrap();
     let lin = tankdyn_mbd::linearize(&tm.model, &mut tm.data).unwrap();
     let modes = tankdyn_mbd::modes(&lin).unwrap();
-    let hull: Vec<HullMode> = classify(&tm, &modes, 0.3, 4.0, 0.5);
+    let hull: Vec<HullMode> = classify_complex(&tm, &lin, &modes, 0.3, 4.0, 0.5);
     for m in &hull {
         eprintln!(
             "{:.3} Hz ζ {:.3} {:?}+{:?} shares {:.2?} centre {:?}",
@@ -392,9 +392,7 @@ fn hull_modes_at_rest_first_is_surge_pitch_about_a_low_centre_and_bounce_in_band
     // (the held sprocket restrains the hull through the track near the ground line)
     let first = &hull[0];
     let cg_above_ground = tm.data.position(tm.hull).z - tm.course.left.eval(20.0).0;
-    // (shares from the real part of the engine's complex mode shape: for this ζ ≈ 0.2 mode
-    // they depend on the eigenvector's phase — surge 0.48/pitch 0.44 or 0.41/0.57 between two
-    // engine versions — so only "both large" is asserted)
+    // (shares from the magnitudes of the complex shape: pitch 0.61, surge 0.38)
     assert!(
         first.share(HullDof::Surge) > 0.25 && first.share(HullDof::Pitch) > 0.25,
         "{first:?}"
