@@ -136,7 +136,10 @@ fn measured_sprocket_speed_csv_is_the_sprocket_speed() {
     let text = SHORT
         .replace("duration = 1.0", "duration = 0.4")
         .replace("settle_time = 0.5", "settle_time = 0.2")
-        .replace("analysis_start = 0.6", "analysis_start = 0.0")
+        .replace(
+            "analysis_start = 0.6",
+            "analysis_start = 0.0\npin_tensions = false",
+        )
         .replace(
             "type = \"sprocket_speed\"\nramp = 0.5\n",
             "type = \"sprocket_speed\"\nfile = \"sprocket.csv\"\ntime_column = \"t\"\ncolumn = \"right\"\nunit = \"rpm\"\n",
@@ -145,6 +148,11 @@ fn measured_sprocket_speed_csv_is_the_sprocket_speed() {
     let o = tankdyn(&d, &["run", &file, "--out", "res", "--quiet"]);
     assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
     let (header, rows) = csv_header_and_rows(&d.join("res/timeseries.csv"));
+    assert!(
+        !header.iter().any(|h| h.contains(".pin")),
+        "pin_tensions = false drops the pin columns"
+    );
+    assert!(header.iter().any(|h| h == "R.wheel3.load"));
     let iw = header.iter().position(|h| h == "L.sprocket_speed").unwrap();
     for r in rows.iter().filter(|r| r[0] > 0.05) {
         let want = 2.0 * 50.0 * r[0] * std::f64::consts::PI / 30.0;
