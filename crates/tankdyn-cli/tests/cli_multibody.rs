@@ -502,3 +502,140 @@ fn verify_reduced_runs_two_speeds_in_parallel_and_reports_the_resolution() {
     assert_eq!(status_of(&v, "d.no_thrown_track"), "pass");
     assert!(String::from_utf8_lossy(&o.stdout).contains("resolution 3.333 Hz"));
 }
+
+/// The shipped platform scenario (S1.11) on the full multibody T-72, 24 s at 1 m/s: its hull
+/// pitch history has the climb / top / descent shape of seed 001 Fig. 5. The expectations are
+/// geometric, read from the scenario's own platform and the vehicle's wheel stations, not
+/// earlier output: the nose-up extreme while a road wheel is on the up-ramp (hull origin
+/// between the ramp foot − half the wheelbase and the ramp top + half the wheelbase), the
+/// nose-down extreme while one is on the down-ramp, both of the order of
+/// atan(height / wheelbase) (bounded at 0.5–2.5× that: the suspension's dynamics amplify it);
+/// with every wheel on top the hull is level and `height` higher; level and back down after.
+#[test]
+fn platform_scenario_pitch_history_has_the_fig5_shape() {
+    use tankdyn_spec::builtin::{self, BuiltinResolver};
+    let text = include_str!("../../../scenarios/t72_mb_platform.toml");
+    let sc = tankdyn_spec::load_scenario("t72_mb_platform.toml", text, &BuiltinResolver, &[])
+        .unwrap()
+        .spec;
+    let v = tankdyn_spec::load_vehicle(
+        "t72.toml",
+        builtin::text("t72").unwrap(),
+        &BuiltinResolver,
+        &[],
+    )
+    .unwrap()
+    .spec;
+    let half_base = v
+        .suspension
+        .stations
+        .iter()
+        .map(|s| s.x.abs())
+        .fold(0.0, f64::max);
+    let f = &sc.course.features[0];
+    let (ramp_at, height) = (f.at.unwrap(), f.height.unwrap());
+    let (ramp_up, top, ramp_down) = (f.ramp_up.unwrap(), f.top.unwrap(), f.ramp_down.unwrap());
+
+    let d = tmp("mb", "platform");
+    let o = tankdyn(
+        &d,
+        &[
+            "run",
+            "t72_mb_platform",
+            "--out",
+            "res",
+            "--quiet",
+            "--set",
+            "multibody.pin_tensions=false",
+            "--set",
+            "outputs.plots=false",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
+    let (header, rows) = csv_header_and_rows(&d.join("res/timeseries.csv"));
+    let col = |name: &str| {
+        let k = header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no {name}"));
+        rows.iter().map(|r| r[k]).collect::<Vec<f64>>()
+    };
+    let (t, x, z, pitch) = (col("time"), col("hull.x"), col("hull.z"), col("hull.pitch"));
+    let (p0, z0) = (pitch[0], z[0]);
+    let deg = |i: usize| (pitch[i] - p0).to_degrees();
+    let top_end = ramp_at + ramp_up + top;
+    let down_end = top_end + ramp_down;
+    let x_end = *x.last().unwrap();
+    assert!(
+        x_end - half_base > down_end + 0.5,
+        "rear wheel must be past the platform: hull x {x_end:.2} m"
+    );
+
+    let (i_up, i_down) = (0..t.len()).fold((0, 0), |(a, b), i| {
+        (
+            if deg(i) < deg(a) { i } else { a },
+            if deg(i) > deg(b) { i } else { b },
+        )
+    });
+    let geometric = (height / (2.0 * half_base)).atan().to_degrees();
+    let (up, down) = (-deg(i_up), deg(i_down));
+    println!(
+        "nose up {up:.2}° at t = {:.2} s (hull x {:.2} m), nose down {down:.2}° at t = {:.2} s (x {:.2} m); atan(h/wheelbase) = {geometric:.2}°",
+        t[i_up], x[i_up], t[i_down], x[i_down]
+    );
+    for (name, e) in [("nose-up", up), ("nose-down", down)] {
+        assert!(
+            (0.5 * geometric..2.5 * geometric).contains(&e),
+            "{name} extreme {e:.2}° vs atan(h/wheelbase) = {geometric:.2}°"
+        );
+    }
+    assert!(
+        x[i_up] > ramp_at - half_base && x[i_up] < ramp_at + ramp_up + half_base,
+        "nose-up extreme at hull x {:.2} m: no wheel on the up-ramp",
+        x[i_up]
+    );
+    assert!(
+        x[i_down] > top_end - half_base && x[i_down] < down_end + half_base,
+        "nose-down extreme at hull x {:.2} m: no wheel on the down-ramp",
+        x[i_down]
+    );
+    assert!(t[i_up] < t[i_down], "climb first, then descent");
+    // every wheel on top for a while: level and `height` higher
+    let on_top: Vec<usize> = (0..t.len())
+        .filter(|&i| x[i] - half_base > ramp_at + ramp_up + 1.0 && x[i] + half_base < top_end - 0.5)
+        .collect();
+    assert!(
+        on_top.len() as f64 / sc.output_rate > 1.0,
+        "the vehicle must spend > 1 s fully on top"
+    );
+    for &i in &on_top {
+        assert!(
+            deg(i).abs() < 0.5,
+            "on top at t = {:.2} s: pitch {:.2}°",
+            t[i],
+            deg(i)
+        );
+    }
+    let lift = on_top.iter().map(|&i| z[i] - z0).sum::<f64>() / on_top.len() as f64;
+    println!(
+        "on top: {:.1} s, hull {lift:.3} m higher",
+        on_top.len() as f64 / sc.output_rate
+    );
+    assert!(
+        (lift - height).abs() < 0.03,
+        "on top the hull is {lift:.3} m higher, platform {height} m"
+    );
+    for i in (0..t.len()).filter(|&i| x[i] - half_base > down_end + 0.5) {
+        assert!(
+            deg(i).abs() < 0.5,
+            "after the platform at t = {:.2} s: pitch {:.2}°",
+            t[i],
+            deg(i)
+        );
+        assert!(
+            (z[i] - z0).abs() < 0.03,
+            "after the platform: hull z {:.3} m",
+            z[i] - z0
+        );
+    }
+}
