@@ -326,9 +326,7 @@ pub fn build(
         refactor_ratio: prm.refactor_ratio,
         broad_phase: prm.broad_phase,
         convergence: prm.convergence,
-        // faer's flop heuristic picks the simplicial LU for this matrix; the supernodal one
-        // is 2.6× faster on it (docs/bench/tracked.md)
-        linear_solver: tankdyn_mbd::LinearSolver::Supernodal,
+        linear_solver: prm.linear_solver,
         ..Default::default()
     };
     s.gravity = [-g * options.grade.sin(), 0.0, -g * options.grade.cos()];

@@ -183,6 +183,8 @@ pub struct TrackedParams {
     /// Newton's stopping test (engine `SolverSpec::convergence`): `Contraction` accepts an
     /// iterate whose error estimated from the contraction rate is within the tolerance.
     pub convergence: tankdyn_mbd::Convergence,
+    /// Sparse LU of the iteration matrix (engine `SolverSpec::linear_solver`).
+    pub linear_solver: tankdyn_mbd::LinearSolver,
 }
 
 impl Default for TrackedParams {
@@ -251,6 +253,7 @@ impl Default for TrackedParams {
             refactor_ratio: 0.5,
             broad_phase: true,
             convergence: tankdyn_mbd::Convergence::Contraction,
+            linear_solver: tankdyn_mbd::LinearSolver::Supernodal,
         }
     }
 }
