@@ -639,3 +639,45 @@ fn platform_scenario_pitch_history_has_the_fig5_shape() {
         );
     }
 }
+
+/// `tankdyn bench multibody` on a short run: model size, per-step cost and the sanity figures
+/// are reported, and they are sane (weight carried, speed as driven); a run too short for its
+/// drive ramp is refused as bad input.
+#[test]
+fn bench_multibody_reports_cost_and_sane_physics() {
+    let d = tmp("mb", "bench");
+    let o = tankdyn(
+        &d,
+        &[
+            "bench",
+            "multibody",
+            "--duration",
+            "1.2",
+            "--repeat",
+            "1",
+            "--json",
+            "--set",
+            "multibody.drive.ramp=0.2",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["bodies"].as_u64().unwrap() >= 235, "{v}");
+    assert!(v["contact_elements"].as_u64().unwrap() > 2000);
+    assert!(v["ms_per_step_wall"].as_f64().unwrap() > 0.0);
+    assert!(v["real_time_factor_wall"].as_f64().unwrap() > 0.0);
+    assert!(v["newton_iterations_per_step"].as_f64().unwrap() >= 1.0);
+    let s = &v["sanity"];
+    assert!(
+        (s["ground_force_mean_over_weight"].as_f64().unwrap() - 1.0).abs() < 0.05,
+        "{s}"
+    );
+    let (u, w) = (
+        s["mean_speed"].as_f64().unwrap(),
+        s["sprocket_implied_speed"].as_f64().unwrap(),
+    );
+    assert!(w > 5.0 && (u / w - 1.0).abs() < 0.1, "{s}");
+
+    let o = tankdyn(&d, &["bench", "multibody", "--duration", "1"]);
+    assert_bad_input(&o, &["--duration", "drive ramp"]);
+}

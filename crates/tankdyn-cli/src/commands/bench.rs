@@ -21,6 +21,30 @@ pub enum BenchCommand {
     /// Ride model plus armament (stabiliser on): 60 s of the T-72 on the class D road at
     /// 20 km/h, and a step-size convergence study of the stabilisation errors.
     Armament(ArmamentArgs),
+    /// The full multibody T-72 (2 × 98 shoes) on the class D road at 20 km/h: ms per step and
+    /// real-time factor on one core (wall and thread CPU time), solver statistics, and checks
+    /// that the physics is sane (settled, on the ground, moving as driven).
+    Multibody(MultibodyArgs),
+}
+
+#[derive(ClapArgs)]
+pub struct MultibodyArgs {
+    /// Multibody scenario (default: t72_mb_class_d_20kmh).
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Override a scenario or vehicle parameter (PATH=VALUE, repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Simulated time of each timed run after settling [s] (the scenario's drive ramp is
+    /// inside it).
+    #[arg(long, default_value_t = 4.0)]
+    pub duration: f64,
+    /// Timed repetitions (medians are reported).
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    /// Print the result as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(ClapArgs)]
@@ -66,6 +90,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Ride(a) => ride(a),
         BenchCommand::Armament(a) => armament(a),
+        BenchCommand::Multibody(a) => multibody(a),
     }
 }
 
@@ -358,5 +383,177 @@ fn armament(a: &ArmamentArgs) -> anyhow::Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+/// CPU time of the calling thread [s] (Linux: /proc/thread-self/schedstat; None elsewhere).
+/// On a shared machine wall time includes waiting for a core; CPU time does not.
+fn thread_cpu_seconds() -> Option<f64> {
+    let t = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(t.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
+}
+
+fn multibody(a: &MultibodyArgs) -> anyhow::Result<()> {
+    use tankdyn_mbd::SeriesExt;
+    if !(a.duration.is_finite() && a.duration > 0.0) {
+        return Err(input(format!(
+            "--duration must be > 0 s (got {})",
+            a.duration
+        )));
+    }
+    if a.repeat == 0 {
+        return Err(input("--repeat must be at least 1"));
+    }
+    let name = a.scenario.as_deref().unwrap_or("t72_mb_class_d_20kmh");
+    let sc = load::scenario(Some(name), &a.sets)?;
+    if sc.spec.model != tankdyn_spec::ModelKind::Multibody {
+        return Err(input(format!(
+            "{}: `bench multibody` needs a scenario with model = \"multibody\"",
+            sc.doc.file
+        )));
+    }
+    let s = super::multibody::setup(&sc)?;
+    let ramp = s.mb.drive.ramp;
+    if a.duration < ramp + 1.0 {
+        return Err(input(format!(
+            "--duration {} s is too short: the speed check needs 0.5 s after the drive ramp ({ramp} s) + 0.5 s (set --duration ≥ {} or multibody.drive.ramp)",
+            a.duration,
+            ramp + 1.0
+        )));
+    }
+    let (mut walls, mut cpus, mut runs) = (Vec::new(), Vec::new(), Vec::new());
+    for rep in 0..a.repeat {
+        let mut tm = tankdyn_tracked::build(&sc.vehicle.spec, &s.course, s.build.clone())
+            .context("building the multibody model")?;
+        let settle = tm.settle(false).context("settling")?;
+        let mut rec = MemoryRecorder::default();
+        let cpu0 = thread_cpu_seconds();
+        let t0 = Instant::now();
+        let rep_run = tm
+            .run(
+                a.duration,
+                &mut rec,
+                tankdyn_tracked::run::RunOptions {
+                    output_interval: s.output_interval,
+                    ..Default::default()
+                },
+            )
+            .with_context(|| format!("timed run {}", rep + 1))?;
+        let wall = t0.elapsed().as_secs_f64();
+        let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
+        // sanity: settled, on the ground, moving as driven
+        let weight = tm.total_mass * tankdyn_core::STANDARD_GRAVITY;
+        let t = rec.time.clone();
+        let (gl, gr, u) = (
+            rec.series("L.ground_force"),
+            rec.series("R.ground_force"),
+            rec.series("hull.speed"),
+        );
+        let g: Vec<f64> = gl.iter().zip(&gr).map(|(l, r)| l + r).collect();
+        let g_mean = g.iter().sum::<f64>() / g.len().max(1) as f64 / weight;
+        let g_min = g.iter().cloned().fold(f64::INFINITY, f64::min) / weight;
+        let tail: Vec<usize> = (0..t.len()).filter(|&i| t[i] > ramp + 0.5).collect();
+        let u_mean = tail.iter().map(|&i| u[i]).sum::<f64>() / tail.len().max(1) as f64;
+        // moves as driven: the speed the sprocket speed implies (ω·r_p, slip aside)
+        let w = rec.series("L.sprocket_speed");
+        let u_target =
+            tail.iter().map(|&i| w[i]).sum::<f64>() / tail.len().max(1) as f64 * s.pitch_radius;
+        let mut problems = Vec::new();
+        if settle.final_speed > 0.05 {
+            problems.push(format!(
+                "not settled: |v| = {:.3} m/s after settling",
+                settle.final_speed
+            ));
+        }
+        if (g_mean - 1.0).abs() > 0.05 {
+            problems.push(format!("mean ground force {g_mean:.3}·W, not the weight"));
+        }
+        if g_min < 0.3 {
+            problems.push(format!(
+                "ground force fell to {g_min:.3}·W: the vehicle left the ground"
+            ));
+        }
+        if tail.is_empty() || (u_mean / u_target - 1.0).abs() > 0.1 {
+            problems.push(format!(
+                "mean speed {u_mean:.3} m/s after the ramp, sprocket-implied {u_target:.3} m/s"
+            ));
+        }
+        if !problems.is_empty() {
+            anyhow::bail!(
+                "bench multibody, run {}: physics not sane: {}",
+                rep + 1,
+                problems.join("; ")
+            );
+        }
+        walls.push(wall);
+        if let Some(c) = cpu {
+            cpus.push(c);
+        }
+        runs.push((
+            rep_run,
+            g_mean,
+            g_min,
+            u_mean,
+            u_target,
+            tm.model.n_bodies(),
+            tm.model.dof(),
+            tm.model.contacts.len(),
+        ));
+    }
+    let (r, g_mean, g_min, u_mean, u_target, bodies, dof, contacts) = runs.last().unwrap().clone();
+    let steps = r.steps.max(1) as f64;
+    let wall = median(&mut walls.clone());
+    let cpu = (!cpus.is_empty()).then(|| median(&mut cpus.clone()));
+    let result = json!({
+        "scenario": sc.spec.name,
+        "bodies": bodies, "dof": dof, "contact_elements": contacts,
+        "step": s.build.params.step,
+        "duration": a.duration, "repeat": a.repeat,
+        "wall_seconds_median": wall,
+        "cpu_seconds_median": cpu,
+        "ms_per_step_wall": 1e3 * wall / steps,
+        "ms_per_step_cpu": cpu.map(|c| 1e3 * c / steps),
+        "real_time_factor_wall": a.duration / wall,
+        "real_time_factor_cpu": cpu.map(|c| a.duration / c),
+        "newton_iterations_per_step": r.newton_iterations as f64 / steps,
+        "factorizations_per_step": r.factorizations as f64 / steps,
+        "rejected_steps": r.rejected_steps,
+        "mean_active_contact_forces": r.mean_active_contacts,
+        "sanity": {"ground_force_mean_over_weight": g_mean, "ground_force_min_over_weight": g_min,
+                   "mean_speed": u_mean, "sprocket_implied_speed": u_target},
+    });
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+        return Ok(());
+    }
+    println!("multibody benchmark: {}", sc.spec.name);
+    println!(
+        "  {bodies} bodies, {dof} DOF, {contacts} contact elements; h = {} s; {} s simulated per run, {} runs",
+        s.build.params.step, a.duration, a.repeat
+    );
+    println!(
+        "  median wall {:.2} s: {:.3} ms/step, real-time factor {:.3}",
+        wall,
+        1e3 * wall / steps,
+        a.duration / wall
+    );
+    if let Some(c) = cpu {
+        println!(
+            "  median thread CPU {:.2} s: {:.3} ms/step, real-time factor {:.3} on one core",
+            c,
+            1e3 * c / steps,
+            a.duration / c
+        );
+    }
+    println!(
+        "  Newton {:.2} iterations/step, {:.2} factorisations/step, {} rejected steps, {:.0} active contact forces (mean)",
+        r.newton_iterations as f64 / steps,
+        r.factorizations as f64 / steps,
+        r.rejected_steps,
+        r.mean_active_contacts
+    );
+    println!(
+        "  sane: ground force mean {g_mean:.3}·W (min {g_min:.3}·W), speed {u_mean:.3} m/s (sprocket-implied {u_target:.3})"
+    );
     Ok(())
 }
