@@ -13,6 +13,14 @@ use serde::{Deserialize, Serialize};
 /// Standard gravity g_n [m/s²] (CGPM 1901, exact).
 pub const STANDARD_GRAVITY: f64 = 9.806_65;
 
+/// CPU time the calling thread has run [s], for benchmarks on shared machines (wall time
+/// includes waiting for a core, this does not). Linux (`/proc/thread-self/schedstat`); `None`
+/// elsewhere.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let t = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(t.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
+}
+
 /// One broken rule in a parameter set.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Violation {
@@ -140,6 +148,21 @@ pub struct Provenance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Thread CPU time grows by about the time of a busy loop (Linux only).
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn thread_cpu_time_counts_busy_work() {
+        let c0 = thread_cpu_seconds().expect("schedstat on Linux");
+        let t0 = std::time::Instant::now();
+        let mut x = 0.0f64;
+        while t0.elapsed().as_secs_f64() < 0.05 {
+            x = std::hint::black_box(x + 1.0);
+        }
+        let dc = thread_cpu_seconds().unwrap() - c0;
+        // never more than the wall time it took; at least part of it even on a loaded machine
+        assert!(dc > 0.0 && dc <= t0.elapsed().as_secs_f64() + 1e-3, "{dc}");
+    }
 
     #[test]
     fn prefixing_joins_paths() {

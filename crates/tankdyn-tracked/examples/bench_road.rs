@@ -25,13 +25,6 @@ fn arg<T: std::str::FromStr>(name: &str, default: T) -> T {
         .unwrap_or(default)
 }
 
-/// CPU time of this thread [s] from /proc/thread-self/schedstat (Linux; None elsewhere): on a
-/// shared machine wall time includes waiting for a core, CPU time does not.
-fn cpu_seconds() -> Option<f64> {
-    let t = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    Some(t.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
-}
-
 fn main() {
     let speed_kmh: f64 = arg("--speed", 20.0);
     let duration: f64 = arg("--duration", 4.0);
@@ -107,7 +100,7 @@ fn main() {
             p.sim_time, p.duration, p.wall_seconds, p.real_time_factor
         )
     };
-    let cpu0 = cpu_seconds();
+    let cpu0 = tankdyn_core::thread_cpu_seconds();
     let rep = tm
         .run(
             duration,
@@ -119,7 +112,7 @@ fn main() {
             },
         )
         .expect("run");
-    let cpu = cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
+    let cpu = tankdyn_core::thread_cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
     let t = &rec.time;
     let u = rec.series("hull.speed");
     let z = rec.series("hull.z");

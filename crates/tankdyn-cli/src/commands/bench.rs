@@ -386,13 +386,6 @@ fn armament(a: &ArmamentArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// CPU time of the calling thread [s] (Linux: /proc/thread-self/schedstat; None elsewhere).
-/// On a shared machine wall time includes waiting for a core; CPU time does not.
-fn thread_cpu_seconds() -> Option<f64> {
-    let t = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    Some(t.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
-}
-
 fn multibody(a: &MultibodyArgs) -> anyhow::Result<()> {
     use tankdyn_mbd::SeriesExt;
     if !(a.duration.is_finite() && a.duration > 0.0) {
@@ -427,7 +420,7 @@ fn multibody(a: &MultibodyArgs) -> anyhow::Result<()> {
             .context("building the multibody model")?;
         let settle = tm.settle(false).context("settling")?;
         let mut rec = MemoryRecorder::default();
-        let cpu0 = thread_cpu_seconds();
+        let cpu0 = tankdyn_core::thread_cpu_seconds();
         let t0 = Instant::now();
         let rep_run = tm
             .run(
@@ -440,7 +433,7 @@ fn multibody(a: &MultibodyArgs) -> anyhow::Result<()> {
             )
             .with_context(|| format!("timed run {}", rep + 1))?;
         let wall = t0.elapsed().as_secs_f64();
-        let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
+        let cpu = tankdyn_core::thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
         // sanity: settled, on the ground, moving as driven
         let weight = tm.total_mass * tankdyn_core::STANDARD_GRAVITY;
         let t = rec.time.clone();
