@@ -61,6 +61,10 @@ fn main() {
             }
         }
     }
+    if let Some(j) = arg("--sprocket-inertia") {
+        // e.g. the engine and gearbox inertia reflected to the sprocket (J_e·G²)
+        params.sprocket_inertia = j;
+    }
     if let Some(k) = arg("--stick-k") {
         params.stick_stiffness = k;
     }
