@@ -61,9 +61,9 @@ fn main() {
             }
         }
     }
-    if let Some(j) = arg("--sprocket-inertia") {
-        // e.g. the engine and gearbox inertia reflected to the sprocket (J_e·G²)
-        params.sprocket_inertia = j;
+    if let Some(j) = arg("--driveline-inertia") {
+        // the engine and gearbox inertia reflected to each sprocket (default: TrackedParams)
+        params.driveline_inertia = j;
     }
     if let Some(k) = arg("--stick-k") {
         params.stick_stiffness = k;

@@ -704,9 +704,18 @@ pub fn build(
         let sp_name = format!("{pf}_sprocket");
         let spc = V3::new(prm.sprocket_centre[0], y, prm.sprocket_centre[1]);
         let isp = prm.sprocket_inertia;
+        // the reflected driveline inertia J_d is carried as a disc (axial J_d, transverse
+        // J_d/2) so that the body stays physical (triangle inequality); the transverse part
+        // only adds to the hull's roll and yaw inertia through the axle (+0.3 % for the T-72)
+        let jd = prm.driveline_inertia;
         let sprocket = add_body(
             &mut s,
-            BodySpec::new(&sp_name, m_sprocket, [0.6 * isp, isp, 0.6 * isp]).at(arr(origin + spc)),
+            BodySpec::new(
+                &sp_name,
+                m_sprocket,
+                [0.6 * isp + 0.5 * jd, isp + jd, 0.6 * isp + 0.5 * jd],
+            )
+            .at(arr(origin + spc)),
         );
         let mut jt = JointSpec::revolute(
             format!("{sp_name}_axle"),

@@ -76,6 +76,13 @@ pub struct TrackedParams {
     /// Sprocket moment of inertia about its axle [kg·m²], including the final drive's
     /// reflected inertia. EST.
     pub sprocket_inertia: f64,
+    /// The engine's and gearbox's inertia reflected to each sprocket, J_e·G²/2 [kg·m²], added
+    /// to the sprocket's about its axle. It matters only when the sprocket is driven by a
+    /// torque (`Drive::SprocketTorque`, `Drive::VehicleSpeed`): a prescribed sprocket speed
+    /// overrides it. EST: J_e ≈ 2.5 kg·m² (crankshaft and flywheel of the T-72's 780 hp V-12),
+    /// G = engine / sprocket speed ≈ 209 / 18.0 rad/s = 11.6 at 20 km/h, shared by the two
+    /// sprockets: 168 kg·m² (docs/tracked.md, S1.13).
+    pub driveline_inertia: f64,
     /// Pin radius [m]. EST.
     pub pin_radius: f64,
     /// Clearance of a seated pin to each tooth [m]. EST.
@@ -193,6 +200,7 @@ impl Default for TrackedParams {
             sprocket_centre: [-2.80, 0.15],
             sprocket_teeth: 14,
             sprocket_inertia: 20.0,
+            driveline_inertia: 168.0,
             pin_radius: 0.02,
             tooth_clearance: 0.001,
             idler_centre: [2.85, 0.10],
