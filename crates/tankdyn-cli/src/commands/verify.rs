@@ -185,6 +185,10 @@ pub struct RideFigures {
 pub struct Figures {
     pub vehicle: String,
     pub eigen: Option<EigenFigures>,
+    /// The same with the sprocket torque-driven (zero torque) and carrying the engine's
+    /// reflected inertia (`TrackedParams::driveline_inertia`): the tank driven by its engine.
+    #[serde(default)]
+    pub eigen_driven: Option<EigenFigures>,
     pub ride: RideFigures,
     #[serde(default)]
     pub runs: Vec<RunFigures>,
@@ -260,30 +264,32 @@ fn skipped(id: &str, rule: &str, why: &str) -> Check {
 }
 
 /// The S1.13 checks on `f`. Pure: the numbers in, the verdicts out.
-pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Check> {
-    let mut c = Vec::new();
-    // (a) eigen-analysis
-    match &f.eigen {
+/// The bounce, pitch and order checks of one eigen-analysis.
+fn eigen_checks(c: &mut Vec<Check>, id: &str, what: &str, e: Option<&EigenFigures>) {
+    match e {
         None => {
-            for (id, rule) in [
-                ("a.modes.bounce", "bounce (eigen-analysis) in 1–2 Hz"),
-                ("a.modes.pitch", "pitch (eigen-analysis) in 1–2 Hz"),
-                ("a.modes.order", "pitch below bounce (eigen-analysis)"),
+            for (sid, rule) in [
+                (format!("{id}.bounce"), format!("bounce ({what}) in 1–2 Hz")),
+                (format!("{id}.pitch"), format!("pitch ({what}) in 1–2 Hz")),
+                (
+                    format!("{id}.order"),
+                    format!("pitch below bounce ({what})"),
+                ),
             ] {
-                c.push(skipped(id, rule, "eigen-analysis not run"));
+                c.push(skipped(&sid, &rule, "eigen-analysis not run"));
             }
         }
         Some(e) => {
             let b = e.bounce();
             let p = e.pitch();
             c.push(band_check(
-                "a.modes.bounce".into(),
-                "bounce (eigen-analysis)",
+                format!("{id}.bounce"),
+                &format!("bounce ({what})"),
                 b.map(|m| m.frequency),
             ));
             let mut pc = band_check(
-                "a.modes.pitch".into(),
-                "pitch (eigen-analysis)",
+                format!("{id}.pitch"),
+                &format!("pitch ({what})"),
                 p.map(|m| m.frequency),
             );
             if let Some(m) = p {
@@ -306,8 +312,8 @@ pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Ch
             c.push(pc);
             c.push(match (b, p) {
                 (Some(b), Some(p)) => Check {
-                    id: "a.modes.order".into(),
-                    rule: "pitch below bounce (eigen-analysis)".into(),
+                    id: format!("{id}.order"),
+                    rule: format!("pitch below bounce ({what})"),
                     status: if p.frequency < b.frequency {
                         Status::Pass
                     } else {
@@ -316,14 +322,27 @@ pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Ch
                     measured: format!("pitch {:.3} Hz, bounce {:.3} Hz", p.frequency, b.frequency),
                 },
                 _ => Check {
-                    id: "a.modes.order".into(),
-                    rule: "pitch below bounce (eigen-analysis)".into(),
+                    id: format!("{id}.order"),
+                    rule: format!("pitch below bounce ({what})"),
                     status: Status::Inconclusive,
                     measured: "bounce or pitch mode not found".into(),
                 },
             });
         }
     }
+}
+
+pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Check> {
+    let mut c = Vec::new();
+    // (a) eigen-analysis: sprocket held (as a prescribed sprocket speed), and driven by the
+    // engine (torque-driven sprocket with the reflected driveline inertia)
+    eigen_checks(&mut c, "a.modes", "eigen-analysis", f.eigen.as_ref());
+    eigen_checks(
+        &mut c,
+        "a.driven",
+        "eigen-analysis, engine-driven",
+        f.eigen_driven.as_ref(),
+    );
     // (a) spectra of the runs
     if f.runs.is_empty() {
         for (id, rule) in [
@@ -530,7 +549,11 @@ pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Ch
 /// Hull modes of the eigen-analysis about the settled state (flat ground, sprockets held),
 /// classified by `tankdyn_tracked::modes` (kinetic-energy shares of the sprung mass; modes
 /// with a sprung share ≥ 0.5 between 0.3 and 4 Hz).
-fn eigen_figures(vehicle: &tankdyn_spec::VehicleSpec, settle: f64) -> anyhow::Result<EigenFigures> {
+fn eigen_figures(
+    vehicle: &tankdyn_spec::VehicleSpec,
+    settle: f64,
+    engine_driven: bool,
+) -> anyhow::Result<EigenFigures> {
     use tankdyn_tracked::HullDof;
     let t0 = Instant::now();
     let course = tankdyn_terrain::Course::flat(60.0).map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -541,6 +564,11 @@ fn eigen_figures(vehicle: &tankdyn_spec::VehicleSpec, settle: f64) -> anyhow::Re
             params: TrackedParams::default(),
             start_x: 20.0,
             settle_time: settle,
+            drive: if engine_driven {
+                tankdyn_tracked::Drive::SprocketTorque(tankdyn_tracked::TimeTable::constant(0.0))
+            } else {
+                tankdyn_tracked::Drive::Locked
+            },
             ..Default::default()
         },
     )
@@ -748,9 +776,13 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             &figures.vehicle
         }
     );
-    if let Some(e) = &figures.eigen {
+    for (e, what) in [
+        (&figures.eigen, "sprocket held"),
+        (&figures.eigen_driven, "engine-driven sprocket"),
+    ] {
+        let Some(e) = e else { continue };
         println!(
-            "  eigen-analysis about the settled state ({} s settling, {} coordinates): hull modes {}",
+            "  eigen-analysis about the settled state, {what} ({} s settling, {} coordinates): hull modes {}",
             e.settle_time,
             e.coordinates,
             e.hull_modes
@@ -832,12 +864,13 @@ fn compute(a: &Args, out: &std::path::Path) -> anyhow::Result<Figures> {
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
     enum Job {
-        Modes,
+        Modes(bool),
         Run(usize, f64),
     }
     let mut jobs: Vec<Job> = Vec::new();
     if !a.skip_modes {
-        jobs.push(Job::Modes);
+        jobs.push(Job::Modes(false));
+        jobs.push(Job::Modes(true));
     }
     if !a.skip_runs {
         jobs.extend(a.speeds.iter().enumerate().map(|(i, &v)| Job::Run(i, v)));
@@ -853,6 +886,7 @@ fn compute(a: &Args, out: &std::path::Path) -> anyhow::Result<Figures> {
     let multi = (!a.quiet).then(indicatif::MultiProgress::new);
     let queue = Mutex::new(jobs.into_iter());
     let eigen: Mutex<Option<anyhow::Result<EigenFigures>>> = Mutex::new(None);
+    let eigen_driven: Mutex<Option<anyhow::Result<EigenFigures>>> = Mutex::new(None);
     let runs: Mutex<Vec<Option<anyhow::Result<RunFigures>>>> =
         Mutex::new((0..a.speeds.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
@@ -862,18 +896,23 @@ fn compute(a: &Args, out: &std::path::Path) -> anyhow::Result<Figures> {
                     let job = queue.lock().unwrap().next();
                     let Some(job) = job else { break };
                     match job {
-                        Job::Modes => {
+                        Job::Modes(driven) => {
                             let sp = multi.as_ref().map(|m| {
                                 let s = m.add(indicatif::ProgressBar::new_spinner());
-                                s.set_message("eigen-analysis: settling, linearising, modes");
+                                s.set_message(if driven {
+                                    "eigen-analysis, engine-driven: settling, linearising, modes"
+                                } else {
+                                    "eigen-analysis, sprocket held: settling, linearising, modes"
+                                });
                                 s.enable_steady_tick(std::time::Duration::from_millis(500));
                                 s
                             });
-                            let r = eigen_figures(&vehicle.spec, a.modes_settle);
+                            let r = eigen_figures(&vehicle.spec, a.modes_settle, driven);
                             if let Some(s) = sp {
                                 s.finish_and_clear();
                             }
-                            *eigen.lock().unwrap() = Some(r);
+                            let slot = if driven { &eigen_driven } else { &eigen };
+                            *slot.lock().unwrap() = Some(r);
                         }
                         Job::Run(i, v) => {
                             let bar = multi.as_ref().map(|m| {
@@ -892,6 +931,11 @@ fn compute(a: &Args, out: &std::path::Path) -> anyhow::Result<Figures> {
         Some(Ok(e)) => Some(e),
         Some(Err(e)) => return Err(e.context("S1.13 eigen-analysis")),
     };
+    let eigen_driven = match eigen_driven.into_inner().unwrap() {
+        None => None,
+        Some(Ok(e)) => Some(e),
+        Some(Err(e)) => return Err(e.context("S1.13 eigen-analysis, engine-driven")),
+    };
     let mut rfs = Vec::new();
     for r in runs.into_inner().unwrap().into_iter().flatten() {
         rfs.push(r?);
@@ -899,6 +943,7 @@ fn compute(a: &Args, out: &std::path::Path) -> anyhow::Result<Figures> {
     Ok(Figures {
         vehicle: vehicle.spec.name.clone(),
         eigen,
+        eigen_driven,
         ride: rf,
         runs: rfs,
     })
