@@ -427,7 +427,11 @@ fn verify_checks_on_injected_figures() {
     assert_eq!(status_of(&v, "d.no_thrown_track"), "fail");
     assert!(String::from_utf8_lossy(&o.stdout).contains("Left shoe 36"));
     // The engine-driven eigen-analysis is checked on its own ids; absent, it is skipped.
-    let (_, v) = verify_on(&d, "nodriven", &figures(1.10, "pitch", [0.3, 0.9, 1.4], 0.1));
+    let (_, v) = verify_on(
+        &d,
+        "nodriven",
+        &figures(1.10, "pitch", [0.3, 0.9, 1.4], 0.1),
+    );
     assert_eq!(status_of(&v, "a.driven.pitch"), "skipped");
     let mut f = figures(0.722, "pitch", [0.3, 0.9, 1.4], 0.1);
     let mut driven = f["eigen"].clone();
@@ -436,13 +440,21 @@ fn verify_checks_on_injected_figures() {
     f["eigen_driven"] = driven;
     let (o, v) = verify_on(&d, "driven", &f);
     assert_eq!(o.status.code(), Some(1));
-    assert_eq!(status_of(&v, "a.driven.pitch"), "fail", "0.977 Hz is below the band");
+    assert_eq!(
+        status_of(&v, "a.driven.pitch"),
+        "fail",
+        "0.977 Hz is below the band"
+    );
     assert_eq!(status_of(&v, "a.driven.order"), "pass");
     assert_eq!(status_of(&v, "a.driven.bounce"), "pass");
     f["eigen_driven"]["hull_modes"][0]["frequency"] = 1.05.into();
     let (_, v) = verify_on(&d, "driven_ok", &f);
     assert_eq!(status_of(&v, "a.driven.pitch"), "pass");
-    assert_eq!(status_of(&v, "a.modes.pitch"), "fail", "the held case is judged apart");
+    assert_eq!(
+        status_of(&v, "a.modes.pitch"),
+        "fail",
+        "the held case is judged apart"
+    );
 }
 
 #[test]

@@ -4,7 +4,6 @@
 //! analysis, optional reuse of the numeric factorisation (modified Newton), and step halving
 //! when Newton fails.
 
-use crate::spec::Convergence;
 use crate::data::{
     Data, StepStats, Tangent, add_constraint_geometric_stiffness, add_mass_and_constraints,
     b_times, constraint_time_derivative, dynamic_residual, eval_constraints, eval_forces, v3s,
@@ -13,6 +12,7 @@ use crate::error::{Divergence, MbdError};
 use crate::math::exp_so3;
 use crate::model::Model;
 use crate::sparse::SparseLu;
+use crate::spec::Convergence;
 
 /// Generalised-α coefficients from the spectral radius at infinity ρ∞.
 #[derive(Debug, Clone, Copy)]
@@ -213,8 +213,8 @@ fn attempt(
             rhs[nq + r] = -d.phi[r];
         }
         if need_factor {
-            let factored = lu_of(model, d)
-                .and_then(|()| d.lu.as_mut().unwrap().factor(&model.pattern, &vals));
+            let factored =
+                lu_of(model, d).and_then(|()| d.lu.as_mut().unwrap().factor(&model.pattern, &vals));
             if let Err(e) = factored {
                 d.rhs = rhs;
                 d.vals = vals;
@@ -250,7 +250,11 @@ fn attempt(
         if d.debug {
             eprintln!(
                 "t={:.6} h={:.3e} it={it} |dq|={norm:.3e} |phi|={phi_max:.3e} refac={} worst={}[{}]",
-                d.time, h, stats.factorizations, model.bodies[worst_i / 6].name, worst_i % 6
+                d.time,
+                h,
+                stats.factorizations,
+                model.bodies[worst_i / 6].name,
+                worst_i % 6
             );
         }
         if !finite {

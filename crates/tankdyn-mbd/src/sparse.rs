@@ -6,8 +6,8 @@
 use crate::contact::ContactJacobian;
 use crate::error::MbdError;
 use crate::model::Model;
-use faer::dyn_stack::{MemBuffer, MemStack};
 use crate::spec::LinearSolver;
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::lu::{
     LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu,
@@ -215,8 +215,8 @@ impl SparseLu {
                 prm.supernodal_flop_ratio_threshold = SupernodalThreshold::FORCE_SIMPLICIAL
             }
         }
-        let symbolic = factorize_symbolic_lu(sym, prm)
-            .map_err(|e| MbdError::Linear(format!("{e:?}")))?;
+        let symbolic =
+            factorize_symbolic_lu(sym, prm).map_err(|e| MbdError::Linear(format!("{e:?}")))?;
         let fact_buf = MemBuffer::new(
             symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
         );

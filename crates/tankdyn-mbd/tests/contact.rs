@@ -77,11 +77,18 @@ fn penalty_law_damping_ramp_is_continuous_and_its_derivative_is_right() {
         let fp = ramped.force(d - e, v).unwrap().0;
         let fm = ramped.force(d + e, v).unwrap().0;
         let k_fd = (fp - fm) / (2.0 * e);
-        assert!((k - k_fd).abs() < 1e-5 * k_fd.abs(), "pen {pen}: {k} vs {k_fd}");
+        assert!(
+            (k - k_fd).abs() < 1e-5 * k_fd.abs(),
+            "pen {pen}: {k} vs {k_fd}"
+        );
         // damping coefficient = −∂F/∂δ̇
         let g = 1e-6;
-        let c_fd = -(ramped.force(d, v + g).unwrap().0 - ramped.force(d, v - g).unwrap().0) / (2.0 * g);
-        assert!((c - c_fd).abs() < 1e-6 * c_fd.abs(), "pen {pen}: {c} vs {c_fd}");
+        let c_fd =
+            -(ramped.force(d, v + g).unwrap().0 - ramped.force(d, v - g).unwrap().0) / (2.0 * g);
+        assert!(
+            (c - c_fd).abs() < 1e-6 * c_fd.abs(),
+            "pen {pen}: {c} vs {c_fd}"
+        );
     }
 }
 

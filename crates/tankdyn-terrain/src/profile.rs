@@ -179,7 +179,10 @@ impl Profile {
         if !(xa.is_finite() && xb.is_finite()) {
             return f64::NAN;
         }
-        let (ja, jb) = (xa.floor() as usize, (xb.ceil() as usize).min(self.coef.len() - 1));
+        let (ja, jb) = (
+            xa.floor() as usize,
+            (xb.ceil() as usize).min(self.coef.len() - 1),
+        );
         for j in ja..=jb {
             let c = &self.coef[j.min(self.coef.len() - 1)];
             let (t0, t1) = ((xa - j as f64).max(0.0), (xb - j as f64).min(1.0));

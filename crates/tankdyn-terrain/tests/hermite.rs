@@ -221,7 +221,9 @@ fn max_z_between_matches_dense_sampling() {
     let n = 60;
     let mut state = 12345u64;
     let mut rnd = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     };
     let z: Vec<f64> = (0..n).map(|_| 0.1 * rnd()).collect();
@@ -236,7 +238,13 @@ fn max_z_between_matches_dense_sampling() {
             .map(|i| p.eval(a + (b - a) * i as f64 / k as f64).0)
             .fold(f64::NEG_INFINITY, f64::max);
         // sampling can only miss a maximum, never exceed it; at this density by < 1e-7 m
-        assert!(exact >= sampled - 1e-12, "[{a}, {b}]: {exact} < sampled {sampled}");
-        assert!(exact - sampled < 1e-7, "[{a}, {b}]: {exact} vs sampled {sampled}");
+        assert!(
+            exact >= sampled - 1e-12,
+            "[{a}, {b}]: {exact} < sampled {sampled}"
+        );
+        assert!(
+            exact - sampled < 1e-7,
+            "[{a}, {b}]: {exact} vs sampled {sampled}"
+        );
     }
 }

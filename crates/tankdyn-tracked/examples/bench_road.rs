@@ -112,7 +112,9 @@ fn main() {
             },
         )
         .expect("run");
-    let cpu = tankdyn_core::thread_cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
+    let cpu = tankdyn_core::thread_cpu_seconds()
+        .zip(cpu0)
+        .map(|(a, b)| a - b);
     let t = &rec.time;
     let u = rec.series("hull.speed");
     let z = rec.series("hull.z");

@@ -433,7 +433,9 @@ fn multibody(a: &MultibodyArgs) -> anyhow::Result<()> {
             )
             .with_context(|| format!("timed run {}", rep + 1))?;
         let wall = t0.elapsed().as_secs_f64();
-        let cpu = tankdyn_core::thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
+        let cpu = tankdyn_core::thread_cpu_seconds()
+            .zip(cpu0)
+            .map(|(b, a)| b - a);
         // sanity: settled, on the ground, moving as driven
         let weight = tm.total_mass * tankdyn_core::STANDARD_GRAVITY;
         let t = rec.time.clone();
