@@ -733,10 +733,22 @@ pub fn build(
                 jt = jt.drive(DriveQuantity::AngularSpeed, tt.delayed(delay));
             }
             Drive::SprocketTorque(tt) => {
-                add_drive_torque(&mut s, &sp_name, tt.delayed(delay));
+                add_torque_with_reaction(
+                    &mut s,
+                    &format!("{sp_name}_drive"),
+                    &sp_name,
+                    LoadFrame::Body,
+                    tt.delayed(delay),
+                );
             }
             Drive::VehicleSpeed { .. } => {
-                add_drive_torque(&mut s, &sp_name, FunctionSpec::Input("drive_torque".into()));
+                add_torque_with_reaction(
+                    &mut s,
+                    &format!("{sp_name}_drive"),
+                    &sp_name,
+                    LoadFrame::Body,
+                    FunctionSpec::Input("drive_torque".into()),
+                );
             }
         }
         let sprocket_joint = JointId(s.joints.len() as u32);
@@ -846,20 +858,13 @@ pub fn build(
                     t: ramp.t,
                     v: ramp.v,
                 };
-                s.add_force(ForceSpec::Torque {
-                    name: format!("{pf}_adjuster"),
-                    body: cr_name.clone(),
-                    direction: [0.0, 1.0, 0.0],
-                    frame: LoadFrame::World,
-                    magnitude: f.clone(),
-                });
-                s.add_force(ForceSpec::Torque {
-                    name: format!("{pf}_adjuster_reaction"),
-                    body: "hull".to_string(),
-                    direction: [0.0, -1.0, 0.0],
-                    frame: LoadFrame::World,
-                    magnitude: f,
-                });
+                add_torque_with_reaction(
+                    &mut s,
+                    &format!("{pf}_adjuster"),
+                    &cr_name,
+                    LoadFrame::World,
+                    f,
+                );
             }
         }
         s.add_force(ts);
@@ -1268,21 +1273,27 @@ impl tankdyn_mbd::ContactElement for TrunnionFriction {
 
 use tankdyn_mbd::PenaltyLaw;
 
-fn add_drive_torque(s: &mut MechanismSpec, sprocket: &str, f: FunctionSpec) {
-    s.add_force(ForceSpec::Torque {
-        name: format!("{sprocket}_drive"),
-        body: sprocket.to_string(),
-        direction: [0.0, 1.0, 0.0],
-        frame: LoadFrame::Body,
-        magnitude: f.clone(),
-    });
-    s.add_force(ForceSpec::Torque {
-        name: format!("{sprocket}_drive_reaction"),
-        body: "hull".to_string(),
-        direction: [0.0, -1.0, 0.0],
-        frame: LoadFrame::Body,
-        magnitude: f,
-    });
+/// A torque f about +Y on `body` (`name`) and its reaction −f on the hull (`name_reaction`),
+/// both in `frame`: the sprocket drive and the track adjuster.
+fn add_torque_with_reaction(
+    s: &mut MechanismSpec,
+    name: &str,
+    body: &str,
+    frame: LoadFrame,
+    f: FunctionSpec,
+) {
+    for (n, b, sign) in [
+        (name.to_string(), body, 1.0),
+        (format!("{name}_reaction"), "hull", -1.0),
+    ] {
+        s.add_force(ForceSpec::Torque {
+            name: n,
+            body: b.to_string(),
+            direction: [0.0, sign, 0.0],
+            frame,
+            magnitude: f.clone(),
+        });
+    }
 }
 
 #[allow(dead_code)]

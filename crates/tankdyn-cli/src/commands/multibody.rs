@@ -752,7 +752,7 @@ pub fn execute(
 }
 
 fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>) -> Vec<String> {
-    use tankdyn_plot::{Series, Trace};
+    use tankdyn_plot::Trace;
     let mut notes = Vec::new();
     let col = |n: &str| mem.column(n).unwrap_or_default();
     let (z, p, u) = (col("hull.z"), col("hull.pitch"), col("hull.speed"));
@@ -821,24 +821,7 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
                         .map(|(_, s)| (n, s))
                 })
                 .collect();
-        let series: Vec<Series> = spectra
-            .iter()
-            .map(|(n, sp)| Series {
-                label: n,
-                x: &sp.frequency,
-                y: &sp.value,
-            })
-            .collect();
-        if !series.is_empty() {
-            if let Err(e) = tankdyn_plot::psd(
-                &out.join("psd_vertical_acceleration.png"),
-                "PSD of the vertical accelerations (Welch)",
-                "m/s^2",
-                &series,
-            ) {
-                notes.push(format!("psd_vertical_acceleration.png not written: {e}"));
-            }
-        }
+        super::run::psd_plot(out, &spectra, &mut notes);
     }
     notes
 }

@@ -464,7 +464,7 @@ fn analyse(
     out: &std::path::Path,
     plots: bool,
 ) -> (serde_json::Value, Vec<String>) {
-    use tankdyn_plot::{Series, Trace};
+    use tankdyn_plot::Trace;
     let mut notes = Vec::new();
     let mut section = serde_json::Map::new();
     let acc_channels: Vec<&Channel> = mem
@@ -543,24 +543,35 @@ fn analyse(
         ) {
             notes.push(format!("accelerations.png not written: {e}"));
         }
-        let series: Vec<Series> = spectra
-            .iter()
-            .map(|(n, sp)| Series {
-                label: n,
-                x: &sp.frequency,
-                y: &sp.value,
-            })
-            .collect();
-        if !series.is_empty() {
-            if let Err(e) = tankdyn_plot::psd(
-                &out.join("psd_vertical_acceleration.png"),
-                "PSD of the vertical accelerations (Welch)",
-                "m/s^2",
-                &series,
-            ) {
-                notes.push(format!("psd_vertical_acceleration.png not written: {e}"));
-            }
-        }
+        psd_plot(out, &spectra, &mut notes);
     }
     (serde_json::Value::Object(section), notes)
+}
+
+/// `psd_vertical_acceleration.png` of the named spectra (a note instead when it cannot be
+/// written; nothing when there are no spectra).
+pub(crate) fn psd_plot<S: AsRef<str>>(
+    out: &std::path::Path,
+    spectra: &[(S, tankdyn_signal::spectral::Spectrum)],
+    notes: &mut Vec<String>,
+) {
+    let series: Vec<tankdyn_plot::Series> = spectra
+        .iter()
+        .map(|(n, sp)| tankdyn_plot::Series {
+            label: n.as_ref(),
+            x: &sp.frequency,
+            y: &sp.value,
+        })
+        .collect();
+    if series.is_empty() {
+        return;
+    }
+    if let Err(e) = tankdyn_plot::psd(
+        &out.join("psd_vertical_acceleration.png"),
+        "PSD of the vertical accelerations (Welch)",
+        "m/s^2",
+        &series,
+    ) {
+        notes.push(format!("psd_vertical_acceleration.png not written: {e}"));
+    }
 }
