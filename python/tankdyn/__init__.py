@@ -1,0 +1,57 @@
+"""tankdyn: tracked combat vehicle dynamics from Python.
+
+The same library as the ``tankdyn`` command (Rust, called with the GIL released):
+
+* vehicles and scenarios: :func:`load_vehicle`, :func:`load_scenario` (built-in names or
+  files, ``overrides={"speed.kmh": 30}``);
+* the hull ride model: :func:`modes`, :func:`frf`;
+* signal analysis with SciPy's conventions: :func:`psd`, :func:`csd`, :func:`coherence`;
+  ride comfort (ISO 2631-1): :func:`ride_comfort`, :func:`weighted`;
+* results folders of ``tankdyn run``: :func:`read_results` (a DataFrame with units),
+  :class:`Results` (numpy arrays with units);
+* errors by kind: :class:`InputError` (file, line, key, rule), :class:`SimulationError`.
+
+Units are SI, angles in radians, axes ISO 8855 (X forward, Y left, Z up).
+"""
+
+from ._tankdyn import __version__
+from .errors import InputError, Problem, SimulationError, TankdynError
+from .model import (
+    Mode,
+    Scenario,
+    Vehicle,
+    builtin_scenarios,
+    builtin_vehicles,
+    frf,
+    load_scenario,
+    load_vehicle,
+    modes,
+)
+from .results import Results, read_results, read_summary
+from .signal import ComfortReport, coherence, csd, psd, ride_comfort, weighted
+
+__all__ = [
+    "__version__",
+    "TankdynError",
+    "InputError",
+    "SimulationError",
+    "Problem",
+    "Vehicle",
+    "Scenario",
+    "Mode",
+    "load_vehicle",
+    "load_scenario",
+    "builtin_vehicles",
+    "builtin_scenarios",
+    "modes",
+    "frf",
+    "psd",
+    "csd",
+    "coherence",
+    "ride_comfort",
+    "weighted",
+    "ComfortReport",
+    "Results",
+    "read_results",
+    "read_summary",
+]

@@ -1,0 +1,105 @@
+"""Type stubs of the compiled extension ``tankdyn._tankdyn`` (crates/tankdyn-py).
+
+The public API is in the Python modules beside this file (``tankdyn.signal``,
+``tankdyn.model``, ``tankdyn.results``), which normalise the arguments before calling these
+functions. Every function raises ``tankdyn.errors.InputError`` on bad input.
+"""
+
+from typing import Any, Mapping, Optional
+
+import numpy as np
+from numpy.typing import NDArray
+
+__version__: str
+
+class Vehicle:
+    """A validated vehicle description (``tankdyn.load_vehicle``)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def file(self) -> str:
+        """The file it was read from (``builtin:t72.toml`` for a built-in vehicle)."""
+    @property
+    def description(self) -> str: ...
+    @property
+    def overrides(self) -> list[str]:
+        """The overrides applied, as ``PATH=VALUE`` texts."""
+    @property
+    def total_mass(self) -> float:
+        """Total mass [kg]."""
+    def to_dict(self) -> dict[str, Any]:
+        """The validated description as plain Python values (SI units, radians)."""
+    def provenance(self) -> dict[str, dict[str, str]]:
+        """Key path → ``{"status": FIRM|EST|CALIBRATED|DERIVED, "source": ...}``."""
+
+class Scenario:
+    """A validated scenario with its vehicle (``tankdyn.load_scenario``)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def file(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def model(self) -> str:
+        """``ride3`` or ``multibody``."""
+    @property
+    def duration(self) -> float:
+        """Simulated time [s]."""
+    @property
+    def output_rate(self) -> float:
+        """Output samples per second [Hz]."""
+    @property
+    def overrides(self) -> list[str]: ...
+    @property
+    def vehicle(self) -> Vehicle: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    def provenance(self) -> dict[str, dict[str, str]]: ...
+
+def load_vehicle(source: str, overrides: Optional[Mapping[str, Any]] = None) -> Vehicle: ...
+def load_scenario(
+    source: Optional[str] = None, overrides: Optional[Mapping[str, Any]] = None
+) -> Scenario: ...
+def builtin_vehicles() -> list[str]: ...
+def builtin_scenarios() -> list[str]: ...
+def welch(
+    x: NDArray[np.float64],
+    fs: float,
+    window: str,
+    nperseg: Optional[int],
+    noverlap: Optional[int],
+    nfft: Optional[int],
+    detrend: str,
+    scaling: str,
+    average: str,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+def csd(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    fs: float,
+    window: str,
+    nperseg: Optional[int],
+    noverlap: Optional[int],
+    nfft: Optional[int],
+    detrend: str,
+    scaling: str,
+    average: str,
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]: ...
+def coherence(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    fs: float,
+    window: str,
+    nperseg: Optional[int],
+    noverlap: Optional[int],
+    nfft: Optional[int],
+    detrend: str,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+def weighted(a: NDArray[np.float64], fs: float, weighting_name: str) -> NDArray[np.float64]: ...
+def ride_comfort(az: NDArray[np.float64], fs: float) -> dict[str, Any]: ...
+def modes(vehicle: Vehicle) -> list[dict[str, Any]]: ...
+def frf(
+    vehicle: Vehicle, frequency: NDArray[np.float64], speed: Optional[float], tracks: str
+) -> dict[str, Any]: ...
