@@ -10,6 +10,9 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod table;
+pub mod units;
+
 /// Standard gravity g_n [m/s²] (CGPM 1901, exact).
 pub const STANDARD_GRAVITY: f64 = 9.806_65;
 

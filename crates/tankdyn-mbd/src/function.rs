@@ -170,44 +170,57 @@ impl TimeFunction {
     }
 }
 
-/// Parses a CSV text into a time table (header lines that do not parse are skipped).
+/// A time table (t [s], value) from CSV text with the project's table reader
+/// ([`tankdyn_core::table`]): columns by 0-based index, an optional header row (a unit of the
+/// time column converted to s; a unit of the value column converted to SI), `#` comments,
+/// times strictly increasing, one row at least. `file` names the text in messages.
 pub fn parse_csv_table(
     text: &str,
+    file: &str,
     time_column: usize,
     value_column: usize,
-) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let mut t = Vec::new();
-    let mut v = Vec::new();
-    for (ln, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let cols: Vec<&str> = line.split([',', ';', '\t']).map(|s| s.trim()).collect();
-        let get = |c: usize| cols.get(c).and_then(|s| s.parse::<f64>().ok());
-        match (get(time_column), get(value_column)) {
-            (Some(a), Some(b)) => {
-                t.push(a);
-                v.push(b);
-            }
-            _ if t.is_empty() => continue, // header
-            _ => {
-                return Err(format!(
-                    "line {}: cannot read columns {time_column},{value_column}",
-                    ln + 1
-                ));
-            }
-        }
-    }
-    if t.is_empty() {
-        return Err("no numeric rows".into());
-    }
-    Ok((t, v))
+) -> Result<(Vec<f64>, Vec<f64>), tankdyn_core::table::TableError> {
+    use tankdyn_core::table::{ColumnSpec, Pick, TableSpec, parse};
+    let spec = TableSpec {
+        min_rows: 1,
+        ..TableSpec::time_table(
+            Pick::Index(time_column),
+            vec![ColumnSpec::new(Pick::Index(value_column))],
+        )
+    };
+    let t = parse(text, file, &spec)?;
+    let v = t
+        .columns
+        .into_iter()
+        .next()
+        .map(|c| c.values)
+        .unwrap_or_default();
+    Ok((t.key.map(|k| k.values).unwrap_or_default(), v))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    /// A CSV function file: header units converted, errors located in the file.
+    #[test]
+    fn csv_tables_read_with_units_and_located_errors() {
+        let (t, v) =
+            parse_csv_table("# drive\nt [ms],x,f [kN]\n0,9,1\n500,9,2\n", "f.csv", 0, 2).unwrap();
+        assert_eq!(t, vec![0.0, 0.5]);
+        assert_eq!(v, vec![1e3, 2e3]);
+        let e = parse_csv_table("t,f\n0,1\n1,x\n", "f.csv", 0, 1).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "f.csv: line 3, column `f`: `x` is not a number"
+        );
+        let e = parse_csv_table("0 1\n0 2\n", "f.csv", 0, 1).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("f.csv: line 2, column `#0`: must increase strictly"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn table_value_and_integral() {
         let f = TimeFunction::table(vec![0.0, 1.0, 2.0], vec![0.0, 2.0, 2.0]);

@@ -493,8 +493,12 @@ impl MechanismSpec {
                             TimeFunction::Constant(0.0)
                         }
                         Some(txt) => {
-                            match crate::function::parse_csv_table(txt, *time_column, *value_column)
-                            {
+                            match crate::function::parse_csv_table(
+                                txt,
+                                file,
+                                *time_column,
+                                *value_column,
+                            ) {
                                 Ok((t, v)) => {
                                     check_table(ck, &format!("{path}.file"), &t, &v);
                                     if t.len() >= 2 {
@@ -504,7 +508,7 @@ impl MechanismSpec {
                                     }
                                 }
                                 Err(e) => {
-                                    ck.push(format!("{path}.file"), format!("`{file}`: {e}"));
+                                    ck.push(format!("{path}.file"), e.to_string());
                                     TimeFunction::Constant(0.0)
                                 }
                             }

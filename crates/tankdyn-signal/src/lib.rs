@@ -2,7 +2,8 @@
 //!
 //! - [`spectral`]: Welch PSD, cross-spectral density, H1 transfer function and coherence,
 //!   with the conventions of `scipy.signal.welch` / `csd` / `coherence`.
-//! - [`stats`]: RMS, peak, crest factor, mean, std, band RMS, spectral peak / natural frequency.
+//! - [`stats`]: running statistics (RMS, peak, mean, min, max, over a time window), crest
+//!   factor, std, band RMS, spectral peak / natural frequency.
 //! - [`comfort`]: ISO 2631-1 weightings Wk, Wd, Wf as filters, weighted RMS, VDV, combined
 //!   seat value, absorbed power (6 W), the 2.5 g shock criterion, [`comfort::ComfortReport`].
 //! - [`filter`]: second-order-section IIR filters, Butterworth designs, zero-phase filtering.
@@ -27,7 +28,7 @@ pub use spectral::{
     Average, CrossSpectrum, Detrend, Scaling, Spectrum, WelchParams, coherence, csd,
     transfer_function, welch,
 };
-pub use stats::{Peak, Stats, natural_frequency, stats};
+pub use stats::{Peak, RunningStats, Stats, WindowStats, natural_frequency, stats};
 pub use window::Window;
 
 /// Complex numbers used by cross spectra (re-exported from `realfft`).

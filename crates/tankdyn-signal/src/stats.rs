@@ -5,28 +5,158 @@ use serde::Serialize;
 use crate::error::{Result, SignalError, check_finite};
 use crate::spectral::{Scaling, Spectrum, WelchParams, auto_nperseg, welch};
 
-/// Root mean square `√(Σx²/n)` [unit] (about zero, not about the mean).
+/// Running statistics of one signal, updated sample by sample without keeping the history:
+/// count, sum and sum of squares (mean and RMS about zero), min and max (peak |x|). The one
+/// implementation of RMS/peak/mean in tankdyn: the slice functions below, the results
+/// recorder and the run analyses use it.
+///
+/// Sums are accumulated in sample order, so `of(x)` gives exactly `Σx/n` and `√(Σx²/n)` as a
+/// plain loop over `x` does. With no sample, every statistic is NaN.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunningStats {
+    n: u64,
+    sum: f64,
+    sum_sq: f64,
+    min: f64,
+    max: f64,
+}
+
+impl Default for RunningStats {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl RunningStats {
+    pub const fn new() -> Self {
+        Self {
+            n: 0,
+            sum: 0.0,
+            sum_sq: 0.0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
+
+    /// The statistics of a whole slice.
+    pub fn of(x: &[f64]) -> Self {
+        let mut s = Self::new();
+        for &v in x {
+            s.push(v);
+        }
+        s
+    }
+
+    /// The statistics of the samples `x[k]` with `from <= t[k] <= to` [s].
+    pub fn of_window(t: &[f64], x: &[f64], from: f64, to: f64) -> Self {
+        let mut s = Self::new();
+        for (&tk, &v) in t.iter().zip(x) {
+            if tk >= from && tk <= to {
+                s.push(v);
+            }
+        }
+        s
+    }
+
+    /// Adds one sample.
+    #[inline]
+    pub fn push(&mut self, x: f64) {
+        self.n += 1;
+        self.sum += x;
+        self.sum_sq += x * x;
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+    }
+
+    /// Number of samples.
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+
+    fn or_nan(&self, v: f64) -> f64 {
+        if self.n == 0 { f64::NAN } else { v }
+    }
+
+    /// Arithmetic mean `Σx/n` [unit].
+    pub fn mean(&self) -> f64 {
+        self.or_nan(self.sum / self.n as f64)
+    }
+
+    /// Root mean square about zero `√(Σx²/n)` [unit].
+    pub fn rms(&self) -> f64 {
+        self.or_nan((self.sum_sq / self.n as f64).sqrt())
+    }
+
+    /// Largest absolute value `max |x|` [unit].
+    pub fn peak(&self) -> f64 {
+        self.or_nan(self.min.abs().max(self.max.abs()))
+    }
+
+    pub fn min(&self) -> f64 {
+        self.or_nan(self.min)
+    }
+
+    pub fn max(&self) -> f64 {
+        self.or_nan(self.max)
+    }
+}
+
+/// Written as `{n, mean, rms, peak, min, max}` (NaN as JSON `null`).
+impl Serialize for RunningStats {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut m = s.serialize_struct("RunningStats", 6)?;
+        m.serialize_field("n", &self.n)?;
+        m.serialize_field("mean", &self.mean())?;
+        m.serialize_field("rms", &self.rms())?;
+        m.serialize_field("peak", &self.peak())?;
+        m.serialize_field("min", &self.min())?;
+        m.serialize_field("max", &self.max())?;
+        m.end()
+    }
+}
+
+/// [`RunningStats`] of the samples inside a time window `from <= t <= to` [s], fed sample by
+/// sample with their times (the statistics of a run after its settling time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindowStats {
+    pub from: f64,
+    pub to: f64,
+    pub stats: RunningStats,
+}
+
+impl WindowStats {
+    /// The window `from ..= to` [s] (`to = f64::INFINITY`: to the end).
+    pub fn new(from: f64, to: f64) -> Self {
+        Self {
+            from,
+            to,
+            stats: RunningStats::new(),
+        }
+    }
+
+    /// Adds sample `x` at time `t` [s] if it lies in the window.
+    #[inline]
+    pub fn push(&mut self, t: f64, x: f64) {
+        if t >= self.from && t <= self.to {
+            self.stats.push(x);
+        }
+    }
+}
+
+/// Root mean square `√(Σx²/n)` [unit] (about zero, not about the mean); NaN when empty.
 pub fn rms(x: &[f64]) -> f64 {
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+    RunningStats::of(x).rms()
 }
 
-/// Largest absolute value `max |x|` [unit].
+/// Largest absolute value `max |x|` [unit]; NaN when empty.
 pub fn peak(x: &[f64]) -> f64 {
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    x.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+    RunningStats::of(x).peak()
 }
 
-/// Arithmetic mean [unit].
+/// Arithmetic mean [unit]; NaN when empty.
 pub fn mean(x: &[f64]) -> f64 {
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    x.iter().sum::<f64>() / x.len() as f64
+    RunningStats::of(x).mean()
 }
 
 /// Population standard deviation `√(Σ(x−x̄)²/n)` (numpy's default `ddof=0`) [unit].
@@ -37,7 +167,8 @@ pub fn std(x: &[f64]) -> f64 {
 
 /// Crest factor `peak / rms` [-].
 pub fn crest_factor(x: &[f64]) -> f64 {
-    peak(x) / rms(x)
+    let r = RunningStats::of(x);
+    r.peak() / r.rms()
 }
 
 /// The usual time-domain statistics of one channel.
@@ -57,17 +188,16 @@ pub struct Stats {
 /// All statistics at once; errors on an empty or non-finite signal.
 pub fn stats(x: &[f64]) -> Result<Stats> {
     check_finite(x)?;
-    let min = x.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let r = RunningStats::of(x);
     Ok(Stats {
         n: x.len(),
-        mean: mean(x),
+        mean: r.mean(),
         std: std(x),
-        rms: rms(x),
-        peak: peak(x),
-        min,
-        max,
-        crest_factor: crest_factor(x),
+        rms: r.rms(),
+        peak: r.peak(),
+        min: r.min(),
+        max: r.max(),
+        crest_factor: r.peak() / r.rms(),
     })
 }
 
@@ -190,6 +320,50 @@ pub fn natural_frequency_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The running statistics equal the two-pass definitions bit for bit (sums in sample
+    /// order), over a window too; empty ones are NaN.
+    #[test]
+    fn running_statistics_match_their_definitions() {
+        let x: Vec<f64> = (0..1000)
+            .map(|k| (0.37 * k as f64).sin() * 3.0 + 0.2 * (k % 7) as f64 - 0.5)
+            .collect();
+        let r = RunningStats::of(&x);
+        let n = x.len() as f64;
+        let mut sum = 0.0;
+        let mut sq = 0.0;
+        for v in &x {
+            sum += v;
+            sq += v * v;
+        }
+        assert_eq!(r.count(), 1000);
+        assert_eq!(r.mean(), sum / n);
+        assert_eq!(r.rms(), (sq / n).sqrt());
+        assert_eq!(r.peak(), x.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        assert_eq!(r.min(), x.iter().copied().fold(f64::INFINITY, f64::min));
+        assert_eq!(r.max(), x.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        // a window: samples at t = k/100 s with 2 <= t <= 5
+        let t: Vec<f64> = (0..1000).map(|k| k as f64 / 100.0).collect();
+        let w = RunningStats::of_window(&t, &x, 2.0, 5.0);
+        assert_eq!(w, RunningStats::of(&x[200..=500]));
+        let mut ws = WindowStats::new(2.0, 5.0);
+        for (tk, v) in t.iter().zip(&x) {
+            ws.push(*tk, *v);
+        }
+        assert_eq!(ws.stats, w);
+        // a negative peak and a constant signal
+        let r = RunningStats::of(&[1.0, -4.0, 2.0]);
+        assert_eq!((r.peak(), r.min(), r.max()), (4.0, -4.0, 2.0));
+        assert_eq!(RunningStats::of(&[2.5; 9]).rms(), 2.5);
+        let e = RunningStats::new();
+        assert!(e.mean().is_nan() && e.rms().is_nan() && e.peak().is_nan() && e.min().is_nan());
+        assert!(rms(&[]).is_nan() && peak(&[]).is_nan() && mean(&[]).is_nan());
+        let j = serde_json::to_value(RunningStats::of(&[3.0, -4.0])).unwrap();
+        assert_eq!(j["n"], 2);
+        assert_eq!(j["peak"], 4.0);
+        assert_eq!(j["rms"], (12.5f64).sqrt());
+        assert!(serde_json::to_value(e).unwrap()["mean"].is_null());
+    }
 
     #[test]
     fn statistics_of_a_known_vector() {

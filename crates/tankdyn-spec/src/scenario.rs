@@ -42,14 +42,9 @@ pub enum DriveKind {
     Locked,
 }
 
-/// A column of a CSV file: its header name (units in brackets ignored, `t [s]` is `t`) or its
-/// 0-based index.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum ColumnRef {
-    Index(usize),
-    Name(String),
-}
+/// A column of a CSV file: its header name (without the unit, `t [s]` is `t`) or its 0-based
+/// index (the table reader's type).
+pub use tankdyn_core::table::ColumnRef;
 
 fn default_time_column() -> ColumnRef {
     ColumnRef::Index(0)
@@ -114,25 +109,25 @@ impl Default for DriveSpec {
 }
 
 impl DriveSpec {
-    /// Factor from the file's/table's unit to SI (rad/s or N·m); `None` for a unit that does not
-    /// fit the drive type.
-    pub fn unit_factor(&self) -> Option<f64> {
-        let u = self.unit.as_deref();
+    /// The SI unit of the drive's values: rad/s (sprocket speed), N*m (torque); `None` for
+    /// a drive without a table.
+    pub fn si_unit(&self) -> Option<&'static str> {
         match self.kind {
-            DriveKind::SprocketSpeed => match u {
-                None | Some("rad/s") => Some(1.0),
-                Some("rpm") => Some(std::f64::consts::PI / 30.0),
-                _ => None,
-            },
-            DriveKind::SprocketTorque => match u {
-                None | Some("N*m") | Some("N·m") | Some("Nm") => Some(1.0),
-                Some("kN*m") | Some("kN·m") | Some("kNm") => Some(1e3),
-                _ => None,
-            },
-            _ => match u {
-                None => Some(1.0),
-                _ => None,
-            },
+            DriveKind::SprocketSpeed => Some("rad/s"),
+            DriveKind::SprocketTorque => Some("N*m"),
+            _ => None,
+        }
+    }
+
+    /// Factor from the file's/table's unit to SI (rad/s or N·m, the project's unit table);
+    /// `None` for a unit that does not fit the drive type.
+    pub fn unit_factor(&self) -> Option<f64> {
+        match (self.unit.as_deref(), self.si_unit()) {
+            (None, _) => Some(1.0),
+            (Some(u), Some(si)) => tankdyn_core::units::lookup_for(u, si)
+                .ok()
+                .map(|u| u.factor),
+            (Some(_), None) => None,
         }
     }
 
@@ -192,19 +187,18 @@ impl DriveSpec {
                 }
             }
         }
-        if self.unit.is_some() && self.unit_factor().is_none() {
-            let allowed = match self.kind {
-                DriveKind::SprocketSpeed => "\"rad/s\" or \"rpm\"",
-                DriveKind::SprocketTorque => "\"N*m\" or \"kN*m\"",
-                _ => "no unit (the drive has no table)",
-            };
-            c.push(
-                "unit",
-                format!(
-                    "must be {allowed} (got \"{}\")",
-                    self.unit.as_deref().unwrap_or("")
+        if let Some(u) = &self.unit {
+            match self.si_unit() {
+                Some(si) => {
+                    if let Err(e) = tankdyn_core::units::lookup_for(u, si) {
+                        c.push("unit", e);
+                    }
+                }
+                None => c.push(
+                    "unit",
+                    format!("must be absent: the drive has no table (got \"{u}\")"),
                 ),
-            );
+            }
         }
     }
 }

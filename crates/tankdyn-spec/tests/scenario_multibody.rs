@@ -56,7 +56,7 @@ fn bad_multibody_values_are_located() {
         ("tolerance", "multibody.tolerance", "must lie in (0, 0.01]"),
         ("sides", "multibody.sides", "at least one track"),
         ("type =", "multibody.drive.type", "needs a time table"),
-        ("unit", "multibody.drive.unit", "\"N*m\" or \"kN*m\""),
+        ("unit", "multibody.drive.unit", "a moment [N*m] is needed"),
     ] {
         let want = format!("mb.toml:{}: key `{key}`", line_of(&text, needle));
         assert!(e.contains(&want), "`{want}` missing from:\n{e}");

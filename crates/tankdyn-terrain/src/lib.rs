@@ -45,7 +45,6 @@ pub mod measured;
 mod profile;
 mod spec;
 mod speed;
-mod units;
 
 pub use iso8608::{Iso8608Class, iso8608_gd, iso8608_variance};
 pub use profile::{Course, Profile};
@@ -69,14 +68,10 @@ pub enum TerrainError {
     #[error("bad profile nodes: {reason}")]
     BadNodes { reason: String },
 
-    /// A CSV text broke a rule. `line` is the 1-based line of the text (the header is line 1).
-    #[error("{file}: line {line}, column `{column}`: {rule}")]
-    Csv {
-        file: String,
-        line: u64,
-        column: String,
-        rule: String,
-    },
+    /// A CSV text broke a rule: file, 1-based line, column and rule
+    /// ([`tankdyn_core::table::TableError`]).
+    #[error(transparent)]
+    Csv(#[from] tankdyn_core::table::TableError),
 
     /// The caller's [`ProfileSource`] could not supply a file.
     #[error("cannot read `{path}`: {source}")]

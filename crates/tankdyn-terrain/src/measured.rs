@@ -1,9 +1,7 @@
-//! Measured profiles (and other numeric tables) read from CSV text.
-//!
-//! The text has a header line; comment lines start with `#`; fields are trimmed. Headers may
-//! carry units, `s [m]`, `z_left [mm]`, `v (km/h)`: values are converted to SI. Only the
-//! columns that are used must be numeric. Errors name the line (1-based, the header is
-//! usually line 1), the column and the rule.
+//! Measured profiles read from CSV text with the project's table reader
+//! ([`tankdyn_core::table`]): a header line, `#` comments, units in the headers (`s [m]`,
+//! `z_left [mm]`) converted to SI; only the columns used must be numeric; errors name the
+//! file, line, column and rule.
 //!
 //! Node slopes of measured data: the shape-preserving piecewise cubic Hermite (PCHIP) of
 //! Fritsch & Butland as used by `scipy.interpolate.PchipInterpolator` — interior slopes are the
@@ -12,8 +10,9 @@
 //! then takes value and exact derivative of that PCHIP at every node, so when the data spacing
 //! equals the grid spacing the grid Hermite *is* the PCHIP.
 
+use tankdyn_core::table::{self, ColumnSpec, DEFAULT_MAX_BYTES, TableSpec};
+
 use crate::TerrainError;
-use crate::units::{Quantity, known_units, si_factor, split_header};
 
 /// Which CSV columns hold distance and elevations. Unset names mean the defaults:
 /// `s`, then `z_left` and `z_right` if both exist, else `z` for both tracks.
@@ -38,174 +37,11 @@ pub struct MeasuredData {
     pub right: Vec<f64>,
 }
 
-/// A column to read: its header name, what it measures, and the factor to SI.
-struct Column {
-    index: usize,
-    name: String,
-    factor: f64,
-}
-
-/// Numeric columns of a CSV text, with the line of every row.
-pub(crate) struct Table {
-    pub columns: Vec<Vec<f64>>,
-    pub lines: Vec<u64>,
-    pub last_line: u64,
-}
-
-fn csv_err(file: &str, line: u64, column: &str, rule: impl Into<String>) -> TerrainError {
-    TerrainError::Csv {
-        file: file.to_string(),
-        line,
-        column: column.to_string(),
-        rule: rule.into(),
-    }
-}
-
-fn map_csv_error(file: &str, e: csv::Error) -> TerrainError {
-    let line = e.position().map(|p| p.line()).unwrap_or(0);
-    let rule = match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => format!("has {len} fields but the header has {expected_len}"),
-        _ => e.to_string(),
-    };
-    csv_err(file, line, "", rule)
-}
-
-fn reader(text: &str) -> csv::Reader<&[u8]> {
-    csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(text.as_bytes())
-}
-
-/// Header names (unit stripped) with their units.
-pub(crate) type Headers = Vec<(String, Option<String>)>;
-
-/// The header names with their units, and the header's line.
-pub(crate) fn read_headers(text: &str, file: &str) -> Result<(Headers, u64), TerrainError> {
-    let mut rdr = reader(text);
-    let h = rdr.headers().map_err(|e| map_csv_error(file, e))?.clone();
-    let line = h.position().map(|p| p.line()).unwrap_or(1);
-    if h.is_empty() || (h.len() == 1 && h[0].is_empty()) {
-        return Err(csv_err(file, line, "", "the text has no header line"));
-    }
-    Ok((h.iter().map(split_header).collect(), line))
-}
-
-/// Reads the named columns (each with its quantity) as finite numbers.
-pub(crate) fn read_table(
-    text: &str,
-    file: &str,
-    wanted: &[(&str, Quantity)],
-) -> Result<Table, TerrainError> {
-    let (headers, header_line) = read_headers(text, file)?;
-    let mut cols = Vec::with_capacity(wanted.len());
-    for &(name, q) in wanted {
-        let Some(index) = headers.iter().position(|(h, _)| h == name) else {
-            let have: Vec<&str> = headers.iter().map(|(h, _)| h.as_str()).collect();
-            return Err(csv_err(
-                file,
-                header_line,
-                name,
-                format!("missing column (the header has: {})", have.join(", ")),
-            ));
-        };
-        let factor = match &headers[index].1 {
-            None => 1.0,
-            Some(u) => si_factor(q, u).ok_or_else(|| {
-                csv_err(
-                    file,
-                    header_line,
-                    name,
-                    format!("unknown unit `{u}` (known: {})", known_units(q)),
-                )
-            })?,
-        };
-        cols.push(Column {
-            index,
-            name: name.to_string(),
-            factor,
-        });
-    }
-    let mut rdr = reader(text);
-    let mut out = Table {
-        columns: vec![Vec::new(); cols.len()],
-        lines: Vec::new(),
-        last_line: header_line,
-    };
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| map_csv_error(file, e))?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        out.last_line = line;
-        for (c, col) in cols.iter().zip(out.columns.iter_mut()) {
-            let field = rec.get(c.index).unwrap_or("");
-            if field.is_empty() {
-                return Err(csv_err(
-                    file,
-                    line,
-                    &c.name,
-                    "empty field (a number is needed)",
-                ));
-            }
-            let v: f64 = field
-                .parse()
-                .map_err(|_| csv_err(file, line, &c.name, format!("`{field}` is not a number")))?;
-            if !v.is_finite() {
-                return Err(csv_err(
-                    file,
-                    line,
-                    &c.name,
-                    format!("`{field}` is not a finite number"),
-                ));
-            }
-            col.push(v * c.factor);
-        }
-        out.lines.push(line);
-    }
-    Ok(out)
-}
-
-/// Checks that column 0 increases strictly and that there are at least `min_rows` rows.
-pub(crate) fn check_increasing(
-    t: &Table,
-    file: &str,
-    name: &str,
-    min_rows: usize,
-) -> Result<(), TerrainError> {
-    let x = &t.columns[0];
-    if x.len() < min_rows {
-        return Err(csv_err(
-            file,
-            t.last_line,
-            name,
-            format!(
-                "at least {min_rows} data rows are needed (found {})",
-                x.len()
-            ),
-        ));
-    }
-    for i in 1..x.len() {
-        if x[i] <= x[i - 1] {
-            return Err(csv_err(
-                file,
-                t.lines[i],
-                name,
-                format!(
-                    "must increase strictly from row to row (previous {}, here {})",
-                    x[i - 1],
-                    x[i]
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Parses a measured profile. `file` is only used in error messages.
+/// Parses a measured profile (the format of [`tankdyn_core::table`]: lengths in the
+/// headers' units, m without one; `s` strictly increasing, 2 rows at least). `file` is only
+/// used in error messages.
 pub fn parse_csv(text: &str, file: &str, cols: &ColumnNames) -> Result<MeasuredData, TerrainError> {
-    let (headers, _) = read_headers(text, file)?;
+    let headers = table::read_header(text.as_bytes(), file, DEFAULT_MAX_BYTES)?;
     let has = |n: &str| headers.iter().any(|(h, _)| h == n);
     let s_name = cols.s.clone().unwrap_or_else(|| "s".into());
     let two = match (&cols.z, &cols.z_left, &cols.z_right) {
@@ -221,43 +57,17 @@ pub fn parse_csv(text: &str, file: &str, cols: &ColumnNames) -> Result<MeasuredD
             }
         }
     };
-    let data = match two {
-        Ok((l, r)) => {
-            let t = read_table(
-                text,
-                file,
-                &[
-                    (&s_name, Quantity::Length),
-                    (&l, Quantity::Length),
-                    (&r, Quantity::Length),
-                ],
-            )?;
-            check_increasing(&t, file, &s_name, 2)?;
-            let mut c = t.columns.into_iter();
-            MeasuredData {
-                s: c.next().unwrap_or_default(),
-                left: c.next().unwrap_or_default(),
-                right: c.next().unwrap_or_default(),
-            }
-        }
-        Err(z) => {
-            let t = read_table(
-                text,
-                file,
-                &[(&s_name, Quantity::Length), (&z, Quantity::Length)],
-            )?;
-            check_increasing(&t, file, &s_name, 2)?;
-            let mut c = t.columns.into_iter();
-            let s = c.next().unwrap_or_default();
-            let z = c.next().unwrap_or_default();
-            MeasuredData {
-                s,
-                left: z.clone(),
-                right: z,
-            }
-        }
+    let length = |name: &str| ColumnSpec::new(name).si("m");
+    let z_cols = match &two {
+        Ok((l, r)) => vec![length(l), length(r)],
+        Err(z) => vec![length(z)],
     };
-    Ok(data)
+    let t = table::parse(text, file, &TableSpec::keyed(length(&s_name), z_cols))?;
+    let s = t.key.map(|k| k.values).unwrap_or_default();
+    let mut c = t.columns.into_iter().map(|c| c.values);
+    let left = c.next().unwrap_or_default();
+    let right = c.next().unwrap_or_else(|| left.clone());
+    Ok(MeasuredData { s, left, right })
 }
 
 fn sgn(x: f64) -> f64 {

@@ -2,9 +2,8 @@
 
 use crate::ProfileSource;
 use crate::TerrainError;
-use crate::measured::{check_increasing, read_headers, read_table};
-use crate::units::Quantity;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use tankdyn_core::table::{self, ColumnSpec, TableSpec, UnitRule};
 use tankdyn_core::{Checker, Violation};
 
 /// Unit of the speeds in a table.
@@ -18,12 +17,19 @@ pub enum SpeedUnit {
 }
 
 impl SpeedUnit {
-    /// Factor to m/s.
-    pub fn to_si(self) -> f64 {
+    /// The unit as written (`m/s`, `km/h`).
+    pub fn name(self) -> &'static str {
         match self {
-            SpeedUnit::MetresPerSecond => 1.0,
-            SpeedUnit::KilometresPerHour => 1.0 / 3.6,
+            SpeedUnit::MetresPerSecond => "m/s",
+            SpeedUnit::KilometresPerHour => "km/h",
         }
+    }
+
+    /// Factor to m/s (from the project's unit table).
+    pub fn to_si(self) -> f64 {
+        tankdyn_core::units::lookup_for(self.name(), "m/s")
+            .map(|u| u.factor)
+            .expect("a speed unit of the table")
     }
 }
 
@@ -395,31 +401,35 @@ impl SpeedSpec {
 }
 
 /// A speed table from CSV text with columns `t` and `v` (units from the headers, else
-/// `unit` for v and seconds for t). `file` names the text in error messages.
+/// `unit` for v and seconds for t; one row at least). `file` names the text in error messages.
 pub fn speed_table_from_csv(
     text: &str,
     file: &str,
     unit: SpeedUnit,
 ) -> Result<SpeedSchedule, TerrainError> {
-    let (headers, _) = read_headers(text, file)?;
-    let v_has_unit = headers.iter().any(|(h, u)| h == "v" && u.is_some());
-    let t = read_table(text, file, &[("t", Quantity::Time), ("v", Quantity::Speed)])?;
-    check_increasing(&t, file, "t", 1)?;
-    let f = if v_has_unit { 1.0 } else { unit.to_si() };
-    for (i, &v) in t.columns[1].iter().enumerate() {
-        if v < 0.0 {
-            return Err(TerrainError::Csv {
-                file: file.to_string(),
-                line: t.lines[i],
-                column: "v".into(),
-                rule: format!("speed must be >= 0 (got {v})"),
-            });
-        }
+    let spec = TableSpec {
+        min_rows: 1,
+        ..TableSpec::time_table(
+            "t",
+            vec![
+                ColumnSpec::new("v")
+                    .si("m/s")
+                    .unit(UnitRule::HeaderOr(unit.name().into())),
+            ],
+        )
+    };
+    let t = table::parse(text, file, &spec)?;
+    let v = &t.columns[0].values;
+    if let Some(i) = v.iter().position(|&v| v < 0.0) {
+        return Err(t
+            .error_at(i, "v", format!("speed must be >= 0 (got {})", v[i]))
+            .into());
     }
-    let rows: Vec<(f64, f64)> = t.columns[0]
+    let rows: Vec<(f64, f64)> = t
+        .key_values()
         .iter()
-        .zip(&t.columns[1])
-        .map(|(&a, &b)| (a, b * f))
+        .copied()
+        .zip(v.iter().copied())
         .collect();
     SpeedSchedule::from_table(&rows)
 }

@@ -166,14 +166,13 @@ fn measured(csv: &str) -> TerrainError {
 
 fn csv_error(e: TerrainError) -> (u64, String, String) {
     match e {
-        TerrainError::Csv {
-            file,
-            line,
-            column,
-            rule,
-        } => {
-            assert_eq!(file, "road.csv");
-            (line, column, rule)
+        TerrainError::Csv(e) => {
+            assert_eq!(e.file, "road.csv");
+            (
+                e.line.expect("a located error"),
+                e.column.unwrap_or_default(),
+                e.rule,
+            )
         }
         other => panic!("expected a CSV error, got {other:?}"),
     }
