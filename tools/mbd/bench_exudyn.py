@@ -27,6 +27,11 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 
 
 def rust_binary():
+    """The bench_chain example: the one named by TANKDYN_BENCH_CHAIN (built by the caller, as
+    the cargo test crates/tankdyn-mbd/tests/exudyn_reference.rs does), or built here."""
+    exe = os.environ.get("TANKDYN_BENCH_CHAIN")
+    if exe:
+        return exe
     target = os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target"))
     exe = os.path.join(target, "release", "examples", "bench_chain")
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "tankdyn-mbd", "--example", "bench_chain"],

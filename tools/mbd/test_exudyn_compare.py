@@ -1,8 +1,12 @@
 #!/usr/bin/env python3
 """Independent reference: the tip history of 10-link chains (revolute and bushing) from
-tankdyn-mbd against Exudyn (pip install exudyn). Skips cleanly when exudyn is missing.
+tankdyn-mbd against Exudyn (pip install exudyn).
 
-Run: python3 -m unittest tools/mbd/test_exudyn_compare.py   (or python3 this_file)
+Runs under `cargo test` through crates/tankdyn-mbd/tests/exudyn_reference.rs. Without exudyn
+it FAILS when CI=true or TANKDYN_REQUIRE_REFERENCES=1 (as crates' SciPy comparisons do) and
+skips, saying so, otherwise.
+
+Run alone: python3 tools/mbd/test_exudyn_compare.py
 """
 import importlib.util
 import os
@@ -10,10 +14,21 @@ import sys
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-HAVE_EXUDYN = importlib.util.find_spec("exudyn") is not None
+HAVE_EXUDYN = importlib.util.find_spec("exudyn") is not None and importlib.util.find_spec("numpy") is not None
 
 
-@unittest.skipUnless(HAVE_EXUDYN, "exudyn not installed (pip install exudyn)")
+def references_required():
+    on = lambda k: os.environ.get(k, "").strip().lower() in ("1", "true", "yes")
+    return on("CI") or on("TANKDYN_REQUIRE_REFERENCES")
+
+
+if not HAVE_EXUDYN and references_required():
+    sys.exit("reference missing: exudyn/numpy not importable by this python "
+             "(python3 -m pip install numpy exudyn); CI=true or TANKDYN_REQUIRE_REFERENCES=1 "
+             "makes that a failure")
+
+
+@unittest.skipUnless(HAVE_EXUDYN, "exudyn not installed (pip install numpy exudyn)")
 class ChainAgainstExudyn(unittest.TestCase):
     @classmethod
     def setUpClass(cls):

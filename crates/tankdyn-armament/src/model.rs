@@ -65,7 +65,9 @@ pub struct ArmamentModel {
     pub k_ax: f64,
     /// K_NW = m_T·g·y_TCG [N·m].
     pub k_nw: f64,
-    /// T_NW = z_TCG/g [s²].
+    /// T_NW = z_TCG/g [s²], z_TCG the height of the turret-with-gun CG above the sprung-mass
+    /// CG — the centre the ride model's roll and pitch turn about, so that a hull roll
+    /// acceleration γ̈ moves that CG sideways by z_TCG·γ̈ (the dynamics' M_γ = K_NW·(−γ + T_NW·γ̈)).
     pub t_nw: f64,
     /// K_ay = m_G·l_n·sin φ_o, K_az = m_G·l_n·cos φ_o [kg·m].
     pub k_ay: f64,
@@ -162,7 +164,7 @@ impl ArmamentModel {
             phi_o,
             k_ax: m * off[0],
             k_nw: m * gravity * off[0],
-            t_nw: off[2] / gravity,
+            t_nw: (c[2] + off[2]) / gravity,
             k_ay: g.gun_mass * l_n * phi_o.sin(),
             k_az: g.gun_mass * l_n * phi_o.cos(),
             valve_k,

@@ -548,3 +548,458 @@ fn random_yaw_knots_advanced_by_rotation_equal_exact_knots() {
         );
     }
 }
+
+/// Cylinder length L(ε) [m] of the elevation drive from its two anchors (turret anchor fixed,
+/// gun anchor turned by ε about the trunnion), written out here; its lever dL/dε by a central
+/// difference.
+fn cylinder_length(turret: [f64; 2], gun: [f64; 2], eps: f64) -> f64 {
+    let (s, c) = eps.sin_cos();
+    let p = (gun[0] * c - gun[1] * s, gun[0] * s + gun[1] * c);
+    (p.0 - turret[0]).hypot(p.1 - turret[1])
+}
+fn cylinder_lever(turret: [f64; 2], gun: [f64; 2], eps: f64) -> f64 {
+    let d = 1e-6;
+    (cylinder_length(turret, gun, eps + d) - cylinder_length(turret, gun, eps - d)) / (2.0 * d)
+}
+
+/// The T-72's gun on its hydraulic drive without friction or barrel, for the S0.5 tests.
+fn frictionless_hydraulic_gun(edit: impl FnOnce(&mut serde_json::Value)) -> ArmamentModel {
+    model(|v| {
+        set(
+            v,
+            "gun.trunnion",
+            serde_json::json!({"coulomb": 0.0, "static": 0.0, "viscous": 0.0}),
+        );
+        set(v, "barrel", serde_json::Value::Null);
+        set(v, "sensors", serde_json::json!({}));
+        edit(v);
+    })
+}
+
+/// S0.5, the hydraulic drive itself: with the valve closed (stabiliser off) the gun sits on
+/// the two oil columns, a torsional spring k_θ = β_e·A²·(dL/dε)²·(1/V_A + 1/V_B) at the
+/// trunnion. The gun, set swinging, oscillates at √(k_θ/J_G)/2π — from the file's numbers
+/// by hand: A = 5·10⁻³ m², V_A = V_B = 4.5·10⁻⁴ m³, β_e = 1.4 GPa, dL/dε = 0.3 m (anchors
+/// (0.30, −0.80) and (0.30, −0.10) m), J_G = 4500 + 2400·0.10² = 4524 kg·m²:
+/// k_θ = 1.4·10⁷ N·m/rad, f = 8.854 Hz.
+#[test]
+fn hydraulic_oil_column_mode_matches_its_hand_stiffness() {
+    let m = frictionless_hydraulic_gun(|_| {});
+    let hy = m.spec.gun.drive.hydraulic.unwrap();
+    let lever = cylinder_lever(hy.turret_anchor, hy.gun_anchor, 0.0);
+    assert!((lever - 0.3).abs() < 1e-9, "lever {lever}");
+    let k = hy.bulk_modulus * hy.piston_area.powi(2) * lever * lever * 2.0 / hy.chamber_volume;
+    let j = 4500.0 + 2400.0 * 0.1f64.powi(2);
+    assert!((m.j_gun - j).abs() < 1e-9, "J_G {}", m.j_gun);
+    let f_hand = (k / j).sqrt() / TAU;
+    assert!((k - 1.4e7).abs() < 1.0 && (f_hand - 8.854).abs() < 1e-3);
+    let run_spec = ArmamentRunSpec {
+        stabiliser: false,
+        ..Default::default()
+    };
+    let mut sim = ArmamentSim::new(&m, &run_spec);
+    let h = HullSample::default();
+    sim.start(0.0, &h);
+    sim.set_relative_rates(0.0, 0.01);
+    let mut t = 0.0;
+    let mut prev = (0.0, 0.0);
+    let mut ups = Vec::new();
+    let mut eps_max: f64 = 0.0;
+    let mut o = Vec::new();
+    for k in 1..=2000 {
+        let tk = k as f64 * 5e-4;
+        sim.advance(tk, &h, &h).unwrap();
+        o.clear();
+        sim.outputs(&h, &mut o);
+        let e = o[ch("gun_elevation_rel")];
+        eps_max = eps_max.max(e.abs());
+        if prev.1 < 0.0 && e >= 0.0 {
+            ups.push(prev.0 + (tk - prev.0) * (-prev.1) / (e - prev.1));
+        }
+        prev = (tk, e);
+        t = tk;
+    }
+    let f = (ups.len() - 1) as f64 / (ups[ups.len() - 1] - ups[0]);
+    // amplitude ε̇₀/ω: the swing stays on the linear part of the columns
+    let amp = 0.01 / (TAU * f_hand);
+    eprintln!(
+        "oil column: {f:.4} Hz over {t} s ({} periods), hand {f_hand:.4} Hz; amplitude {eps_max:.3e} rad (ε̇₀/ω {amp:.3e})",
+        ups.len() - 1
+    );
+    // RK4 at ωh = 0.056 has a phase error of order (ωh)⁴/120 ≈ 10⁻⁷; the column's volume
+    // change at 1.8·10⁻⁴ rad is 10⁻⁴ of V: 10⁻³ is the tolerance.
+    assert!((f / f_hand - 1.0).abs() < 1e-3, "{f} Hz vs {f_hand} Hz");
+    assert!((eps_max / amp - 1.0).abs() < 0.01, "{eps_max} vs {amp}");
+}
+
+/// S0.5, the servo-valve: at full spool with no load (balanced, frictionless gun, bypass
+/// closed) the chambers stay near the mean of supply and return pressure and the orifice
+/// passes Q = K·√(p_s − p_A), K = Q_rated/√(Δp_rated/2) — at the mean pressure by hand
+/// 2.5·10⁻⁴·√(9.7/7) = 2.9429·10⁻⁴ m³/s —, so the gun slews at ε̇ = Q/(A·dL/dε), 0.196 rad/s
+/// at ε = 0, when the gunner asks for more than the valve can give. (The small deceleration
+/// moment as the lever grows moves p_A by ~10 kPa: the hand value takes the orifice's
+/// pressure drop from the chamber pressure.)
+#[test]
+fn hydraulic_valve_flow_limits_the_slew_rate() {
+    let m = frictionless_hydraulic_gun(|v| {
+        set(v, "balanced", true.into());
+        set(v, "stabiliser.elevation.rate_limit", 1.0.into());
+        set(v, "gun.drive.hydraulic.leakage", 0.0.into());
+    });
+    let hy = m.spec.gun.drive.hydraulic.unwrap();
+    let k_valve = 2.5e-4 / (7.0e6f64 / 2.0).sqrt();
+    assert!((k_valve * (9.7e6f64 / 2.0).sqrt() - 2.9429e-4).abs() < 1e-8);
+    let run_spec = ArmamentRunSpec {
+        reference: tankdyn_armament::spec::ReferenceSpec {
+            slew: vec![tankdyn_armament::spec::SlewSpec {
+                start: 0.0,
+                end: 5.0,
+                azimuth_rate: 0.0,
+                elevation_rate: 0.5,
+            }],
+            track: None,
+        },
+        ..Default::default()
+    };
+    let mut sim = ArmamentSim::new(&m, &run_spec);
+    let rows = run(&mut sim, 1.0, |_| HullSample::default());
+    let mut checked = 0;
+    for w in rows.windows(2) {
+        let (e0, e1) = (
+            w[0].2[ch("gun_elevation_rel")],
+            w[1].2[ch("gun_elevation_rel")],
+        );
+        let mid = 0.5 * (e0 + e1);
+        if w[0].0 > 0.3 && [0.08, 0.12, 0.16].iter().any(|x| e0 < *x && e1 >= *x) {
+            let rate = (e1 - e0) / (w[1].0 - w[0].0);
+            let (pa, pb) = (
+                0.5 * (w[0].2[ch("gun_pressure_a")] + w[1].2[ch("gun_pressure_a")]),
+                0.5 * (w[0].2[ch("gun_pressure_b")] + w[1].2[ch("gun_pressure_b")]),
+            );
+            let q = k_valve * (10.0e6 - pa).sqrt();
+            let hand = q / (hy.piston_area * cylinder_lever(hy.turret_anchor, hy.gun_anchor, mid));
+            eprintln!(
+                "ε {mid:.3} rad: {rate:.5} rad/s, hand {hand:.5} rad/s; p_A {:.3} p_B {:.3} MPa, spool {}",
+                pa * 1e-6,
+                pb * 1e-6,
+                w[1].2[ch("gun_valve")]
+            );
+            assert!(
+                (w[1].2[ch("gun_valve")] - 1.0).abs() < 1e-6,
+                "valve saturated"
+            );
+            assert!((rate / hand - 1.0).abs() < 1e-3, "{rate} vs {hand} rad/s");
+            // no load: both chambers within 1 % of the mean 5.15 MPa, the flows in and out
+            // equal (√(p_s − p_A) = √(p_B − p_r))
+            assert!((pa / 5.15e6 - 1.0).abs() < 0.01 && (pb / 5.15e6 - 1.0).abs() < 0.01);
+            assert!(
+                ((10.0e6 - pa) / (pb - 0.3e6) - 1.0).abs() < 1e-3,
+                "p_A {pa}, p_B {pb}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(
+        checked, 3,
+        "the slew passed 0.08, 0.12 and 0.16 rad in the first second"
+    );
+}
+
+/// S0.6: K_ax = m_T·y_TCG and T_NW = z_TCG/g of turret with gun, by hand from the T-72 files,
+/// and the turret non-balance moment the dynamics apply. Turret 9100 kg at (0.20, 0, 1.55),
+/// gun 2400 kg at (1.40, 0, 1.72), ring axis at x 0.40 and z 1.22: the combined CG is
+/// 580/11 500 = 0.050435 m ahead of the ring axis, K_ax = 580 kg·m. The sprung body (hull
+/// 22 832 kg at (−0.15, 0, 0.45) with turret and gun) has its CG at x 0.051124, z 0.830345 —
+/// the centre the ride model's pitch and roll turn about — and the turret-with-gun CG at z
+/// 1.585478 is h = 0.755133 m above it: T_NW = h/g = 0.077002 s² (the CG's lateral
+/// acceleration is h·γ̈ per hull roll acceleration γ̈).
+#[test]
+fn turret_non_balance_coefficients_k_ax_and_t_nw_match_the_hand_computation() {
+    let m = model(|v| {
+        set(v, "sensors", serde_json::json!({}));
+    });
+    let g = 9.80665;
+    let (k_ax, h, ring_x) = (580.0, 0.755_133_4, 0.40 - 0.051_124_3);
+    assert!((m.k_ax - k_ax).abs() < 1e-9, "K_ax {}", m.k_ax);
+    assert!(
+        (m.t_nw - h / g).abs() < 1e-7,
+        "T_NW {} vs {}",
+        m.t_nw,
+        h / g
+    );
+    assert!((m.k_nw - k_ax * g).abs() < 1e-9);
+    // The moment in the dynamics, hull at rest in position, turret forward, locked:
+    let run_spec = ArmamentRunSpec {
+        stabiliser: false,
+        locked: true,
+        ..Default::default()
+    };
+    let moment = |hs: HullSample| {
+        let mut sim = ArmamentSim::new(&m, &run_spec);
+        sim.start(0.0, &hs);
+        let mut o = Vec::new();
+        sim.outputs(&hs, &mut o);
+        o[ch("turret_nonbalance")]
+    };
+    // roll γ and roll acceleration γ̈: M_γ = K_NW·(−γ + T_NW·γ̈) (left-up roll γ > 0 pulls
+    // the forward CG to the right, a positive γ̈ throws it to the left)
+    for (gam, gdd) in [(0.02, 0.0), (0.0, 1.5), (-0.01, -0.8)] {
+        let got = moment(HullSample {
+            roll: gam,
+            roll_acc: gdd,
+            ..Default::default()
+        });
+        let hand = k_ax * g * (-gam + h / g * gdd);
+        assert!(
+            (got - hand).abs() < 1e-6 * (1.0 + hand.abs()),
+            "γ {gam} γ̈ {gdd}: {got} vs {hand}"
+        );
+    }
+    // hull yaw acceleration ψ̈: the ring point 0.348876 m ahead of the sprung CG accelerates
+    // sideways by a_x = ψ̈·0.348876: M_ax = −K_ax·a_x (seed 000: K_ax·a_x, its a_x to the right)
+    let got = moment(HullSample {
+        yaw_acc: 2.0,
+        ..Default::default()
+    });
+    let hand = -k_ax * 2.0 * ring_x;
+    assert!((got - hand).abs() < 1e-6 * hand.abs(), "ψ̈: {got} vs {hand}");
+}
+
+/// S0.10: the balanced-gun switch omits a_y, a_z (gun), a_x (turret) and M_st; the
+/// unbalanced gun feels them. Gun: M_NG = −K_az·(g + a_z) at E = 0 (K_az = 2400·0.10 =
+/// 240 kg·m, K_ay = 0). Under the same hull bounce the stabilised unbalanced gun errs more.
+#[test]
+fn balanced_gun_omits_the_non_balance_moments_that_the_unbalanced_gun_feels() {
+    let g = 9.80665;
+    let unbalanced = model(|v| set(v, "sensors", serde_json::json!({})));
+    let balanced = model(|v| {
+        set(v, "sensors", serde_json::json!({}));
+        set(v, "balanced", true.into());
+    });
+    let at_rest = ArmamentRunSpec {
+        stabiliser: false,
+        locked: true,
+        ..Default::default()
+    };
+    let outputs = |m: &ArmamentModel, hs: HullSample| {
+        let mut sim = ArmamentSim::new(m, &at_rest);
+        sim.start(0.0, &hs);
+        let mut o = Vec::new();
+        sim.outputs(&hs, &mut o);
+        (o[ch("gun_nonbalance")], o[ch("turret_nonbalance")])
+    };
+    let hs = HullSample {
+        z_acc: 3.0,
+        roll_acc: 1.0,
+        yaw_acc: 0.5,
+        ..Default::default()
+    };
+    let (gun_u, tur_u) = outputs(&unbalanced, hs);
+    let (gun_b, tur_b) = outputs(&balanced, hs);
+    // the trunnion 0.90 m ahead of the ring, 0.50 m above it: its vertical acceleration
+    // from a_z and roll is a_z (the trunnion is on the centre line)
+    assert!(
+        (gun_u - (-240.0 * (g + 3.0))).abs() < 1e-6,
+        "unbalanced gun {gun_u}"
+    );
+    assert_eq!(gun_b, 0.0, "balanced gun: no non-balance moment");
+    assert_eq!(balanced.gun_static_moment(0.0), 0.0);
+    assert!((unbalanced.gun_static_moment(0.0) + 240.0 * g).abs() < 1e-9);
+    // turret: the acceleration terms (K_NW·T_NW·γ̈, K_ax·a_x) go, the hull is level: nothing
+    // is left with the balanced switch
+    let hand = 580.0 * (0.755_133_4 * 1.0 - 0.5 * 0.348_875_7);
+    assert!(
+        (tur_u - hand).abs() < 1e-3,
+        "unbalanced turret {tur_u} vs {hand}"
+    );
+    assert_eq!(tur_b, 0.0);
+    // dynamics: the stabilised gun on a bouncing hull (2 Hz, 3 m/s²)
+    let bounce = |t: f64| HullSample {
+        z_acc: 3.0 * (TAU * 2.0 * t).sin(),
+        ..Default::default()
+    };
+    let err = |m: &ArmamentModel| {
+        let mut sim = ArmamentSim::new(m, &ArmamentRunSpec::default());
+        let rows = run(&mut sim, 3.0, bounce);
+        let tail = &rows[1000..];
+        (tail
+            .iter()
+            .map(|r| r.2[ch("gun_elev_error_mrad")].powi(2))
+            .sum::<f64>()
+            / tail.len() as f64)
+            .sqrt()
+    };
+    let (eu, eb) = (err(&unbalanced), err(&balanced));
+    eprintln!(
+        "gun elevation error under 2 Hz bounce: unbalanced {eu:.4} mrad, balanced {eb:.4} mrad RMS"
+    );
+    assert!(eu > 1e-3, "the unbalanced gun is disturbed: {eu}");
+    assert!(eb < 1e-3 * eu, "the balanced gun is not: {eb} vs {eu}");
+}
+
+/// Log-log interpolation of a PSD table [Hz, rad²/Hz], written out from the spec's rule.
+fn loglog(table: &[[f64; 2]], f: f64) -> f64 {
+    let i = table
+        .windows(2)
+        .position(|w| f >= w[0][0] && f <= w[1][0])
+        .unwrap();
+    let ([f0, s0], [f1, s1]) = (table[i], table[i + 1]);
+    s0 * (s1 / s0).powf((f / f0).ln() / (f1 / f0).ln())
+}
+
+/// S0.12: the random hull yaw has the specified one-sided PSD and the parts proportional to
+/// roll and pitch give the specified correlations. A sum of N sines on the grid
+/// f_k = f₀ + (k + ½)·Δf, Δf = (f₁ − f₀)/N with amplitude √(2·S(f_k)·Δf): over T = 10/Δf the
+/// Fourier projection at f_k recovers each amplitude, so S(f_k) = |â_k|²/(2Δf); the variance
+/// is Σ S(f_k)·Δf ≈ ∫S df. With ψ = ψ_r + k_γ·γ + k_θ·θ and γ, θ orthogonal to ψ_r over T,
+/// corr(ψ, γ) = k_γ·σ_γ/σ_ψ, σ_ψ² = σ_r² + k_γ²σ_γ² + k_θ²σ_θ².
+#[test]
+fn random_yaw_has_the_specified_spectrum_and_correlations() {
+    let psd = vec![[0.2, 4e-6], [1.0, 1e-6], [3.0, 2e-8]];
+    let n = 56; // Δf = 0.05 Hz, f₀/Δf = 4: the grid is orthogonal over 20 s
+    let (k_roll, k_pitch) = (0.3, -0.5);
+    let spec = HullYawSpec {
+        roll_gain: k_roll,
+        pitch_gain: k_pitch,
+        random: Some(tankdyn_armament::spec::RandomYawSpec {
+            psd: psd.clone(),
+            seed: 11,
+            components: n,
+        }),
+        ..Default::default()
+    };
+    let df = (3.0 - 0.2) / n as f64;
+    let t_total = 10.0 / df; // 200 s
+    let dt = 0.01;
+    let steps = (t_total / dt).round() as usize;
+    // roll 0.5 Hz and pitch 1.1 Hz: off the yaw grid, orthogonal to it over T
+    let (ar, ap) = (0.02, 0.01);
+    let mut yaw = tankdyn_armament::HullYaw::new(&spec);
+    let (mut psi, mut roll, mut pitch) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..steps {
+        let t = i as f64 * dt;
+        let mut h = HullSample {
+            roll: ar * (TAU * 0.5 * t).sin(),
+            pitch: ap * (TAU * 1.1 * t).cos(),
+            ..Default::default()
+        };
+        yaw.apply(t, &mut h);
+        psi.push((t, h.yaw));
+        roll.push(h.roll);
+        pitch.push(h.pitch);
+    }
+    let resid: Vec<f64> = psi
+        .iter()
+        .zip(roll.iter().zip(&pitch))
+        .map(|((_, y), (r, p))| y - k_roll * r - k_pitch * p)
+        .collect();
+    // spectrum line by line
+    let mut worst: f64 = 0.0;
+    for k in 0..n {
+        let f = 0.2 + (k as f64 + 0.5) * df;
+        let w = TAU * f;
+        let (mut re, mut im) = (0.0, 0.0);
+        for (i, y) in resid.iter().enumerate() {
+            let t = i as f64 * dt;
+            re += y * (w * t).cos();
+            im += y * (w * t).sin();
+        }
+        let a = 2.0 * re.hypot(im) / steps as f64;
+        let s = a * a / (2.0 * df);
+        let want = loglog(&psd, f);
+        worst = worst.max((s / want - 1.0).abs());
+    }
+    eprintln!("yaw PSD at the {n} grid lines: largest relative error {worst:.2e}");
+    assert!(worst < 1e-3, "PSD differs from the table by {worst}");
+    // the variance against ∫S df of the table (power law per segment: ∫ = S₀f₀/(b+1)·((f₁/f₀)^(b+1) − 1))
+    let integral: f64 = psd
+        .windows(2)
+        .map(|w| {
+            let ([f0, s0], [f1, s1]) = (w[0], w[1]);
+            let b = (s1 / s0).ln() / (f1 / f0).ln();
+            s0 * f0 / (b + 1.0) * ((f1 / f0).powf(b + 1.0) - 1.0)
+        })
+        .sum();
+    let mean_sq = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64;
+    let var_r = mean_sq(&resid);
+    eprintln!("yaw variance {var_r:.4e} rad², ∫S df {integral:.4e} rad²");
+    assert!(
+        (var_r / integral - 1.0).abs() < 0.01,
+        "{var_r} vs {integral}"
+    );
+    // correlations with roll and pitch
+    let y: Vec<f64> = psi.iter().map(|p| p.1).collect();
+    let corr = |a: &[f64], b: &[f64]| {
+        let ab: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+        ab / (a.iter().map(|x| x * x).sum::<f64>() * b.iter().map(|x| x * x).sum::<f64>()).sqrt()
+    };
+    let (sr, sp) = (ar * ar / 2.0, ap * ap / 2.0);
+    let sy = (var_r + k_roll * k_roll * sr + k_pitch * k_pitch * sp).sqrt();
+    let (want_r, want_p) = (k_roll * sr.sqrt() / sy, k_pitch * sp.sqrt() / sy);
+    let (got_r, got_p) = (corr(&y, &roll), corr(&y, &pitch));
+    eprintln!("corr(ψ, γ) {got_r:.5} (spec {want_r:.5}), corr(ψ, θ) {got_p:.5} (spec {want_p:.5})");
+    assert!((got_r - want_r).abs() < 1e-3 && (got_p - want_p).abs() < 1e-3);
+}
+
+/// The armament is driven one-way by the hull: the T-72's ride run over a sine road is the
+/// same, bit for bit in every ride channel, with and without the armament recorder in the
+/// chain (what `--set armament.enabled=false` relies on), and the armament really ran.
+#[test]
+fn armament_recorder_leaves_the_ride_run_unchanged() {
+    use tankdyn_core::{MemoryRecorder, Recorder};
+    use tankdyn_ride::{RideModel, SimOptions, WheelInput, simulate};
+    struct Road(Vec<f64>);
+    impl WheelInput for Road {
+        fn eval(&mut self, t: f64, z: &mut [f64], zd: &mut [f64]) {
+            // 3 m waves at 5 m/s, each wheel behind the front one by its wheelbase offset
+            let k = TAU / 3.0;
+            for (i, x) in self.0.iter().enumerate() {
+                let s = 5.0 * t + x;
+                z[i] = 0.02 * (k * s).sin();
+                zd[i] = 0.02 * k * 5.0 * (k * s).cos();
+            }
+        }
+    }
+    let v = tankdyn_spec::load_vehicle(
+        "builtin:t72.toml",
+        tankdyn_spec::builtin::text("t72").unwrap(),
+        &tankdyn_spec::builtin::BuiltinResolver,
+        &[],
+    )
+    .unwrap();
+    let (params, _) = v.spec.ride3();
+    let xs: Vec<f64> = params.wheels.iter().map(|w| w.x).collect();
+    let ride = RideModel::new(params).unwrap();
+    let opts = SimOptions {
+        duration: 3.0,
+        output_dt: 1e-3,
+        ..Default::default()
+    };
+    let mut alone = MemoryRecorder::default();
+    simulate(&ride, &mut Road(xs.clone()), &opts, &mut alone).unwrap();
+    let arm = model(|_| {});
+    let mut inner = MemoryRecorder::default();
+    let mut wrap =
+        tankdyn_armament::ArmamentRecorder::new(&arm, &ArmamentRunSpec::default(), &mut inner)
+            .unwrap();
+    simulate(&ride, &mut Road(xs), &opts, &mut wrap as &mut dyn Recorder).unwrap();
+    assert!(wrap.error.is_none(), "{:?}", wrap.error);
+    assert_eq!(alone.time, inner.time);
+    for c in &alone.channels {
+        let a = alone.column(&c.name).unwrap();
+        let b = inner.column(&c.name).unwrap();
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "ride channel {} changed by the armament",
+            c.name
+        );
+    }
+    let e = inner
+        .column("gun_elev_error_mrad")
+        .expect("armament channels appended");
+    assert!(e.iter().any(|x| x.abs() > 1e-3), "the armament ran");
+    assert_eq!(
+        inner.channels.len(),
+        alone.channels.len() + tankdyn_armament::CHANNELS.len()
+    );
+}

@@ -10,6 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod reference;
 pub mod table;
 pub mod units;
 

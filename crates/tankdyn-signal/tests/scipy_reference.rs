@@ -1,11 +1,13 @@
 //! `welch`, `csd` and `coherence` against SciPy on several signals and argument sets.
 //!
-//! Runs `tools/signal/scipy_reference.py` through `python3`. Where python3 or SciPy is not
-//! installed the test prints a `SKIP` line and passes; CI installs SciPy.
+//! Runs `tools/signal/scipy_reference.py` through `python3` (or `TANKDYN_PYTHON`). Without
+//! SciPy the test fails under `CI=true` / `TANKDYN_REQUIRE_REFERENCES=1` and is a visible
+//! skip otherwise (`tankdyn_core::reference`); CI installs SciPy.
 
 use std::path::PathBuf;
 use std::process::Command;
 
+use tankdyn_core::reference;
 use tankdyn_signal::{Average, Detrend, Scaling, WelchParams, Window, coherence, csd, welch};
 
 fn noise(n: usize, seed: u64) -> Vec<f64> {
@@ -80,18 +82,10 @@ fn vec_of(v: &serde_json::Value) -> Vec<f64> {
 
 #[test]
 fn welch_csd_coherence_match_scipy() {
-    let probe = Command::new("python3")
-        .args(["-c", "import scipy.signal, numpy"])
-        .output();
-    match probe {
-        Ok(o) if o.status.success() => {}
-        _ => {
-            println!(
-                "SKIP welch_csd_coherence_match_scipy: python3 with scipy and numpy not available"
-            );
-            return;
-        }
-    }
+    const TEST: &str = "tankdyn-signal welch_csd_coherence_match_scipy (SciPy)";
+    let Some(python) = reference::python_with(&["numpy", "scipy.signal"], TEST) else {
+        return;
+    };
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let script = root.join("tools/signal/scipy_reference.py");
     let dir = std::env::temp_dir().join(format!("tankdyn-signal-scipy-{}", std::process::id()));
@@ -235,17 +229,15 @@ fn welch_csd_coherence_match_scipy() {
     let cases_path = dir.join("cases.json");
     let out_path = dir.join("out.json");
     std::fs::write(&cases_path, spec.to_string()).unwrap();
-    let run = Command::new("python3")
+    let run = Command::new(&python)
         .arg(&script)
         .arg(&cases_path)
         .arg(&out_path)
         .output()
         .expect("python3 runs");
     if run.status.code() == Some(3) {
-        println!(
-            "SKIP welch_csd_coherence_match_scipy: {}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        // the script's own import of SciPy failed (exit code 3)
+        reference::missing(TEST, String::from_utf8_lossy(&run.stderr).trim());
         return;
     }
     assert!(

@@ -1,6 +1,7 @@
 //! Independent reference: SciPy's `CubicHermiteSpline` rebuilt from `Profile::to_csv_string`
 //! must give the same z and dz/ds, and SciPy's `PchipInterpolator` the same measured-data
-//! slopes. Skips (passes with a note) if python3 with scipy is not installed.
+//! slopes. Without SciPy: a failure under `CI=true` / `TANKDYN_REQUIRE_REFERENCES=1`, a
+//! visible skip otherwise (`tankdyn_core::reference`).
 
 mod common;
 use common::{NoFiles, course};
@@ -21,20 +22,14 @@ xy = np.array([[float(v) for v in l.split(",")] for l in text[2].strip().splitli
 print("PCHIP", " ".join(repr(float(v)) for v in PchipInterpolator(xy[:, 0], xy[:, 1]).derivative()(xy[:, 0])))
 "#;
 
-fn python_with_scipy() -> bool {
-    Command::new("python3")
-        .args(["-c", "import scipy.interpolate"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false)
-}
-
 #[test]
 fn scipy_cubic_hermite_and_pchip_agree() {
-    if !python_with_scipy() {
-        eprintln!("skipped: python3 with scipy not available");
+    let Some(python) = tankdyn_core::reference::python_with(
+        &["numpy", "scipy.interpolate"],
+        "tankdyn-terrain scipy_cubic_hermite_and_pchip_agree (SciPy)",
+    ) else {
         return;
-    }
+    };
     let c = course(
         "[course]\nresolution = 0.01\nlength = 30.0\nlead_in = 2.0\n\
          [course.surface]\ntype = \"iso8608\"\nclass = \"F\"\nseed = 4\n\
@@ -67,7 +62,7 @@ fn scipy_cubic_hermite_and_pchip_agree() {
     for (a, b) in x.iter().zip(&y) {
         input.push_str(&format!("{a},{b}\n"));
     }
-    let mut child = Command::new("python3")
+    let mut child = Command::new(&python)
         .args(["-c", SCRIPT])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())

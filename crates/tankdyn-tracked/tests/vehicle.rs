@@ -321,10 +321,13 @@ fn prescribed_sprocket_speed_gives_the_vehicle_speed_minus_slip() {
     );
     assert!((wm - speed / r_p).abs() < 1e-3 * speed / r_p);
     // slip = 1 − v/(ω r_p) from the mean speed at constant sprocket speed (t > 1.4 s, over
-    // ~1.6 s of the decaying surge): small and positive up to the surge's residue
-    assert!(slip > -0.02 && slip < 0.08, "slip {slip}");
+    // ~1.6 s of the decaying surge): measured 0.017 — small and positive, the mean still
+    // holding part of the surge; bounded at twice that
+    assert!(slip > 0.0 && slip < 0.035, "slip {slip}");
+    // over the whole run the hull travels the track laid by the sprocket: measured
+    // 5.198 of 5.200 m (4·10⁻⁴); a wrong pitch radius or a slipping track moves it by %
     assert!(
-        (travelled / laid - 1.0).abs() < 0.05,
+        (travelled / laid - 1.0).abs() < 5e-3,
         "travelled {travelled} of {laid}"
     );
 }
@@ -363,44 +366,66 @@ fn speed_target_driver_brings_the_vehicle_to_the_target() {
     );
 }
 
+/// S1.3: the seed's model has 1217 DOF; ours, counted by hand from its bodies and joints
+/// (the held sprocket drive is a constraint):
+/// 196 free shoes (pins are part of the shoes) 196·6 = 1176, the hull 6, 12 arms and 12 wheels
+/// one rotation each, 6 support rollers 6, 2 cranks and 2 idlers 4, sprockets held 0, turret
+/// fixed on its ring 0, the gun with its elevation cylinder and piston one loop of one DOF:
+/// 1176 + 6 + 24 + 6 + 4 + 1 = 1217. Torque-driven sprockets turn freely: 1219.
 #[test]
-fn hull_modes_at_rest_first_is_surge_pitch_about_a_low_centre_and_bounce_in_band() {
-    use tankdyn_tracked::modes::{classify_complex, hull_stiffness, sprung_inertia};
+fn multibody_t72_has_the_seeds_1217_degrees_of_freedom() {
     let v = common::t72();
     let course = Course::flat(60.0).unwrap();
-    let mut tm = build(
+    let tm = build(&v, &course, BuildOptions::default()).unwrap();
+    let n = tm.model.n_bodies();
+    assert_eq!(n, 237, "bodies");
+    let shoes = 2 * 98;
+    let one_dof = 12 + 12 + 6 + 2 + 2 + 1;
+    assert_eq!(6 * shoes + 6 + one_dof, 1217);
+    assert_eq!(tm.model.dof(), 1217, "DOF of the held-sprocket model");
+    // the cylinder loop's 3 redundant equations were found and removed, not miscounted
+    assert_eq!(tm.model.redundant.len(), 3, "{:?}", tm.model.redundant);
+    let driven = build(
         &v,
         &course,
         BuildOptions {
-            start_x: 20.0,
-            settle_time: 2.5,
+            drive: Drive::SprocketTorque(TimeTable::smooth_ramp(0.0, 1.0)),
             ..Default::default()
         },
     )
     .unwrap();
-    tm.settle(false).unwrap();
-    let lin = tankdyn_mbd::linearize(&tm.model, &mut tm.data).unwrap();
-    let modes = tankdyn_mbd::modes(&lin).unwrap();
-    let hull: Vec<HullMode> = classify_complex(&tm, &lin, &modes, 0.3, 4.0, 0.5);
+    assert_eq!(
+        driven.model.dof(),
+        1219,
+        "torque-driven sprockets add their rotations"
+    );
+}
+
+/// The eigen-analysis of the vehicle at rest: what must hold whatever the mode shapes — the
+/// first hull mode below the Rayleigh bound of the hull's condensed surge–pitch stiffness,
+/// bounce in 1–2 Hz above it. The seed's finding S1.13 (first pitch, then bounce, both in
+/// 1–2 Hz) is the separate, ignored test below: the model fails it today.
+#[test]
+fn hull_modes_at_rest_first_below_its_rayleigh_bound_and_bounce_in_band() {
+    use tankdyn_tracked::modes::{hull_stiffness, sprung_inertia};
+    let (tm, lin, hull) = hull_modes_at_rest();
     for m in &hull {
         eprintln!(
             "{:.3} Hz ζ {:.3} {:?}+{:?} shares {:.2?} centre {:?}",
             m.frequency, m.damping_ratio, m.kind, m.secondary, m.shares, m.pitch_centre_height
         );
     }
-    // the first mode of the sprung mass: surge with pitch about a centre below the ground
-    // (the held sprocket restrains the hull through the track near the ground line)
+    // Diagnosis only, not asserted (it is the known S1.13 failure, docs/tracked.md): today the
+    // first mode is surge with pitch about a centre below the ground — the held sprocket
+    // restrains the hull through the track near the ground line.
     let first = &hull[0];
     let cg_above_ground = tm.data.position(tm.hull).z - tm.course.left.eval(20.0).0;
-    // (shares from the magnitudes of the complex shape: pitch 0.61, surge 0.38)
-    assert!(
-        first.share(HullDof::Surge) > 0.25 && first.share(HullDof::Pitch) > 0.25,
-        "{first:?}"
-    );
-    let centre = first.pitch_centre_height.unwrap();
-    assert!(
-        centre < -cg_above_ground,
-        "centre {centre} m, CG {cg_above_ground} m above ground"
+    eprintln!(
+        "first hull mode {:.3} Hz: surge share {:.2}, pitch share {:.2}, pitch centre {:?} m (CG {cg_above_ground:.3} m above ground)",
+        first.frequency,
+        first.share(HullDof::Surge),
+        first.share(HullDof::Pitch),
+        first.pitch_centre_height
     );
     // Rayleigh bound: the surge–pitch pair of the hull's condensed stiffness with the sprung
     // inertia only (the other hull motions held, unsprung masses without inertia) is stiffer
@@ -423,4 +448,49 @@ fn hull_modes_at_rest_first_is_surge_pitch_about_a_low_centre_and_bounce_in_band
         .find(|m| m.kind == HullDof::Bounce)
         .expect("a bounce mode");
     assert!(bounce.frequency > 1.0 && bounce.frequency < 2.0 && bounce.frequency > first.frequency);
+}
+
+/// S1.13 as the seed states it: the first hull resonance is pitch, the second bounce, both in
+/// 1–2 Hz. A known failure of today's model (first mode surge–pitch at ≈ 0.7 Hz with the held
+/// sprocket; `tankdyn verify` reports it as FAIL): run with `cargo test -- --ignored` to check
+/// a change that addresses it.
+#[test]
+#[ignore = "known S1.13 failure: the first hull mode is surge-pitch at about 0.7 Hz, below the 1-2 Hz band (docs/tracked.md); tankdyn verify reports it"]
+fn seed_s1_13_first_mode_pitch_then_bounce_both_in_1_to_2_hz() {
+    let (_, _, hull) = hull_modes_at_rest();
+    let first = &hull[0];
+    let bounce = hull
+        .iter()
+        .find(|m| m.kind == HullDof::Bounce)
+        .expect("a bounce mode");
+    assert_eq!(first.kind, HullDof::Pitch, "first hull mode {first:?}");
+    assert!(
+        first.frequency > 1.0 && first.frequency < 2.0,
+        "pitch {} Hz outside 1–2 Hz",
+        first.frequency
+    );
+    assert!(bounce.frequency > first.frequency && bounce.frequency < 2.0);
+}
+
+/// The T-72 settled at rest on flat ground (held sprockets), linearised, its hull modes
+/// between 0.3 and 4 Hz.
+fn hull_modes_at_rest() -> (TrackedModel, tankdyn_mbd::Linearization, Vec<HullMode>) {
+    use tankdyn_tracked::modes::classify_complex;
+    let v = common::t72();
+    let course = Course::flat(60.0).unwrap();
+    let mut tm = build(
+        &v,
+        &course,
+        BuildOptions {
+            start_x: 20.0,
+            settle_time: 2.5,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    tm.settle(false).unwrap();
+    let lin = tankdyn_mbd::linearize(&tm.model, &mut tm.data).unwrap();
+    let modes = tankdyn_mbd::modes(&lin).unwrap();
+    let hull: Vec<HullMode> = classify_complex(&tm, &lin, &modes, 0.3, 4.0, 0.5);
+    (tm, lin, hull)
 }
