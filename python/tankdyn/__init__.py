@@ -7,6 +7,7 @@ The same library as the ``tankdyn`` command (Rust, called with the GIL released)
 * the hull ride model: :func:`modes`, :func:`frf`;
 * signal analysis with SciPy's conventions: :func:`psd`, :func:`csd`, :func:`coherence`;
   ride comfort (ISO 2631-1): :func:`ride_comfort`, :func:`weighted`;
+* any mechanism file on the multibody engine: :func:`run_mechanism`;
 * results folders of ``tankdyn run``: :func:`read_results` (a DataFrame with units),
   :class:`Results` (numpy arrays with units);
 * errors by kind: :class:`InputError` (file, line, key, rule), :class:`SimulationError`.
@@ -27,6 +28,7 @@ from .model import (
     load_vehicle,
     modes,
 )
+from .mechanism import run_mechanism
 from .results import Results, read_results, read_summary
 from .signal import ComfortReport, coherence, csd, psd, ride_comfort, weighted
 
@@ -51,6 +53,7 @@ __all__ = [
     "ride_comfort",
     "weighted",
     "ComfortReport",
+    "run_mechanism",
     "Results",
     "read_results",
     "read_summary",

@@ -5,7 +5,7 @@ The public API is in the Python modules beside this file (``tankdyn.signal``,
 functions. Every function raises ``tankdyn.errors.InputError`` on bad input.
 """
 
-from typing import Any, Mapping, Optional
+from typing import Any, Callable, Mapping, Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,3 +103,7 @@ def modes(vehicle: Vehicle) -> list[dict[str, Any]]: ...
 def frf(
     vehicle: Vehicle, frequency: NDArray[np.float64], speed: Optional[float], tracks: str
 ) -> dict[str, Any]: ...
+def run_mechanism(
+    path: str, progress: Optional[Callable[[float, float], object]] = None
+) -> dict[str, Any]:
+    """``{"time": (n,), "data": (n, channels), "channels": [(name, unit, description)]}``."""

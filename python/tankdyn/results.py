@@ -57,6 +57,19 @@ class Results:
         return df
 
     @classmethod
+    def _from_raw(cls, raw: dict[str, Any], summary: Optional[dict[str, Any]] = None) -> "Results":
+        """From the extension's ``{"time", "data" (samples × channels), "channels"}``."""
+        data = raw["data"]
+        names = [c[0] for c in raw["channels"]]
+        return cls(
+            time=raw["time"],
+            channels={n: np.ascontiguousarray(data[:, j]) for j, n in enumerate(names)},
+            units={"time": "s", **{c[0]: c[1] for c in raw["channels"]}},
+            descriptions={c[0]: c[2] for c in raw["channels"]},
+            summary=summary,
+        )
+
+    @classmethod
     def read(cls, folder: PathLike) -> "Results":
         """A results folder of ``tankdyn run``, every value read back exactly as written."""
         folder = Path(folder)

@@ -4,10 +4,10 @@
 //! docstrings, `__repr__`) and instantiated from here; this module only gathers the fields from
 //! the library's structured errors.
 
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::PyList;
+use pyo3::types::{PyDict, PyList};
 use tankdyn_signal::SignalError;
 use tankdyn_spec::SpecError;
 
@@ -108,6 +108,40 @@ pub fn input_error(py: Python<'_>, problems: Vec<ProblemFields>) -> PyErr {
     build().unwrap_or_else(|e| {
         // Only when the Python half of the package is missing (the extension imported alone).
         PyValueError::new_err(format!(
+            "{message} (and tankdyn.errors could not be used: {e})"
+        ))
+    })
+}
+
+/// `tankdyn.errors.SimulationError`: the run stopped at `time` [s] because `quantity` of
+/// `element` became `value` (`reason` says what happened); `partial` holds the samples up to
+/// the last good step (turned into `Results` by the Python wrapper).
+#[allow(clippy::too_many_arguments)]
+pub fn simulation_error(
+    py: Python<'_>,
+    message: String,
+    time: f64,
+    element: &str,
+    quantity: &str,
+    value: f64,
+    reason: &str,
+    partial: Option<Bound<'_, PyDict>>,
+) -> PyErr {
+    let build = || -> PyResult<PyErr> {
+        let kw = PyDict::new(py);
+        kw.set_item("time", time)?;
+        kw.set_item("element", element)?;
+        kw.set_item("quantity", quantity)?;
+        kw.set_item("value", value)?;
+        kw.set_item("reason", reason)?;
+        kw.set_item("results", partial)?;
+        let e = errors_module(py)?
+            .getattr("SimulationError")?
+            .call((message.clone(),), Some(&kw))?;
+        Ok(PyErr::from_value(e))
+    };
+    build().unwrap_or_else(|e| {
+        PyRuntimeError::new_err(format!(
             "{message} (and tankdyn.errors could not be used: {e})"
         ))
     })

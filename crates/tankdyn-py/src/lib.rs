@@ -10,6 +10,8 @@ use pyo3::prelude::*;
 mod conv;
 mod errors;
 mod files;
+mod mbd;
+mod record;
 mod ride;
 mod signal;
 mod spec;
@@ -30,5 +32,6 @@ fn _tankdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(signal::ride_comfort, m)?)?;
     m.add_function(wrap_pyfunction!(ride::modes, m)?)?;
     m.add_function(wrap_pyfunction!(ride::frf, m)?)?;
+    m.add_function(wrap_pyfunction!(mbd::run_mechanism, m)?)?;
     Ok(())
 }
