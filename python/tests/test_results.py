@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 
 import numpy as np
 import pytest
@@ -24,7 +25,10 @@ def test_read_results_is_exact_and_carries_units(folder):
     with open(folder / "timeseries.csv", newline="") as f:
         rows = list(csv.reader(f))
     header, data = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
-    assert df.index.name == "time" and list(df.columns) == header[1:]
+    # The header carries each unit: `hull_z [m]`; the columns are the channel names.
+    assert header[0] == "time [s]" and header[1].endswith("]")
+    names = [re.sub(r"\s*\[[^\]]*\]$", "", h) for h in header[1:]]
+    assert df.index.name == "time" and list(df.columns) == names
     assert np.array_equal(df.index.to_numpy(), data[:, 0])
     assert np.array_equal(df.to_numpy(), data[:, 1:])
     summary = json.loads((folder / "summary.json").read_text())

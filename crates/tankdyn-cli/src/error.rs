@@ -1,8 +1,9 @@
 //! Exit codes: 0 success, 1 the run failed (divergence, I/O during the run), 2 bad input
 //! (malformed or unphysical file, unknown option value, missing column, ...).
 //!
-//! Commands return `anyhow::Result`. Any error whose chain contains an [`InputError`] exits
-//! with code 2; everything else exits with code 1.
+//! Commands return `anyhow::Result`. The exit code comes from the kind of error, never its
+//! text: the library's [`tankdyn_sim::SimError`] says its kind (input → 2, interrupted →
+//! 130, run or I/O → 1); the CLI's own usage errors are [`InputError`] (2).
 
 use std::fmt;
 
@@ -25,12 +26,18 @@ pub fn input(msg: impl Into<String>) -> anyhow::Error {
 
 /// The process exit code for an error.
 pub fn exit_code(err: &anyhow::Error) -> i32 {
-    if err
-        .chain()
-        .any(|e| e.downcast_ref::<InputError>().is_some())
-    {
-        2
-    } else {
-        1
+    use tankdyn_sim::{ErrorKind, SimError};
+    for e in err.chain() {
+        if e.downcast_ref::<InputError>().is_some() {
+            return 2;
+        }
+        if let Some(s) = e.downcast_ref::<SimError>() {
+            return match s.kind() {
+                ErrorKind::Input => 2,
+                ErrorKind::Interrupted => 130,
+                ErrorKind::Run | ErrorKind::Io => 1,
+            };
+        }
     }
+    1
 }

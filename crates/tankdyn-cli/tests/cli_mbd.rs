@@ -24,7 +24,7 @@ fn pendulum_writes_results_folder() {
     let samples = s["samples"].as_u64().unwrap() as usize;
     let csv = std::fs::read_to_string(d.join("res/timeseries.csv")).unwrap();
     assert_eq!(csv.lines().count(), samples + 1);
-    assert!(csv.lines().next().unwrap().starts_with("time,"));
+    assert!(csv.lines().next().unwrap().starts_with("time [s],"));
 }
 
 #[test]

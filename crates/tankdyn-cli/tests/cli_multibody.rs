@@ -36,7 +36,13 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 fn csv_header_and_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    // Header cells are `name [unit]` (units in the header): the names.
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|h| h.split(" [").next().unwrap().to_string())
+        .collect();
     let rows = lines
         .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
         .collect();
@@ -241,8 +247,6 @@ fn bad_multibody_keys_are_located() {
         &o,
         &["key `multibody` is only used with model = \"multibody\""],
     );
-    let o = tankdyn(&d, &["sweep", &file, "--vary", "duration=1,2"]);
-    assert_bad_input(&o, &["key `model`", "ride model only"]);
 }
 
 #[test]

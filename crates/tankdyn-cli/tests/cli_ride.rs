@@ -53,7 +53,14 @@ fn default_run_writes_results() {
         "above_wheel_1_az",
         "wheel_L1_load",
     ] {
-        assert!(header.split(',').any(|h| h == c), "column {c}");
+        assert!(
+            header.split(',').any(|h| h.split(" [").next() == Some(c)),
+            "column {c}"
+        );
+    }
+    // Units in the header, from the channel list (the same as in summary.json).
+    for c in ["time [s]", "hull_z [m]", "hull_pitch [rad]", "hull_z_acc [m/s^2]", "wheel_L1_load [N]"] {
+        assert!(header.split(',').any(|h| h == c), "{c} in {header}");
     }
     assert_eq!(csv.lines().count(), 1 + 5001);
     let summary: serde_json::Value =
@@ -334,7 +341,12 @@ fn platform_pitch_history_has_climb_top_descent_shape() {
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(d.join("res/timeseries.csv")).unwrap();
     let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let header: Vec<&str> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|h| h.split(" [").next().unwrap())
+        .collect();
     let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
     let (it, ip, iz) = (col("time"), col("hull_pitch"), col("hull_z"));
     let rows: Vec<Vec<f64>> = lines

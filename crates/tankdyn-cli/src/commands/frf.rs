@@ -7,7 +7,7 @@ use clap::{Args as ClapArgs, ValueEnum};
 use tankdyn_ride::{RideModel, RoadInput};
 use tankdyn_spec::builtin;
 
-use super::load;
+use tankdyn_sim::files as load;
 use crate::error::input;
 
 #[derive(Clone, Copy, Debug, ValueEnum, Default, PartialEq)]

@@ -1,15 +1,10 @@
 //! `tankdyn mbd run MODEL.toml`: any mechanism on the multibody engine, into the same kind of
-//! results folder as `tankdyn run`.
+//! results folder as `tankdyn run` (the work is `tankdyn_sim::mechanism`).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args as ClapArgs, Subcommand, ValueEnum};
-use serde_json::json;
-use tankdyn_core::Recorder;
-use tankdyn_mbd::{Data, MbdError};
-
-use crate::error::input;
-use crate::output::{CsvRecorder, write_json};
+use tankdyn_sim::mechanism;
 
 #[derive(Subcommand)]
 pub enum MbdCommand {
@@ -37,6 +32,9 @@ pub struct RunArgs {
     /// Results folder; default `results/<model file name>`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write into `--out` even when it is a folder that is not a tankdyn results folder.
+    #[arg(long)]
+    pub force: bool,
     #[arg(long, value_enum, default_value_t)]
     pub analysis: Analysis,
 }
@@ -47,31 +45,8 @@ pub fn run(cmd: &MbdCommand) -> anyhow::Result<()> {
     }
 }
 
-fn mbd_error(file: &Path, e: MbdError) -> anyhow::Error {
-    if e.is_bad_input() {
-        input(format!("{}: {e}", file.display()))
-    } else {
-        anyhow::anyhow!("{}: {e}", file.display())
-    }
-}
-
 fn run_model(a: &RunArgs) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(&a.model).map_err(|e| {
-        input(format!(
-            "{}: cannot read the mechanism file: {e}",
-            a.model.display()
-        ))
-    })?;
-    let dir = a
-        .model
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
-    let resolver = move |f: &str| {
-        std::fs::read_to_string(dir.join(f)).map_err(|e| format!("{}: {e}", dir.join(f).display()))
-    };
-    let model = tankdyn_mbd::load_mechanism_with(&text, Some(&resolver))
-        .map_err(|e| mbd_error(&a.model, e))?;
+    let model = mechanism::load(&a.model)?;
     for r in &model.redundant {
         eprintln!(
             "note: redundant constraint detected and removed: joint `{}` equation {}",
@@ -87,99 +62,31 @@ fn run_model(a: &RunArgs) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(stem));
-    let mut csv = CsvRecorder::create(&out, false)?;
-    let mut data = Data::new(&model);
-    let t0 = std::time::Instant::now();
-    let mut extra = serde_json::Value::Null;
-    let result: Result<serde_json::Value, MbdError> = match a.analysis {
-        Analysis::Dynamics => tankdyn_mbd::run(&model, &mut data, &mut csv, None).map(|s| {
-            json!({
-                "t_end": s.t_end, "steps": s.steps, "rejected_steps": s.rejected_steps,
-                "newton_iterations": s.newton_iterations, "factorizations": s.factorizations,
-                "samples": s.samples, "stopped_by_recorder": s.stopped_by_recorder,
-            })
-        }),
-        Analysis::Kinematics => {
-            let s = &model.solver;
-            let samples = (s.t_end / s.h / s.output_every as f64).round() as usize;
-            tankdyn_mbd::kinematic_analysis(&model, &mut data, s.t_end, samples, &mut csv)
-                .map(|_| json!({"t_end": s.t_end, "samples": samples}))
-        }
-        Analysis::Statics | Analysis::Modes => {
-            tankdyn_mbd::static_equilibrium(&model, &mut data, 1e-6, 200).and_then(|st| {
-                let mut buf = Vec::new();
-                csv.begin(&tankdyn_mbd::channels(&model));
-                tankdyn_mbd::sample(&model, &data, &data.last_step.clone(), &mut buf);
-                let _ = csv.record(data.time, &buf);
-                if a.analysis == Analysis::Modes {
-                    let lin = tankdyn_mbd::linearize(&model, &mut data)?;
-                    let modes = tankdyn_mbd::modes(&lin)?;
-                    extra = json!(modes
-                        .iter()
-                        .map(|m| json!({"frequency_hz": m.frequency, "damped_hz": m.damped_frequency, "damping_ratio": m.damping_ratio}))
-                        .collect::<Vec<_>>());
-                }
-                Ok(json!({"iterations": st.iterations, "force_residual": st.force_residual}))
-            })
-        }
+    tankdyn_sim::results::prepare_folder(&out, a.force)?;
+    let analysis = match a.analysis {
+        Analysis::Dynamics => mechanism::Analysis::Dynamics,
+        Analysis::Kinematics => mechanism::Analysis::Kinematics,
+        Analysis::Statics => mechanism::Analysis::Statics,
+        Analysis::Modes => mechanism::Analysis::Modes,
     };
-    let wall = t0.elapsed().as_secs_f64();
-    let io = csv.finish();
-    let (status, report, error) = match &result {
-        Ok(r) => ("completed", r.clone(), serde_json::Value::Null),
-        Err(e) => ("failed", serde_json::Value::Null, json!(e.to_string())),
-    };
-    let stats = csv.statistics_json();
-    let simulated = data.time;
-    write_json(
-        &out.join("summary.json"),
-        &json!({
-            "tankdyn_version": env!("CARGO_PKG_VERSION"),
-            "status": status,
-            "error": error,
-            "model": {
-                "file": a.model.display().to_string(),
-                "name": model.name,
-                "bodies": model.n_bodies(),
-                "constraint_equations": model.n_constraints(),
-                "dof": model.dof(),
-                "redundant_constraints": model.redundant.iter()
-                    .map(|r| json!({"joint": r.joint, "equation": r.equation})).collect::<Vec<_>>(),
-            },
-            "analysis": format!("{:?}", a.analysis).to_lowercase(),
-            "run": report,
-            "modes": extra,
-            "samples": csv.samples,
-            "simulated_time": simulated,
-            "wall_time": wall,
-            "real_time_factor": if wall > 0.0 { simulated / wall } else { f64::INFINITY },
-            "channels": csv.channels,
-            "statistics": stats,
-        }),
-    )?;
-    io?;
+    let o = mechanism::execute(&model, &a.model, analysis, &out)?;
     println!(
         "{}: {} bodies, {} constraint equations, {} DOF; {} samples, {:.3} s simulated in {:.3} s wall",
         model.name,
         model.n_bodies(),
         model.n_constraints(),
         model.dof(),
-        csv.samples,
-        simulated,
-        wall
+        o.samples,
+        o.simulated,
+        o.wall
     );
-    if let Some(modes) = extra.as_array() {
-        for (k, m) in modes.iter().enumerate().take(12) {
-            println!(
-                "  mode {k}: {:.4} Hz, damping ratio {:.4}",
-                m["frequency_hz"].as_f64().unwrap_or(f64::NAN),
-                m["damping_ratio"].as_f64().unwrap_or(f64::NAN)
-            );
-        }
+    for (k, (f, z)) in o.modes.iter().enumerate().take(12) {
+        println!("  mode {k}: {f:.4} Hz, damping ratio {z:.4}");
     }
     println!("  results: {}", out.display());
-    result
-        .map(|_| ())
-        .map_err(|e| mbd_error(&a.model, e))
-        .map_err(|e| e.context(format!("results so far are in {}", out.display())))
+    match o.error {
+        None => Ok(()),
+        Some(e) => Err(anyhow::Error::new(e)
+            .context(format!("results so far are in {}", out.display()))),
+    }
 }

@@ -3,14 +3,12 @@
 pub mod bench;
 pub mod compare;
 pub mod frf;
-pub mod load;
 pub mod mbd;
 pub mod modes;
-pub mod multibody;
 pub mod plot;
-pub mod prepare;
 pub mod psd;
 pub mod run;
+pub mod run_multibody;
 pub mod sweep;
 pub mod vehicle;
 pub mod verify;

@@ -1,11 +1,11 @@
 //! `tankdyn modes`: natural frequencies, damping and mode shapes of the hull ride model.
 
 use clap::Args as ClapArgs;
-use serde_json::json;
-use tankdyn_ride::RideModel;
 use tankdyn_spec::builtin;
 
-use super::load;
+use serde_json::json;
+use tankdyn_ride::RideModel;
+use tankdyn_sim::files as load;
 use super::vehicle::Format;
 
 #[derive(ClapArgs)]
@@ -20,22 +20,6 @@ pub struct Args {
     pub sets: Vec<String>,
 }
 
-/// The modes as the JSON of `tankdyn modes --format json`.
-pub fn modes_json(model: &RideModel) -> serde_json::Value {
-    json!(model
-        .modes()
-        .iter()
-        .map(|m| json!({
-            "undamped_hz": m.undamped_hz,
-            "damped_hz": m.damped_hz,
-            "damping_ratio": m.damping_ratio,
-            "dominant": m.dominant,
-            "shape": {"z": m.shape[0], "pitch": m.shape[1], "roll": m.shape[2]},
-            "energy_share": {"bounce": m.energy_share[0], "pitch": m.energy_share[1], "roll": m.energy_share[2]},
-        }))
-        .collect::<Vec<_>>())
-}
-
 pub fn run(a: &Args) -> anyhow::Result<()> {
     let v = load::vehicle(&a.vehicle, &a.sets)?;
     let (ride, _) = v.spec.ride3();
@@ -45,7 +29,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             let out = json!({
                 "vehicle": v.spec.name,
                 "model": "ride3",
-                "modes": modes_json(&model),
+                "modes": tankdyn_sim::modes::modes_json(&model),
             });
             println!("{}", serde_json::to_string_pretty(&out)?);
         }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args as ClapArgs;
 
-use super::psd::{TimeSource, read_table, split_header};
+use tankdyn_sim::table::{TimeSource, read_table, split_header};
 use crate::error::input;
 
 #[derive(ClapArgs, Debug, Clone)]
@@ -110,7 +110,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     }
     let table = read_table(&csv, &channels, &ts)?;
     let units = summary_units(&dir);
-    let unit_of = |c: &super::psd::Column| -> String {
+    let unit_of = |c: &tankdyn_sim::table::Column| -> String {
         if !c.unit.is_empty() {
             return c.unit.clone();
         }

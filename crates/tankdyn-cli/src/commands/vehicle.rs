@@ -5,7 +5,7 @@ use serde_json::json;
 use tankdyn_ride::RideModel;
 use tankdyn_spec::builtin;
 
-use super::load;
+use tankdyn_sim::files as load;
 
 #[derive(Clone, Copy, Debug, ValueEnum, Default)]
 pub enum Format {

@@ -1,31 +1,10 @@
-//! `tankdyn verify`: the checks a credible tracked-vehicle model passes (seed 001, S1.13),
-//! computed and reported by tankdyn itself on the multibody model:
-//!
-//! * (a) the first hull modes — bounce and pitch — lie in 1–2 Hz with pitch below bounce,
-//!   from the engine's eigen-analysis about the settled state and from the spectra of the
-//!   class D runs;
-//! * (b) the RMS hull acceleration above road wheel 1 grows with speed (10, 20, 30 km/h);
-//! * (c) bounce and pitch are close to the 3-DOF ride model's of the same vehicle file;
-//! * (d) no run threw a track (or diverged).
-//!
-//! Exit code 0 when every check that ran passed; 1 when one failed or could not be decided
-//! (inconclusive, e.g. a spectrum too coarse to place a peak in 1–2 Hz); 2 for bad input.
-//! `--figures FILE` evaluates the checks on figures saved by an earlier `verify`
-//! (`verify.json`) or written by hand, without running anything.
+//! `tankdyn verify`: the S1.13 checks of the multibody model (the work is
+//! `tankdyn_sim::verify`; this parses arguments and prints the table).
 
 use std::path::PathBuf;
-use std::sync::Mutex;
-use std::time::Instant;
 
 use clap::Args as ClapArgs;
-use serde::{Deserialize, Serialize};
-use serde_json::json;
-use tankdyn_tracked::{BuildOptions, TrackedParams};
-
-use super::load;
-use super::multibody::{self, SpectralPeak};
-use crate::error::input;
-use crate::output::write_json;
+use tankdyn_sim::verify::{self, Settings};
 
 #[derive(ClapArgs)]
 pub struct Args {
@@ -85,700 +64,52 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// One hull mode of the eigen-analysis.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct ModeFigure {
-    /// Undamped natural frequency [Hz] and damping ratio [-].
-    pub frequency: f64,
-    pub damping_ratio: f64,
-    /// The largest share's motion (`bounce`, `pitch`, `roll`, `surge`, `sway`, `yaw`), or
-    /// `surge+pitch` when surge leads with pitch second (`tankdyn_tracked::modes`).
-    pub kind: String,
-    /// Kinetic-energy shares of the sprung mass's bounce, pitch, roll and surge [-].
-    pub bounce: f64,
-    pub pitch: f64,
-    pub roll: f64,
-    pub surge: f64,
-    /// Share of the mode's kinetic energy in the sprung mass [-].
-    #[serde(default)]
-    pub sprung_share: Option<f64>,
-    /// Height above the hull CG of the line that does not move fore-aft [m].
-    #[serde(default)]
-    pub pitch_centre_height: Option<f64>,
-}
 
-/// Figures of the eigen-analysis about the settled state.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
-pub struct EigenFigures {
-    pub settle_time: f64,
-    pub coordinates: usize,
-    /// Hull modes between 0.3 and 4 Hz (sprung share ≥ 0.5), lowest first.
-    pub hull_modes: Vec<ModeFigure>,
-    pub wall_seconds: f64,
-}
-
-impl EigenFigures {
-    /// The first bounce mode.
-    pub fn bounce(&self) -> Option<&ModeFigure> {
-        self.hull_modes.iter().find(|m| m.kind == "bounce")
-    }
-    /// The first pitch mode (a pitch mode coupled with surge counts: it is the hull's pitch).
-    pub fn pitch(&self) -> Option<&ModeFigure> {
-        self.hull_modes
-            .iter()
-            .find(|m| m.kind == "pitch" || m.kind == "surge+pitch")
-    }
-}
-
-/// A spectral peak as the checks need it.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct PeakFigure {
-    pub frequency: f64,
-    /// 1/(segment length) [Hz].
-    pub resolution: f64,
-    pub segments: usize,
-}
-
-impl From<&SpectralPeak> for PeakFigure {
-    fn from(p: &SpectralPeak) -> Self {
-        Self {
-            frequency: p.frequency,
-            resolution: p.resolution,
-            segments: p.segments,
+impl Args {
+    fn settings(&self) -> Settings {
+        Settings {
+            vehicle: self.vehicle.clone(),
+            speeds: self.speeds.clone(),
+            duration: self.duration,
+            settle: self.settle,
+            ramp: self.ramp,
+            psd_segment: self.psd_segment,
+            max_resolution: self.max_resolution,
+            modes_settle: self.modes_settle,
+            ride_tolerance: self.ride_tolerance,
+            skip_modes: self.skip_modes,
+            skip_runs: self.skip_runs,
+            jobs: self.jobs,
+            sets: self.sets.clone(),
         }
     }
-}
-
-/// Figures of one class D run.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
-pub struct RunFigures {
-    pub speed_kmh: f64,
-    pub completed: bool,
-    #[serde(default)]
-    pub thrown_track: bool,
-    #[serde(default)]
-    pub error: Option<String>,
-    /// RMS vertical acceleration above road wheel 1 over the analysis window [m/s²].
-    pub rms_above_wheel1: f64,
-    pub bounce_psd: Option<PeakFigure>,
-    pub pitch_psd: Option<PeakFigure>,
-    /// Analysis window [s], mean speed [m/s], wall time [s].
-    #[serde(default)]
-    pub window: [f64; 2],
-    #[serde(default)]
-    pub speed_mean: f64,
-    #[serde(default)]
-    pub wall_seconds: f64,
-    #[serde(default)]
-    pub results: String,
-}
-
-/// The 3-DOF ride model's modes of the same file [Hz].
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
-pub struct RideFigures {
-    pub bounce: f64,
-    pub pitch: f64,
-}
-
-/// Everything the checks are evaluated on.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
-pub struct Figures {
-    pub vehicle: String,
-    pub eigen: Option<EigenFigures>,
-    /// The same with the sprocket torque-driven (zero torque) and carrying the engine's
-    /// reflected inertia (`TrackedParams::driveline_inertia`): the tank driven by its engine.
-    #[serde(default)]
-    pub eigen_driven: Option<EigenFigures>,
-    pub ride: RideFigures,
-    #[serde(default)]
-    pub runs: Vec<RunFigures>,
-}
-
-/// Outcome of one check.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    Pass,
-    Fail,
-    /// Could not be decided from the figures (too coarse a spectrum, a missing value).
-    Inconclusive,
-    /// Not run (`--skip-modes`, `--skip-runs`).
-    Skipped,
-}
-
-impl Status {
-    fn label(self) -> &'static str {
-        match self {
-            Status::Pass => "PASS",
-            Status::Fail => "FAIL",
-            Status::Inconclusive => "INCONCLUSIVE",
-            Status::Skipped => "skipped",
-        }
-    }
-}
-
-/// One row of the report.
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct Check {
-    /// `a.modes.bounce`, `b.rms_grows`, …
-    pub id: String,
-    pub rule: String,
-    pub status: Status,
-    /// What was measured, in words and numbers.
-    pub measured: String,
-}
-
-fn in_band(f: f64) -> bool {
-    (1.0..=2.0).contains(&f)
-}
-
-fn band_check(id: String, what: &str, f: Option<f64>) -> Check {
-    let rule = format!("{what} in 1–2 Hz");
-    match f {
-        Some(f) => Check {
-            id,
-            rule,
-            status: if in_band(f) {
-                Status::Pass
-            } else {
-                Status::Fail
-            },
-            measured: format!("{f:.3} Hz"),
-        },
-        None => Check {
-            id,
-            rule,
-            status: Status::Inconclusive,
-            measured: "not found".into(),
-        },
-    }
-}
-
-fn skipped(id: &str, rule: &str, why: &str) -> Check {
-    Check {
-        id: id.into(),
-        rule: rule.into(),
-        status: Status::Skipped,
-        measured: why.into(),
-    }
-}
-
-/// The S1.13 checks on `f`. Pure: the numbers in, the verdicts out.
-/// The bounce, pitch and order checks of one eigen-analysis.
-fn eigen_checks(c: &mut Vec<Check>, id: &str, what: &str, e: Option<&EigenFigures>) {
-    match e {
-        None => {
-            for (sid, rule) in [
-                (format!("{id}.bounce"), format!("bounce ({what}) in 1–2 Hz")),
-                (format!("{id}.pitch"), format!("pitch ({what}) in 1–2 Hz")),
-                (
-                    format!("{id}.order"),
-                    format!("pitch below bounce ({what})"),
-                ),
-            ] {
-                c.push(skipped(&sid, &rule, "eigen-analysis not run"));
-            }
-        }
-        Some(e) => {
-            let b = e.bounce();
-            let p = e.pitch();
-            c.push(band_check(
-                format!("{id}.bounce"),
-                &format!("bounce ({what})"),
-                b.map(|m| m.frequency),
-            ));
-            let mut pc = band_check(
-                format!("{id}.pitch"),
-                &format!("pitch ({what})"),
-                p.map(|m| m.frequency),
-            );
-            if let Some(m) = p {
-                pc.measured = format!(
-                    "{:.3} Hz ({}; energy shares pitch {:.2}, surge {:.2}, bounce {:.2}{})",
-                    m.frequency,
-                    m.kind,
-                    m.pitch,
-                    m.surge,
-                    m.bounce,
-                    m.pitch_centre_height
-                        .map(|h| format!(
-                            "; rotation centre {:.2} m {} the hull CG",
-                            h.abs(),
-                            if h < 0.0 { "below" } else { "above" }
-                        ))
-                        .unwrap_or_default()
-                );
-            }
-            c.push(pc);
-            c.push(match (b, p) {
-                (Some(b), Some(p)) => Check {
-                    id: format!("{id}.order"),
-                    rule: format!("pitch below bounce ({what})"),
-                    status: if p.frequency < b.frequency {
-                        Status::Pass
-                    } else {
-                        Status::Fail
-                    },
-                    measured: format!("pitch {:.3} Hz, bounce {:.3} Hz", p.frequency, b.frequency),
-                },
-                _ => Check {
-                    id: format!("{id}.order"),
-                    rule: format!("pitch below bounce ({what})"),
-                    status: Status::Inconclusive,
-                    measured: "bounce or pitch mode not found".into(),
-                },
-            });
-        }
-    }
-}
-
-pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Check> {
-    let mut c = Vec::new();
-    // (a) eigen-analysis: sprocket held (as a prescribed sprocket speed), and driven by the
-    // engine (torque-driven sprocket with the reflected driveline inertia)
-    eigen_checks(&mut c, "a.modes", "eigen-analysis", f.eigen.as_ref());
-    eigen_checks(
-        &mut c,
-        "a.driven",
-        "eigen-analysis, engine-driven",
-        f.eigen_driven.as_ref(),
-    );
-    // (a) spectra of the runs
-    if f.runs.is_empty() {
-        for (id, rule) in [
-            (
-                "a.psd",
-                "bounce and pitch spectral peaks in 1–2 Hz, pitch below bounce",
-            ),
-            (
-                "b.rms_grows",
-                "RMS hull acceleration above wheel 1 grows with speed",
-            ),
-            ("d.no_thrown_track", "no thrown track (every run completed)"),
-        ] {
-            c.push(skipped(id, rule, "class D runs not run"));
-        }
-    } else {
-        for r in &f.runs {
-            let v = r.speed_kmh;
-            for (what, pk) in [("bounce", &r.bounce_psd), ("pitch", &r.pitch_psd)] {
-                let id = format!("a.psd.{what}@{v}kmh");
-                let rule = format!("{what} spectral peak at {v} km/h in 1–2 Hz");
-                c.push(match pk {
-                    None => Check {
-                        id,
-                        rule,
-                        status: Status::Inconclusive,
-                        measured: if r.completed {
-                            "no spectrum".into()
-                        } else {
-                            "run failed".into()
-                        },
-                    },
-                    Some(p) if p.resolution > max_resolution => Check {
-                        id,
-                        rule,
-                        status: Status::Inconclusive,
-                        measured: format!(
-                            "{:.3} Hz at a resolution of {:.3} Hz > {max_resolution} Hz: too coarse (run longer)",
-                            p.frequency, p.resolution
-                        ),
-                    },
-                    Some(p) => Check {
-                        id,
-                        rule,
-                        status: if in_band(p.frequency) {
-                            Status::Pass
-                        } else {
-                            Status::Fail
-                        },
-                        measured: format!(
-                            "{:.3} Hz (resolution {:.3} Hz, {} segment{})",
-                            p.frequency,
-                            p.resolution,
-                            p.segments,
-                            if p.segments == 1 { "" } else { "s" }
-                        ),
-                    },
-                });
-            }
-            let id = format!("a.psd.order@{v}kmh");
-            let rule = format!("pitch below bounce in the spectra at {v} km/h");
-            c.push(match (&r.bounce_psd, &r.pitch_psd) {
-                (Some(b), Some(p)) => {
-                    let res = b.resolution.max(p.resolution);
-                    let d = b.frequency - p.frequency;
-                    Check {
-                        id,
-                        rule,
-                        status: if res > max_resolution || d.abs() < res {
-                            Status::Inconclusive
-                        } else if d > 0.0 {
-                            Status::Pass
-                        } else {
-                            Status::Fail
-                        },
-                        measured: format!(
-                            "pitch {:.3} Hz, bounce {:.3} Hz (resolution {res:.3} Hz)",
-                            p.frequency, b.frequency
-                        ),
-                    }
-                }
-                _ => Check {
-                    id,
-                    rule,
-                    status: Status::Inconclusive,
-                    measured: "a spectrum is missing".into(),
-                },
-            });
-        }
-        // (b)
-        let mut runs: Vec<&RunFigures> = f.runs.iter().collect();
-        runs.sort_by(|a, b| a.speed_kmh.total_cmp(&b.speed_kmh));
-        let listing = runs
-            .iter()
-            .map(|r| {
-                if r.completed {
-                    format!("{:.3} m/s² at {} km/h", r.rms_above_wheel1, r.speed_kmh)
-                } else {
-                    format!("failed at {} km/h", r.speed_kmh)
-                }
-            })
-            .collect::<Vec<_>>()
-            .join(", ");
-        let rule = "RMS hull acceleration above wheel 1 grows with speed".to_string();
-        c.push(if runs.len() < 2 || runs.iter().any(|r| !r.completed) {
-            Check {
-                id: "b.rms_grows".into(),
-                rule,
-                status: Status::Inconclusive,
-                measured: format!("needs ≥ 2 completed runs: {listing}"),
-            }
-        } else {
-            let grows = runs
-                .windows(2)
-                .all(|w| w[1].rms_above_wheel1 > w[0].rms_above_wheel1);
-            Check {
-                id: "b.rms_grows".into(),
-                rule,
-                status: if grows { Status::Pass } else { Status::Fail },
-                measured: listing,
-            }
-        });
-        // (d)
-        let failed: Vec<String> = f
-            .runs
-            .iter()
-            .filter(|r| !r.completed || r.thrown_track)
-            .map(|r| {
-                format!(
-                    "{} km/h: {}",
-                    r.speed_kmh,
-                    r.error.clone().unwrap_or_else(|| "failed".into())
-                )
-            })
-            .collect();
-        c.push(Check {
-            id: "d.no_thrown_track".into(),
-            rule: "no thrown track (every run completed)".into(),
-            status: if failed.is_empty() {
-                Status::Pass
-            } else {
-                Status::Fail
-            },
-            measured: if failed.is_empty() {
-                format!("{} runs completed", f.runs.len())
-            } else {
-                failed.join("; ")
-            },
-        });
-    }
-    // (c) against the 3-DOF ride model
-    for (what, ride, mb) in [
-        (
-            "bounce",
-            f.ride.bounce,
-            f.eigen
-                .as_ref()
-                .and_then(|e| e.bounce())
-                .map(|m| m.frequency),
-        ),
-        (
-            "pitch",
-            f.ride.pitch,
-            f.eigen
-                .as_ref()
-                .and_then(|e| e.pitch())
-                .map(|m| m.frequency),
-        ),
-    ] {
-        let id = format!("c.ride.{what}");
-        let rule = format!(
-            "{what} within {:.0} % of the 3-DOF ride model's",
-            100.0 * ride_tolerance
-        );
-        c.push(match (&f.eigen, mb) {
-            (None, _) => skipped(&id, &rule, "eigen-analysis not run"),
-            (Some(_), None) => Check {
-                id,
-                rule,
-                status: Status::Inconclusive,
-                measured: format!("no {what} mode found; ride model {ride:.3} Hz"),
-            },
-            (Some(_), Some(m)) => {
-                let rel = m / ride - 1.0;
-                Check {
-                    id,
-                    rule,
-                    status: if rel.abs() <= ride_tolerance {
-                        Status::Pass
-                    } else {
-                        Status::Fail
-                    },
-                    measured: format!(
-                        "multibody {m:.3} Hz, ride model {ride:.3} Hz ({:+.1} %)",
-                        100.0 * rel
-                    ),
-                }
-            }
-        });
-    }
-    c
-}
-
-/// Hull modes of the eigen-analysis about the settled state (flat ground, sprockets held),
-/// classified by `tankdyn_tracked::modes` (kinetic-energy shares of the sprung mass; modes
-/// with a sprung share ≥ 0.5 between 0.3 and 4 Hz).
-fn eigen_figures(
-    vehicle: &tankdyn_spec::VehicleSpec,
-    settle: f64,
-    engine_driven: bool,
-) -> anyhow::Result<EigenFigures> {
-    use tankdyn_tracked::HullDof;
-    let t0 = Instant::now();
-    let course = tankdyn_terrain::Course::flat(60.0).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let mut tm = tankdyn_tracked::build(
-        vehicle,
-        &course,
-        BuildOptions {
-            params: TrackedParams::default(),
-            start_x: 20.0,
-            settle_time: settle,
-            drive: if engine_driven {
-                tankdyn_tracked::Drive::SprocketTorque(tankdyn_tracked::TimeTable::constant(0.0))
-            } else {
-                tankdyn_tracked::Drive::Locked
-            },
-            ..Default::default()
-        },
-    )
-    .map_err(|e| anyhow::anyhow!("building the multibody model: {e}"))?;
-    tm.settle(false)
-        .map_err(|e| anyhow::anyhow!("settling for the eigen-analysis: {e}"))?;
-    let report = tankdyn_tracked::hull_modes(&mut tm, 0.3, 4.0, 0.5)
-        .map_err(|e| anyhow::anyhow!("eigen-analysis: {e}"))?;
-    let hull_modes = report
-        .modes
-        .iter()
-        .map(|m| {
-            let kind = match (m.kind, m.secondary) {
-                (HullDof::Surge, Some(HullDof::Pitch)) => "surge+pitch".to_string(),
-                (k, _) => k.name().to_string(),
-            };
-            ModeFigure {
-                frequency: m.frequency,
-                damping_ratio: m.damping_ratio,
-                kind,
-                bounce: m.share(HullDof::Bounce),
-                pitch: m.share(HullDof::Pitch),
-                roll: m.share(HullDof::Roll),
-                surge: m.share(HullDof::Surge),
-                sprung_share: Some(m.sprung_share),
-                pitch_centre_height: m.pitch_centre_height,
-            }
-        })
-        .collect();
-    Ok(EigenFigures {
-        settle_time: settle,
-        coordinates: report.coordinates,
-        hull_modes,
-        wall_seconds: t0.elapsed().as_secs_f64(),
-    })
-}
-
-fn class_d_run(
-    a: &Args,
-    v: f64,
-    out: &std::path::Path,
-    bar: Option<indicatif::ProgressBar>,
-) -> anyhow::Result<RunFigures> {
-    let name = "t72_mb_class_d_20kmh";
-    let mut sets = vec![
-        format!("vehicle={}", a.vehicle),
-        format!("speed={}", v / 3.6),
-        format!("duration={}", a.duration),
-        format!("multibody.settle_time={}", a.settle),
-        format!("multibody.drive.ramp={}", a.ramp),
-        "outputs.plots=true".to_string(),
-    ];
-    sets.extend(a.sets.iter().cloned());
-    let sc = load::scenario(Some(name), &sets)?;
-    let s = multibody::setup(&sc)?;
-    let dir = out.join(format!("class_d_{v}kmh"));
-    let n_window = ((a.duration - s.mb.analysis_start()) * sc.spec.output_rate).max(0.0) as usize;
-    let nperseg = a
-        .psd_segment
-        .map(|t| (t * sc.spec.output_rate).round() as usize)
-        .unwrap_or(n_window)
-        .max(8);
-    let t0 = Instant::now();
-    let o = multibody::execute(&sc, &s, &dir, bar, &sets, Some(nperseg))?;
-    Ok(RunFigures {
-        speed_kmh: v,
-        completed: o.error.is_none(),
-        thrown_track: o.thrown_track,
-        error: o.error.map(|e| e.to_string()),
-        rms_above_wheel1: o.analysis.above_wheel1_acc.rms,
-        bounce_psd: o.analysis.bounce_psd.as_ref().map(PeakFigure::from),
-        pitch_psd: o.analysis.pitch_psd.as_ref().map(PeakFigure::from),
-        window: [o.analysis.from, o.analysis.to],
-        speed_mean: o.analysis.speed_mean,
-        wall_seconds: t0.elapsed().as_secs_f64(),
-        results: dir.display().to_string(),
-    })
-}
-
-fn validate(a: &Args) -> anyhow::Result<()> {
-    let mut p = Vec::new();
-    if a.speeds.is_empty()
-        || a.speeds
-            .iter()
-            .any(|v| !(v.is_finite() && *v > 0.0 && *v <= 100.0))
-    {
-        p.push(format!(
-            "--speeds: each speed must lie in (0, 100] km/h (got {:?})",
-            a.speeds
-        ));
-    }
-    if a.speeds.windows(2).any(|w| w[1] <= w[0]) {
-        p.push(format!("--speeds: must increase (got {:?})", a.speeds));
-    }
-    if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1000.0) {
-        p.push(format!(
-            "--duration: must lie in (0, 1000] s (got {})",
-            a.duration
-        ));
-    }
-    if !(a.ramp.is_finite() && a.ramp >= 0.0) {
-        p.push(format!("--ramp: must be >= 0 s (got {})", a.ramp));
-    } else if a.duration.is_finite() && a.ramp + 0.5 >= a.duration {
-        p.push(format!(
-            "--duration: must be longer than --ramp + 0.5 s = {} s, the start of the analysis window (got {})",
-            a.ramp + 0.5,
-            a.duration
-        ));
-    }
-    for (n, v) in [("--settle", a.settle), ("--modes-settle", a.modes_settle)] {
-        if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
-            p.push(format!("{n}: must lie in [0, 100] s (got {v})"));
-        }
-    }
-    if let Some(s) = a.psd_segment {
-        if !(s.is_finite() && s > 0.0) {
-            p.push(format!("--psd-segment: must be > 0 s (got {s})"));
-        }
-    }
-    if !(a.ride_tolerance.is_finite() && a.ride_tolerance > 0.0) {
-        p.push(format!(
-            "--ride-tolerance: must be > 0 (got {})",
-            a.ride_tolerance
-        ));
-    }
-    if !(a.max_resolution.is_finite() && a.max_resolution > 0.0) {
-        p.push(format!(
-            "--max-resolution: must be > 0 Hz (got {})",
-            a.max_resolution
-        ));
-    }
-    if a.jobs == Some(0) {
-        p.push("--jobs: must be >= 1".into());
-    }
-    if p.is_empty() {
-        Ok(())
-    } else {
-        Err(input(p.join("\n")))
-    }
-}
-
-fn read_figures(path: &std::path::Path) -> anyhow::Result<Figures> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| input(format!("{}: cannot read the figures ({e})", path.display())))?;
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| input(format!("{}: not JSON: {e}", path.display())))?;
-    let v = v.get("figures").cloned().unwrap_or(v);
-    serde_path_to_json(&v).map_err(|e| input(format!("{}: {e}", path.display())))
-}
-
-fn serde_path_to_json(v: &serde_json::Value) -> Result<Figures, String> {
-    Figures::deserialize(v).map_err(|e| format!("not a set of S1.13 figures: {e}"))
 }
 
 pub fn run(a: &Args) -> anyhow::Result<()> {
-    validate(a)?;
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join("verify_s1_13"));
-    let t_all = Instant::now();
-    let figures = match &a.figures {
-        Some(p) => read_figures(p)?,
-        None => compute(a, &out)?,
-    };
-    let checks = evaluate(&figures, a.ride_tolerance, a.max_resolution);
-    std::fs::create_dir_all(&out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
-    let n = |s: Status| checks.iter().filter(|c| c.status == s).count();
+    let bars = crate::progress::Bars((!a.quiet).then(indicatif::MultiProgress::new));
+    let stop = crate::progress::stop_on_signals();
+    let r = verify::run(&a.settings(), a.figures.as_deref(), &out, &bars, &stop)?;
     let (pass, fail, inc, skip) = (
-        n(Status::Pass),
-        n(Status::Fail),
-        n(Status::Inconclusive),
-        n(Status::Skipped),
+        r.counts.pass,
+        r.counts.fail,
+        r.counts.inconclusive,
+        r.counts.skipped,
     );
-    let overall = if fail > 0 {
-        "fail"
-    } else if inc > 0 {
-        "inconclusive"
-    } else {
-        "pass"
-    };
-    let report = json!({
-        "tankdyn_version": env!("CARGO_PKG_VERSION"),
-        "check": "S1.13",
-        "status": overall,
-        "counts": {"pass": pass, "fail": fail, "inconclusive": inc, "skipped": skip},
-        "settings": {
-            "vehicle": a.vehicle, "speeds_kmh": a.speeds, "duration": a.duration,
-            "settle": a.settle, "ramp": a.ramp, "psd_segment": a.psd_segment,
-            "max_resolution": a.max_resolution, "modes_settle": a.modes_settle,
-            "ride_tolerance": a.ride_tolerance, "sets": a.sets,
-            "figures_from": a.figures,
-        },
-        "checks": checks,
-        "figures": figures,
-        "wall_time": t_all.elapsed().as_secs_f64(),
-    });
-    write_json(&out.join("verify.json"), &report)?;
     println!(
         "S1.13 checks of the multibody {} (seed 001)",
-        if figures.vehicle.is_empty() {
+        if r.figures.vehicle.is_empty() {
             &a.vehicle
         } else {
-            &figures.vehicle
+            &r.figures.vehicle
         }
     );
     for (e, what) in [
-        (&figures.eigen, "sprocket held"),
-        (&figures.eigen_driven, "engine-driven sprocket"),
+        (&r.figures.eigen, "sprocket held"),
+        (&r.figures.eigen_driven, "engine-driven sprocket"),
     ] {
         let Some(e) = e else { continue };
         println!(
@@ -797,9 +128,9 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     }
     println!(
         "  3-DOF ride model of the same file: bounce {:.3} Hz, pitch {:.3} Hz",
-        figures.ride.bounce, figures.ride.pitch
+        r.figures.ride.bounce, r.figures.ride.pitch
     );
-    for r in &figures.runs {
+    for r in &r.figures.runs {
         println!(
             "  class D {} km/h: {} in {:.0} s wall, window {:.1}–{:.1} s, mean speed {:.2} m/s, RMS above wheel 1 {:.3} m/s²",
             r.speed_kmh,
@@ -812,7 +143,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         );
     }
     println!("  {:<22} {:<13} {:<58} measured", "check", "status", "rule");
-    for c in &checks {
+    for c in &r.checks {
         println!(
             "  {:<22} {:<13} {:<58} {}",
             c.id,
@@ -825,7 +156,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         "  {pass} passed, {fail} failed, {inc} inconclusive, {skip} skipped — results: {}",
         out.join("verify.json").display()
     );
-    if fail > 0 || inc > 0 {
+    if r.failed() {
         anyhow::bail!(
             "S1.13: {fail} check(s) failed and {inc} inconclusive (see the table; exit code 1)"
         );
@@ -833,118 +164,3 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Runs the eigen-analysis and the class D runs (in parallel, `--jobs` at a time).
-fn compute(a: &Args, out: &std::path::Path) -> anyhow::Result<Figures> {
-    let vehicle = load::vehicle(&a.vehicle, &[])?;
-    let (ride, _) = vehicle.spec.ride3();
-    let rm = tankdyn_ride::RideModel::new(ride).map_err(|e| input(e.to_string()))?;
-    let mut rf = RideFigures::default();
-    for m in rm.modes() {
-        match m.dominant.name() {
-            "bounce" if rf.bounce == 0.0 => rf.bounce = m.undamped_hz,
-            "pitch" if rf.pitch == 0.0 => rf.pitch = m.undamped_hz,
-            _ => {}
-        }
-    }
-    // Check the run inputs before any long job starts.
-    if !a.skip_runs {
-        for &v in &a.speeds {
-            let mut sets = vec![
-                format!("vehicle={}", a.vehicle),
-                format!("speed={}", v / 3.6),
-                format!("duration={}", a.duration),
-                format!("multibody.settle_time={}", a.settle),
-                format!("multibody.drive.ramp={}", a.ramp),
-            ];
-            sets.extend(a.sets.iter().cloned());
-            let sc = load::scenario(Some("t72_mb_class_d_20kmh"), &sets)?;
-            multibody::setup(&sc)?;
-        }
-    }
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
-    enum Job {
-        Modes(bool),
-        Run(usize, f64),
-    }
-    let mut jobs: Vec<Job> = Vec::new();
-    if !a.skip_modes {
-        jobs.push(Job::Modes(false));
-        jobs.push(Job::Modes(true));
-    }
-    if !a.skip_runs {
-        jobs.extend(a.speeds.iter().enumerate().map(|(i, &v)| Job::Run(i, v)));
-    }
-    let threads = a
-        .jobs
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .min(jobs.len().max(1));
-    let multi = (!a.quiet).then(indicatif::MultiProgress::new);
-    let queue = Mutex::new(jobs.into_iter());
-    let eigen: Mutex<Option<anyhow::Result<EigenFigures>>> = Mutex::new(None);
-    let eigen_driven: Mutex<Option<anyhow::Result<EigenFigures>>> = Mutex::new(None);
-    let runs: Mutex<Vec<Option<anyhow::Result<RunFigures>>>> =
-        Mutex::new((0..a.speeds.len()).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| {
-                loop {
-                    let job = queue.lock().unwrap().next();
-                    let Some(job) = job else { break };
-                    match job {
-                        Job::Modes(driven) => {
-                            let sp = multi.as_ref().map(|m| {
-                                let s = m.add(indicatif::ProgressBar::new_spinner());
-                                s.set_message(if driven {
-                                    "eigen-analysis, engine-driven: settling, linearising, modes"
-                                } else {
-                                    "eigen-analysis, sprocket held: settling, linearising, modes"
-                                });
-                                s.enable_steady_tick(std::time::Duration::from_millis(500));
-                                s
-                            });
-                            let r = eigen_figures(&vehicle.spec, a.modes_settle, driven);
-                            if let Some(s) = sp {
-                                s.finish_and_clear();
-                            }
-                            let slot = if driven { &eigen_driven } else { &eigen };
-                            *slot.lock().unwrap() = Some(r);
-                        }
-                        Job::Run(i, v) => {
-                            let bar = multi.as_ref().map(|m| {
-                                m.add(multibody::progress_bar(a.duration, &format!("{v} km/h")))
-                            });
-                            let r = class_d_run(a, v, out, bar);
-                            runs.lock().unwrap()[i] = Some(r);
-                        }
-                    }
-                }
-            });
-        }
-    });
-    let eigen = match eigen.into_inner().unwrap() {
-        None => None,
-        Some(Ok(e)) => Some(e),
-        Some(Err(e)) => return Err(e.context("S1.13 eigen-analysis")),
-    };
-    let eigen_driven = match eigen_driven.into_inner().unwrap() {
-        None => None,
-        Some(Ok(e)) => Some(e),
-        Some(Err(e)) => return Err(e.context("S1.13 eigen-analysis, engine-driven")),
-    };
-    let mut rfs = Vec::new();
-    for r in runs.into_inner().unwrap().into_iter().flatten() {
-        rfs.push(r?);
-    }
-    Ok(Figures {
-        vehicle: vehicle.spec.name.clone(),
-        eigen,
-        eigen_driven,
-        ride: rf,
-        runs: rfs,
-    })
-}

@@ -7,7 +7,6 @@ use std::ops::ControlFlow;
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::Context;
 use serde::Serialize;
 use serde_json::json;
 use tankdyn_core::{Channel, MemoryRecorder, Recorder, STANDARD_GRAVITY};
@@ -15,9 +14,10 @@ use tankdyn_spec::{ColumnRef, DriveKind, LoadedScenario, MultibodySpec, TrackSid
 use tankdyn_terrain::{Course, SpeedSchedule};
 use tankdyn_tracked::{BuildOptions, Drive, Side, TimeTable, TrackedParams};
 
-use super::load::ScenarioFiles;
-use crate::error::input;
-use crate::output::{CsvRecorder, write_json};
+use crate::error::{Result, SimError};
+use crate::files::ScenarioFiles;
+use crate::progress::{Progress, Stop};
+use crate::results::{CsvRecorder, write_json};
 
 /// Frequency band searched for the hull's natural frequencies [Hz].
 pub const MODE_BAND: (f64, f64) = (0.5, 5.0);
@@ -40,8 +40,8 @@ pub struct MbSetup {
     pub drive_json: serde_json::Value,
 }
 
-fn located(sc: &LoadedScenario, key: &str, rule: impl std::fmt::Display) -> anyhow::Error {
-    input(format!("{}: key `{key}`: {rule}", sc.doc.origin(key)))
+fn located(sc: &LoadedScenario, key: &str, rule: impl std::fmt::Display) -> SimError {
+    SimError::at(&sc.doc, key, rule)
 }
 
 /// Smooth start (1 − cos)/2 over `ramp` s [-].
@@ -192,7 +192,7 @@ fn integral(tt: &TimeTable, duration: f64) -> f64 {
 
 /// Builds the course, the drive and the build options of a multibody scenario. Every failure
 /// is bad input (exit code 2) located in the scenario file.
-pub fn setup(sc: &LoadedScenario) -> anyhow::Result<MbSetup> {
+pub fn setup(sc: &LoadedScenario) -> Result<MbSetup> {
     let spec = &sc.spec;
     let vehicle = &sc.vehicle.spec;
     let mb = spec.multibody_spec();
@@ -210,7 +210,7 @@ pub fn setup(sc: &LoadedScenario) -> anyhow::Result<MbSetup> {
     };
     let r_p = params.pitch_radius(vehicle.track.pitch);
     let d = &mb.drive;
-    let table = |factor: f64| -> anyhow::Result<TimeTable> {
+    let table = |factor: f64| -> Result<TimeTable> {
         if let Some(rows) = &d.table {
             return Ok(TimeTable {
                 t: rows.iter().map(|r| r[0]).collect(),
@@ -218,7 +218,7 @@ pub fn setup(sc: &LoadedScenario) -> anyhow::Result<MbSetup> {
             });
         }
         let file = d.file.clone().unwrap_or_default();
-        let text = super::load::scenario_data(&sc.doc.file, &file)
+        let text = crate::files::scenario_data(&sc.doc.file, &file)
             .map_err(|e| located(sc, "multibody.drive.file", e))?;
         table_from_csv(&text, &file, &d.time_column, &d.column, factor)
             .map_err(|e| located(sc, "multibody.drive.file", e))
@@ -284,7 +284,7 @@ pub fn setup(sc: &LoadedScenario) -> anyhow::Result<MbSetup> {
         .map(|w| w.centre[0])
         .fold(0.0f64, f64::max);
     let needed = start + front + 2.0 + 1.1 * distance + 2.0;
-    let course = super::prepare::course_setup(sc, needed)?;
+    let course = crate::ride::course_setup(sc, needed)?;
     let sides = mb
         .sides
         .iter()
@@ -323,6 +323,9 @@ struct MbRecorder<'a> {
     to_mem: Vec<usize>,
     keep_pins: bool,
     buf: Vec<f64>,
+    /// A stop request ends the run at the next sample (`stopped` then says so).
+    stop: Stop,
+    stopped: bool,
 }
 
 impl Recorder for MbRecorder<'_> {
@@ -344,11 +347,16 @@ impl Recorder for MbRecorder<'_> {
         self.buf.clear();
         self.buf.extend(self.to_mem.iter().map(|&i| values[i]));
         let _ = self.mem.record(t, &self.buf);
-        if self.keep_pins {
+        let flow = if self.keep_pins {
             self.csv.record(t, values)
         } else {
             self.csv.record(t, &self.buf)
+        };
+        if self.stop.requested() {
+            self.stopped = true;
+            return ControlFlow::Break(());
         }
+        flow
     }
 }
 
@@ -551,10 +559,10 @@ pub fn analyse(
 
 /// What one multibody run gave.
 pub struct MbOutcome {
-    pub summary: serde_json::Value,
+    pub summary: crate::summary::Summary,
     pub analysis: Analysis,
     /// The failure (thrown track, divergence, I/O) if the run did not complete.
-    pub error: Option<anyhow::Error>,
+    pub error: Option<SimError>,
     /// The run stopped because a track was thrown.
     pub thrown_track: bool,
 }
@@ -577,20 +585,6 @@ fn report_json(r: &tankdyn_tracked::RunReport) -> serde_json::Value {
     })
 }
 
-/// A progress bar in simulated milliseconds with the real-time factor.
-pub fn progress_bar(duration: f64, label: &str) -> indicatif::ProgressBar {
-    let b = indicatif::ProgressBar::new((duration * 1000.0) as u64);
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{prefix} simulated {pos:>6}/{len} ms [{bar:30}] {msg} {elapsed} (eta {eta})",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    b.set_prefix(label.to_string());
-    b
-}
-
 /// Builds, settles and runs the model of `setup`, writing `out` (timeseries.csv,
 /// summary.json, plots). A failure after the build (settling or the run: thrown track,
 /// divergence) is returned in the outcome with the results so far on disk; a failure to build
@@ -599,20 +593,21 @@ pub fn execute(
     sc: &LoadedScenario,
     s: &MbSetup,
     out: &Path,
-    bar: Option<indicatif::ProgressBar>,
+    progress: &mut dyn Progress,
+    stop: &Stop,
     sets: &[String],
     nperseg: Option<usize>,
-) -> anyhow::Result<MbOutcome> {
+) -> Result<MbOutcome> {
     let vehicle = &sc.vehicle.spec;
     let t_all = Instant::now();
     let mut tm = tankdyn_tracked::build(vehicle, &s.course, s.build.clone()).map_err(|e| {
         use tankdyn_tracked::BuildError;
         match e {
-            BuildError::Mbd(_) => anyhow::anyhow!(
+            BuildError::Mbd(_) => SimError::run(format!(
                 "vehicle `{}`: building the multibody model failed: {e}",
                 vehicle.name
-            ),
-            _ => input(format!(
+            )),
+            _ => SimError::input(format!(
                 "{}: vehicle `{}` gives no multibody model: {e} (the running-gear positions the vehicle file does not give — sprocket, idler, crank, rollers — are the T-72 defaults of tankdyn-tracked's TrackedParams, docs/tracked.md)",
                 sc.vehicle.doc.file, vehicle.name
             )),
@@ -632,10 +627,24 @@ pub fn execute(
         "newton_tolerance": tm.params.tolerance,
         "build_wall_seconds": build_wall,
     });
+    let mut summary = crate::summary::Summary::running(
+        "multibody",
+        crate::summary::ScenarioInfo {
+            file: sc.doc.file.clone(),
+            overrides: sets.to_vec(),
+            spec: serde_json::to_value(&sc.spec).unwrap_or_default(),
+            course_length: Some(s.course.left.s_end()),
+            start: Some(s.start),
+        },
+        crate::summary::VehicleInfo {
+            name: vehicle.name.clone(),
+            file: sc.vehicle.doc.file.clone(),
+            ride3: None,
+        },
+    );
+    write_json(&out.join("summary.json"), &summary)?;
     let mut csv = CsvRecorder::create(out, false)?;
-    if let Some(b) = &bar {
-        b.set_message("settling");
-    }
+    progress.phase("settling");
     let settle = tm.settle(false);
     let settle_json = match &settle {
         Ok(r) => json!({"time": r.time, "wall_seconds": r.wall_seconds, "sink": r.sink,
@@ -649,22 +658,18 @@ pub fn execute(
         to_mem: Vec::new(),
         keep_pins: s.mb.pin_tensions,
         buf: Vec::new(),
+        stop: stop.clone(),
+        stopped: false,
     };
-    let mut error: Option<String> = None;
+    let mut error: Option<SimError> = None;
     let mut thrown = false;
     let mut report = None;
     match settle {
-        Err(e) => error = Some(format!("settling failed: {e}")),
+        Err(e) => error = Some(run_error(e).context("settling failed")),
         Ok(_) => {
-            if let Some(b) = &bar {
-                b.set_message("running");
-            }
-            let b2 = bar.clone();
-            let mut on_progress = move |p: tankdyn_tracked::run::Progress| {
-                if let Some(b) = &b2 {
-                    b.set_position((p.sim_time * 1000.0) as u64);
-                    b.set_message(format!("real-time factor {:.3}", p.real_time_factor));
-                }
+            progress.phase("running");
+            let mut on_progress = |p: tankdyn_tracked::run::Progress| {
+                progress.update(p.sim_time, p.duration, Some(p.real_time_factor));
             };
             let opts = tankdyn_tracked::run::RunOptions {
                 output_interval: s.output_interval,
@@ -675,18 +680,21 @@ pub fn execute(
                 Ok(r) => report = Some(r),
                 Err(e) => {
                     thrown = matches!(e, tankdyn_tracked::run::RunError::ThrownTrack { .. });
-                    error = Some(e.to_string())
+                    error = Some(run_error(e))
                 }
             }
         }
     }
-    if let Some(b) = &bar {
-        b.finish_and_clear();
+    progress.finish();
+    if rec.stopped && error.is_none() {
+        error = Some(SimError::Interrupted {
+            time: rec.mem.time.last().copied().unwrap_or(0.0),
+        });
     }
     let mem = std::mem::take(&mut rec.mem);
     let io = csv.finish();
-    if let (Err(e), None) = (&io, &error) {
-        error = Some(format!("{e:#}"));
+    if let (Err(e), None) = (io, &error) {
+        error = Some(e);
     }
     let target = s.mb.drive_from_speed().then_some(&s.speed);
     let mut from = s.mb.analysis_start();
@@ -716,37 +724,31 @@ pub fn execute(
     }
     let wall = t_all.elapsed().as_secs_f64();
     let simulated = mem.time.last().copied().unwrap_or(0.0);
-    let summary = json!({
-        "tankdyn_version": env!("CARGO_PKG_VERSION"),
-        "status": if error.is_none() { "completed" } else { "failed" },
-        "error": error,
-        "thrown_track": thrown,
-        "scenario": {
-            "file": sc.doc.file,
-            "overrides": sets,
-            "spec": sc.spec,
-            "course_length": s.course.left.s_end(),
-            "start": s.start,
-        },
-        "vehicle": {"name": vehicle.name, "file": sc.vehicle.doc.file},
-        "model": model_json,
-        "drive": s.drive_json,
-        "settle": settle_json,
-        "run": report.as_ref().map(report_json),
-        "samples": csv.samples,
-        "simulated_time": simulated,
-        "wall_time": wall,
-        "real_time_factor": report.as_ref().map(|r| if r.wall_seconds > 0.0 { r.duration / r.wall_seconds } else { f64::INFINITY }),
-        "channels": csv.channels,
-        "statistics": csv.statistics_json(),
-        "analysis": analysis,
-        "notes": notes,
+    summary.ended(error.as_ref());
+    summary.samples = csv.samples;
+    summary.simulated_time = simulated;
+    summary.wall_time = wall;
+    summary.real_time_factor = report.as_ref().map(|r| {
+        if r.wall_seconds > 0.0 {
+            r.duration / r.wall_seconds
+        } else {
+            f64::INFINITY
+        }
     });
+    summary.channels = csv.channels.clone();
+    summary.statistics = csv.statistics();
+    summary.section("thrown_track", thrown);
+    summary.section("model", &model_json);
+    summary.section("drive", &s.drive_json);
+    summary.section("settle", &settle_json);
+    summary.section("run", report.as_ref().map(report_json));
+    summary.section("analysis", &analysis);
+    summary.section("notes", &notes);
     write_json(&out.join("summary.json"), &summary)?;
     Ok(MbOutcome {
         summary,
         analysis,
-        error: error.map(|e| anyhow::anyhow!(e)),
+        error,
         thrown_track: thrown,
     })
 }
@@ -821,116 +823,31 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
                         .map(|(_, s)| (n, s))
                 })
                 .collect();
-        super::run::psd_plot(out, &spectra, &mut notes);
+        crate::analysis::psd_plot(out, &spectra, &mut notes);
     }
     notes
 }
 
-fn fmt_peak(p: &Option<SpectralPeak>) -> String {
-    match p {
-        Some(p) => format!(
-            "{:.3} Hz (resolution {:.3} Hz: {} segments of {:.2} s)",
-            p.frequency, p.resolution, p.segments, p.segment
-        ),
-        None => "-".into(),
-    }
-}
 
-/// `tankdyn run` on a multibody scenario.
-pub fn run_command(
-    sc: &LoadedScenario,
-    out: &Path,
-    quiet: bool,
-    sets: &[String],
-) -> anyhow::Result<()> {
-    let s = setup(sc)?;
-    if sc.spec.armament.is_some() {
-        eprintln!(
-            "note: the [armament] settings are not used by model = \"multibody\" (the gun is a body held by its locked elevation drive)"
-        );
-    }
-    let bar = (!quiet).then(|| progress_bar(s.duration, "multibody"));
-    let o = execute(sc, &s, out, bar, sets, None)?;
-    let sm = &o.summary;
-    let a = &o.analysis;
-    println!("{}", sc.spec.name);
-    println!(
-        "  vehicle {} ({}), model multibody: {} bodies, {} DOF, {} contact elements",
-        sc.vehicle.spec.name,
-        sc.vehicle.doc.file,
-        sm["model"]["bodies"],
-        sm["model"]["dof"],
-        sm["model"]["contact_elements"]
-    );
-    if let Some(st) = sm["settle"].as_object() {
-        println!(
-            "  settled {} s in {:.1} s wall (sink {:.4} m)",
-            st["time"],
-            st["wall_seconds"].as_f64().unwrap_or(0.0),
-            st["sink"].as_f64().unwrap_or(0.0)
-        );
-    }
-    if let Some(r) = sm["run"].as_object() {
-        println!(
-            "  run {:.2} s simulated in {:.1} s wall (real-time factor {:.3}): {} steps, {:.2} Newton iterations and {:.2} factorisations per step",
-            r["duration"].as_f64().unwrap_or(0.0),
-            r["wall_seconds"].as_f64().unwrap_or(0.0),
-            r["real_time_factor"].as_f64().unwrap_or(0.0),
-            r["steps"],
-            r["newton_iterations_per_step"].as_f64().unwrap_or(0.0),
-            r["factorizations_per_step"].as_f64().unwrap_or(0.0),
-        );
-    }
-    println!(
-        "  from t = {:.2} s: speed {:.3} m/s{}, sprocket-implied {:.3} m/s{}, ground force {:.3} × weight",
-        a.from,
-        a.speed_mean,
-        a.speed_target_mean
-            .map(|v| format!(" (target {v:.3})"))
-            .unwrap_or_default(),
-        a.sprocket_implied_speed,
-        a.slip
-            .map(|v| format!(" (slip {:.1} %)", 100.0 * v))
-            .unwrap_or_default(),
-        a.ground_force_over_weight
-    );
-    println!(
-        "  {:<22} {:>12} {:>12} {:>8}",
-        "channel", "RMS", "peak", "unit"
-    );
-    for (n, l, u) in [
-        ("acc.above_wheel1", a.above_wheel1_acc, "m/s^2"),
-        ("acc.wheel1", a.wheel1_acc, "m/s^2"),
-        ("hull.pitch − mean", a.pitch, "rad"),
-    ] {
-        println!("  {n:<22} {:>12.5e} {:>12.5e} {u:>8}", l.rms, l.peak);
-    }
-    println!(
-        "  bounce (hull z rate PSD peak): {}",
-        fmt_peak(&a.bounce_psd)
-    );
-    println!(
-        "  pitch (pitch rate PSD peak):   {}",
-        fmt_peak(&a.pitch_psd)
-    );
-    println!(
-        "  acc.above_wheel1 PSD peak:     {}",
-        fmt_peak(&a.above_wheel1_psd)
-    );
-    if let Some(n) = sm["notes"].as_array() {
-        for x in n {
-            println!("  note: {}", x.as_str().unwrap_or(""));
-        }
-    }
-    println!("  results: {}", out.display());
-    match o.error {
-        None => Ok(()),
-        Some(e) => Err(e).with_context(|| {
-            format!(
-                "the multibody run stopped; results so far are in {} (times in the error count from the start of settling, {} s before the run's t = 0)",
-                out.display(),
-                s.mb.settle_time
-            )
+/// A multibody run's failure as the application layer's error, with its time and element.
+pub(crate) fn run_error(e: tankdyn_tracked::run::RunError) -> SimError {
+    use tankdyn_tracked::run::RunError;
+    match e {
+        RunError::Mbd(m) => m.into(),
+        RunError::Diverged { time, ref contact, .. } => SimError::Run(crate::error::RunFailure {
+            message: e.to_string(),
+            time: Some(time),
+            element: Some(contact.clone()),
+            quantity: Some("contact force".into()),
         }),
+        RunError::ThrownTrack { time, side, shoe, .. } => {
+            SimError::Run(crate::error::RunFailure {
+                message: e.to_string(),
+                time: Some(time),
+                element: Some(format!("{side:?} shoe {shoe}")),
+                quantity: Some("offset from the track plane".into()),
+            })
+        }
+        other => SimError::run(other.to_string()),
     }
 }

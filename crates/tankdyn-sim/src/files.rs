@@ -1,83 +1,84 @@
-//! Reading description files from disk (or the embedded built-ins) for the commands.
+//! Reading description files from disk (or the embedded built-ins): the one door through
+//! which scenarios, vehicles and the data files they name come in, for every front end.
 
 use std::path::{Path, PathBuf};
 
 use tankdyn_spec::{LoadedScenario, LoadedVehicle, Resolver, SpecError, builtin};
 
-use crate::error::input;
+use crate::error::{Result, SimError};
 
 /// Built-in scenarios: (name, file text).
 pub const SCENARIOS: &[(&str, &str)] = &[
     (
         "t72_class_d_20kmh",
-        include_str!("../../../../scenarios/t72_class_d_20kmh.toml"),
+        include_str!("../../../scenarios/t72_class_d_20kmh.toml"),
     ),
     (
         "t72_platform",
-        include_str!("../../../../scenarios/t72_platform.toml"),
+        include_str!("../../../scenarios/t72_platform.toml"),
     ),
     (
         "t72_half_round",
-        include_str!("../../../../scenarios/t72_half_round.toml"),
+        include_str!("../../../scenarios/t72_half_round.toml"),
     ),
     (
         "t72_sine_roll",
-        include_str!("../../../../scenarios/t72_sine_roll.toml"),
+        include_str!("../../../scenarios/t72_sine_roll.toml"),
     ),
     (
         "t72_stab_class_d_on",
-        include_str!("../../../../scenarios/t72_stab_class_d_on.toml"),
+        include_str!("../../../scenarios/t72_stab_class_d_on.toml"),
     ),
     (
         "t72_stab_class_d_off",
-        include_str!("../../../../scenarios/t72_stab_class_d_off.toml"),
+        include_str!("../../../scenarios/t72_stab_class_d_off.toml"),
     ),
     (
         "t72_stab_class_d_ff",
-        include_str!("../../../../scenarios/t72_stab_class_d_ff.toml"),
+        include_str!("../../../scenarios/t72_stab_class_d_ff.toml"),
     ),
     (
         "t72_stab_platform",
-        include_str!("../../../../scenarios/t72_stab_platform.toml"),
+        include_str!("../../../scenarios/t72_stab_platform.toml"),
     ),
     (
         "t72_stab_slew",
-        include_str!("../../../../scenarios/t72_stab_slew.toml"),
+        include_str!("../../../scenarios/t72_stab_slew.toml"),
     ),
     (
         "t72_stab_ratio",
-        include_str!("../../../../scenarios/t72_stab_ratio.toml"),
+        include_str!("../../../scenarios/t72_stab_ratio.toml"),
     ),
     (
         "t72_mb_class_d_10kmh",
-        include_str!("../../../../scenarios/t72_mb_class_d_10kmh.toml"),
+        include_str!("../../../scenarios/t72_mb_class_d_10kmh.toml"),
     ),
     (
         "t72_mb_class_d_20kmh",
-        include_str!("../../../../scenarios/t72_mb_class_d_20kmh.toml"),
+        include_str!("../../../scenarios/t72_mb_class_d_20kmh.toml"),
     ),
     (
         "t72_mb_class_d_30kmh",
-        include_str!("../../../../scenarios/t72_mb_class_d_30kmh.toml"),
+        include_str!("../../../scenarios/t72_mb_class_d_30kmh.toml"),
     ),
     (
         "t72_mb_platform",
-        include_str!("../../../../scenarios/t72_mb_platform.toml"),
+        include_str!("../../../scenarios/t72_mb_platform.toml"),
     ),
     (
         "t72_mb_half_round",
-        include_str!("../../../../scenarios/t72_mb_half_round.toml"),
+        include_str!("../../../scenarios/t72_mb_half_round.toml"),
     ),
     (
         "t72_mb_sprocket_speed",
-        include_str!("../../../../scenarios/t72_mb_sprocket_speed.toml"),
+        include_str!("../../../scenarios/t72_mb_sprocket_speed.toml"),
     ),
 ];
 
 /// Data files named by built-in scenarios (embedded; found by name from a built-in scenario).
 pub const DATA_FILES: &[(&str, &str)] = &[(
     "t72_sprocket_speed_synthetic.csv",
-    include_str!("../../../../scenarios/t72_sprocket_speed_synthetic.csv"),
+    include_str!("../../../scenarios/t72_sprocket_speed_synthetic.csv"),
 )];
 
 /// Text of a file named inside a scenario: the embedded data file when the scenario is a
@@ -140,12 +141,12 @@ impl Resolver for FsResolver {
     }
 }
 
-fn spec_error(e: SpecError) -> anyhow::Error {
-    input(e.to_string())
+fn spec_error(e: SpecError) -> SimError {
+    e.into()
 }
 
 /// A vehicle by built-in name or file path.
-pub fn vehicle(name: &str, sets: &[String]) -> anyhow::Result<LoadedVehicle> {
+pub fn vehicle(name: &str, sets: &[String]) -> Result<LoadedVehicle> {
     let (file, text) = if !name.ends_with(".toml") && builtin::text(name).is_some() {
         (
             format!("builtin:{name}.toml"),
@@ -153,7 +154,7 @@ pub fn vehicle(name: &str, sets: &[String]) -> anyhow::Result<LoadedVehicle> {
         )
     } else {
         let text = std::fs::read_to_string(name).map_err(|e| {
-            input(format!(
+            SimError::input(format!(
                 "{name}: cannot read the vehicle file ({e}); built-in vehicles are: {}",
                 builtin::VEHICLES.join(", ")
             ))
@@ -164,13 +165,13 @@ pub fn vehicle(name: &str, sets: &[String]) -> anyhow::Result<LoadedVehicle> {
 }
 
 /// A scenario by built-in name or file path (the default when `None`).
-pub fn scenario(name: Option<&str>, sets: &[String]) -> anyhow::Result<LoadedScenario> {
+pub fn scenario(name: Option<&str>, sets: &[String]) -> Result<LoadedScenario> {
     let name = name.unwrap_or(DEFAULT_SCENARIO);
     let (file, text) = match SCENARIOS.iter().find(|(n, _)| *n == name) {
         Some((n, t)) => (format!("builtin:{n}.toml"), t.to_string()),
         None => {
             let text = std::fs::read_to_string(name).map_err(|e| {
-                input(format!(
+                SimError::input(format!(
                     "{name}: cannot read the scenario file ({e}); built-in scenarios are: {}",
                     SCENARIOS.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
                 ))

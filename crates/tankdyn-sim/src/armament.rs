@@ -1,0 +1,95 @@
+//! The armament of a ride-model run (seed 000): the turret, gun and stabiliser compiled from
+//! the vehicle's `[armament]` section and the scenario's settings.
+
+use crate::error::{InputError, Result, SimError};
+
+/// The armament of a run: the compiled model and the scenario's settings, when the vehicle
+/// has an `[armament]` section and the scenario does not disable it.
+pub struct ArmamentSetup {
+    pub model: tankdyn_armament::ArmamentModel,
+    pub run: tankdyn_armament::ArmamentRunSpec,
+}
+
+/// Reads, validates and compiles the armament of a loaded scenario; `None` when the vehicle has
+/// none or the scenario disables it. Problems are located by file, line and key (exit code 2).
+pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<ArmamentSetup>> {
+    use tankdyn_armament::{ArmamentError, ArmamentModel, ArmamentRunSpec, ArmamentSpec, Geometry};
+    let vehicle = &sc.vehicle.spec;
+    let vdoc = &sc.vehicle.doc;
+    let located = |doc: &tankdyn_spec::Document, path: &str, rule: &str| {
+        let key = if path.is_empty() {
+            "armament".to_string()
+        } else if path.starts_with('[') {
+            format!("armament{path}")
+        } else {
+            format!("armament.{path}")
+        };
+        doc.problem(&key, rule)
+    };
+    let problems = |p: Vec<tankdyn_spec::Problem>| SimError::Input(InputError { problems: p });
+    let run: ArmamentRunSpec = match &sc.spec.armament {
+        Some(v) => {
+            tankdyn_armament::parse(v)
+                .map_err(|p| problems(vec![located(&sc.doc, &p.path, &p.message)]))?
+        }
+        None => ArmamentRunSpec::default(),
+    };
+    let found: Vec<tankdyn_spec::Problem> = run
+        .validate()
+        .iter()
+        .map(|v| located(&sc.doc, &v.path, &v.rule))
+        .collect();
+    if !found.is_empty() {
+        return Err(problems(found));
+    }
+    let Some(value) = &vehicle.armament else {
+        if sc.spec.armament.is_some() && run.enabled {
+            return Err(SimError::input(format!(
+                "{}: key `armament`: the scenario sets armament options but vehicle `{}` has no [armament] section",
+                sc.doc.origin("armament"),
+                vehicle.name
+            )));
+        }
+        return Ok(None);
+    };
+    if !run.enabled {
+        return Ok(None);
+    }
+    let spec: ArmamentSpec =
+        tankdyn_armament::parse(value)
+            .map_err(|p| problems(vec![located(vdoc, &p.path, &p.message)]))?;
+    let (Some(t), Some(g)) = (&vehicle.turret, &vehicle.gun) else {
+        return Err(SimError::input(format!(
+            "{}: key `armament`: the armament needs the vehicle's [turret] and [gun] bodies",
+            vdoc.origin("armament")
+        )));
+    };
+    let (_, cg, _) = vehicle.sprung_body();
+    let geometry = Geometry {
+        turret_mass: t.mass,
+        turret_cg: t.cg,
+        turret_izz: t.inertia.zz,
+        ring: t.ring,
+        gun_mass: g.mass,
+        gun_cg: g.cg,
+        gun_iyy: g.inertia.yy,
+        gun_izz: g.inertia.zz,
+        trunnion: g.trunnion,
+        barrel_length: g.barrel_length,
+        sprung_cg: cg,
+    };
+    let model = ArmamentModel::new(spec, geometry).map_err(|e| match e {
+        ArmamentError::Invalid(v) => problems(
+            v.iter()
+                .map(|x| located(vdoc, &x.path, &x.rule))
+                .collect(),
+        ),
+        other => SimError::input(other.to_string()),
+    })?;
+    if run.stabiliser {
+        let ctl = tankdyn_armament::Control::new(&model, &run);
+        tankdyn_armament::check_stability(&model, &ctl)
+            .map_err(|e| SimError::at(vdoc, "armament.stabiliser", e))?;
+    }
+    Ok(Some(ArmamentSetup { model, run }))
+}

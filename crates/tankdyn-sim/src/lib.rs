@@ -1,0 +1,42 @@
+//! # tankdyn-sim: scenario → simulation → results
+//!
+//! The application layer of tankdyn, under every front end (the `tankdyn` command line, the
+//! Python package, the FMU, studies). It reads scenarios and vehicles through one door
+//! ([`files`]), prepares the model a scenario names (the ride model of seed 000 with its
+//! armament, or the multibody tracked vehicle of seed 001), runs it into a results folder
+//! ([`results`], [`summary`]) and analyses it ([`analysis`], [`verify`]). It owns no
+//! command line, prints nothing and never exits: errors are [`SimError`]s that say what kind
+//! they are.
+//!
+//! ```
+//! use tankdyn_sim::{files, progress::{NoProgress, Stop}, ride};
+//!
+//! // The default scenario (T-72, class D road, 20 km/h), shortened to 2 s.
+//! let sc = files::scenario(None, &["duration=2".to_string()]).unwrap();
+//! let out = std::env::temp_dir().join("tankdyn_sim_doc_test");
+//! let _ = std::fs::remove_dir_all(&out);
+//! let o = ride::execute(&sc, &out, &mut NoProgress, &Stop::new(), &[]).unwrap();
+//! assert!(o.error.is_none());
+//! assert_eq!(o.summary.samples, 2001); // 1 kHz output, both ends
+//! assert!(out.join("timeseries.csv").exists());
+//! ```
+
+pub mod analysis;
+pub mod armament;
+pub mod bench;
+pub mod channels;
+pub mod compare;
+pub mod error;
+pub mod files;
+pub mod mechanism;
+pub mod modes;
+pub mod multibody;
+pub mod progress;
+pub mod results;
+pub mod ride;
+pub mod summary;
+pub mod table;
+pub mod sweep;
+pub mod verify;
+
+pub use error::{ErrorKind, InputError, Result, RunFailure, SimError};

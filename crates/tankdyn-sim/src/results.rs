@@ -1,0 +1,301 @@
+//! The results folder: `summary.json` saying `running` from the start, `timeseries.csv`
+//! streamed while the run goes on (units in the header: `hull_z [m]`), `summary.json`
+//! rewritten at the end (also after a failed or interrupted run, with what happened).
+//!
+//! A folder is written only when it is new, empty, or an earlier tankdyn results folder
+//! (its `summary.json` says so); the earlier run's files are removed first, so no stale plot
+//! or summary stays beside the new time series. Anything else needs `force`.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+
+use tankdyn_core::{Channel, Recorder};
+
+use crate::error::{Result, SimError};
+
+/// Streams samples to `timeseries.csv` (a `time` column in s, then one column per channel)
+/// and keeps running statistics (RMS, peak, min, max, mean) of each channel.
+pub struct CsvRecorder {
+    path: PathBuf,
+    out: BufWriter<File>,
+    /// First I/O error; the run is stopped when one occurs.
+    pub error: Option<std::io::Error>,
+    pub channels: Vec<Channel>,
+    pub stats: Vec<RunningStats>,
+    pub samples: usize,
+    /// Keep a copy in memory too (for plots and spectra after the run).
+    pub keep: Option<tankdyn_core::MemoryRecorder>,
+    line: String,
+}
+
+/// Running statistics of one channel, updated per sample without storing the history.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct RunningStats {
+    pub n: usize,
+    pub sum: f64,
+    pub sum_sq: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl RunningStats {
+    pub fn push(&mut self, x: f64) {
+        if self.n == 0 {
+            self.min = x;
+            self.max = x;
+        }
+        self.n += 1;
+        self.sum += x;
+        self.sum_sq += x * x;
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
+    }
+    pub fn mean(&self) -> f64 {
+        self.sum / self.n.max(1) as f64
+    }
+    pub fn rms(&self) -> f64 {
+        (self.sum_sq / self.n.max(1) as f64).sqrt()
+    }
+    /// Largest absolute value.
+    pub fn peak(&self) -> f64 {
+        self.min.abs().max(self.max.abs())
+    }
+}
+
+impl CsvRecorder {
+    /// Creates `timeseries.csv` in `dir` (which [`prepare_folder`] has made ready).
+    pub fn create(dir: &Path, keep_in_memory: bool) -> Result<Self> {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            SimError::io(format!("cannot create results folder {}", dir.display()), e)
+        })?;
+        let path = dir.join("timeseries.csv");
+        let f = File::create(&path)
+            .map_err(|e| SimError::io(format!("cannot create {}", path.display()), e))?;
+        Ok(Self {
+            path,
+            out: BufWriter::with_capacity(1 << 20, f),
+            error: None,
+            channels: Vec::new(),
+            stats: Vec::new(),
+            samples: 0,
+            keep: keep_in_memory.then(tankdyn_core::MemoryRecorder::default),
+            line: String::with_capacity(4096),
+        })
+    }
+
+    /// Flushes the file; returns the first I/O error of the run, if any.
+    pub fn finish(&mut self) -> Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(SimError::io(format!("writing {}", self.path.display()), e));
+        }
+        self.out
+            .flush()
+            .map_err(|e| SimError::io(format!("writing {}", self.path.display()), e))
+    }
+}
+
+impl Recorder for CsvRecorder {
+    fn begin(&mut self, channels: &[Channel]) {
+        self.channels = channels.to_vec();
+        self.stats = vec![RunningStats::default(); channels.len()];
+        let mut header = String::from("time [s]");
+        for c in channels {
+            header.push(',');
+            header.push_str(&crate::channels::header(c));
+        }
+        header.push('\n');
+        if let Err(e) = self.out.write_all(header.as_bytes()) {
+            self.error = Some(e);
+        }
+        if let Some(k) = &mut self.keep {
+            k.begin(channels);
+        }
+    }
+
+    fn record(&mut self, t: f64, values: &[f64]) -> ControlFlow<()> {
+        use std::fmt::Write as _;
+        self.line.clear();
+        let _ = write!(self.line, "{t}");
+        for (v, s) in values.iter().zip(self.stats.iter_mut()) {
+            s.push(*v);
+            let _ = write!(self.line, ",{v:e}");
+        }
+        self.line.push('\n');
+        self.samples += 1;
+        if let Some(k) = &mut self.keep {
+            let _ = k.record(t, values);
+        }
+        match self.out.write_all(self.line.as_bytes()) {
+            Ok(()) => ControlFlow::Continue(()),
+            Err(e) => {
+                self.error = Some(e);
+                ControlFlow::Break(())
+            }
+        }
+    }
+}
+
+/// Writes pretty JSON to `path` (through a temporary file renamed into place, so a reader
+/// never sees half a summary).
+pub fn write_json<T: serde::Serialize + ?Sized>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| SimError::io(format!("cannot write {}", path.display()), e.into()))?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text + "\n")
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| SimError::io(format!("cannot write {}", path.display()), e))
+}
+
+/// Files a tankdyn run writes into its results folder (removed before a new run).
+const RESULT_FILES: &[&str] = &[
+    "timeseries.csv",
+    "summary.json",
+    "hull_motion.png",
+    "accelerations.png",
+    "psd_vertical_acceleration.png",
+    "armament.png",
+    "report.html",
+];
+
+/// Makes `dir` ready for a new run: creates it, or, when it is an earlier tankdyn results
+/// folder, removes that run's files; refuses (bad input) a path that is a file, and a
+/// non-empty folder that is not a tankdyn results folder unless `force`.
+pub fn prepare_folder(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(SimError::input(format!(
+            "{}: the results folder is a file, not a folder (choose another --out)",
+            dir.display()
+        )));
+    }
+    if dir.is_dir() {
+        let ours = std::fs::read_to_string(dir.join("summary.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .is_some_and(|v| v.get("tankdyn_version").is_some());
+        let empty = std::fs::read_dir(dir)
+            .map(|mut r| r.next().is_none())
+            .unwrap_or(false);
+        if !ours && !empty && !force {
+            return Err(SimError::input(format!(
+                "{}: the folder exists and is not a tankdyn results folder (no summary.json of a run); \
+                 refusing to write into it (choose another --out, or --force to write into it anyway)",
+                dir.display()
+            )));
+        }
+        if ours {
+            for f in RESULT_FILES {
+                let p = dir.join(f);
+                if p.exists() {
+                    std::fs::remove_file(&p).map_err(|e| {
+                        SimError::io(format!("cannot remove the earlier run's {}", p.display()), e)
+                    })?;
+                }
+            }
+        }
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| SimError::io(format!("cannot create results folder {}", dir.display()), e))
+}
+
+impl CsvRecorder {
+    /// Per-channel statistics (the `statistics` section of `summary.json`).
+    pub fn statistics(&self) -> std::collections::BTreeMap<String, crate::summary::ChannelStats> {
+        self.channels
+            .iter()
+            .zip(&self.stats)
+            .map(|(c, s)| {
+                (
+                    c.name.clone(),
+                    crate::summary::ChannelStats {
+                        unit: c.unit.clone(),
+                        rms: s.rms(),
+                        peak: s.peak(),
+                        mean: s.mean(),
+                        min: s.min,
+                        max: s.max,
+                    },
+                )
+            })
+            .collect()
+    }
+}
+
+/// True when `dir` holds an earlier tankdyn run (its `summary.json` says so).
+pub fn is_results_folder(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v.get("tankdyn_version").is_some())
+}
+
+fn slug(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect::<String>()
+        .split('_')
+        .filter(|p| !p.is_empty())
+        .collect::<Vec<_>>()
+        .join("_")
+}
+
+/// `results/<scenario file name>`, and with overrides `results/<name>__<overrides>`
+/// (`results/t72_class_d_20kmh__speed.kmh_30`), so a variant never lands in the
+/// default run's folder.
+pub fn default_folder(sc: &tankdyn_spec::LoadedScenario, sets: &[String]) -> PathBuf {
+    let stem = PathBuf::from(sc.doc.file.trim_start_matches("builtin:"))
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| sc.spec.name.clone());
+    let mut name = slug(&stem);
+    if !sets.is_empty() {
+        let mut tail = slug(&sets.join("_"));
+        if tail.len() > 80 {
+            // Long override lists: a stable digest keeps the name short and distinct.
+            let h = sets.iter().fold(0xcbf29ce484222325u64, |h, s| {
+                s.bytes()
+                    .fold(h, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3))
+            });
+            tail = format!("{}_{h:016x}", &tail[..48]);
+        }
+        name = format!("{name}__{tail}");
+    }
+    PathBuf::from("results").join(name)
+}
+
+/// The run's title: the scenario's name, and the overrides that change it when there are
+/// any (a `--set speed.kmh=30` run of a "20 km/h" scenario must not look like the original).
+pub fn title(sc: &tankdyn_spec::LoadedScenario, sets: &[String]) -> String {
+    if sets.is_empty() {
+        sc.spec.name.clone()
+    } else {
+        format!("{} — with {}", sc.spec.name, sets.join(", "))
+    }
+}
+
+/// Keeps running statistics of every channel and nothing else.
+#[derive(Debug, Default)]
+pub struct StatsRecorder {
+    pub channels: Vec<Channel>,
+    pub stats: Vec<RunningStats>,
+}
+
+impl Recorder for StatsRecorder {
+    fn begin(&mut self, channels: &[Channel]) {
+        self.channels = channels.to_vec();
+        self.stats = vec![RunningStats::default(); channels.len()];
+    }
+    fn record(&mut self, _t: f64, values: &[f64]) -> ControlFlow<()> {
+        for (v, s) in values.iter().zip(self.stats.iter_mut()) {
+            s.push(*v);
+        }
+        ControlFlow::Continue(())
+    }
+}

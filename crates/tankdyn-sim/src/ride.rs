@@ -1,0 +1,385 @@
+//! From a loaded scenario to everything a ride-model run needs (model, course, speed,
+//! options) and the armament it carries.
+
+use serde_json::json;
+use tankdyn_core::Recorder;
+use tankdyn_ride::{CourseInput, HullPoint, RideModel, RideParams, SimOptions};
+use tankdyn_spec::LoadedScenario;
+use tankdyn_terrain::{Course, SpeedSchedule};
+
+use crate::error::{Result, SimError};
+use crate::files::ScenarioFiles;
+
+/// A ride-model run, ready to go.
+pub struct RideSetup {
+    pub ride: RideParams,
+    pub model: RideModel,
+    pub course: Course,
+    pub speed: SpeedSchedule,
+    /// Course position of the sprung CG at t = 0 [m].
+    pub start: f64,
+    pub opts: SimOptions,
+}
+
+impl RideSetup {
+    pub fn input(&self) -> CourseInput<'_> {
+        CourseInput::new(&self.course, &self.speed, &self.ride, self.start)
+    }
+}
+
+/// Builds the ride model, the course and the speed schedule of a scenario. Every failure is
+/// bad input (exit code 2) located in the scenario file.
+pub fn ride_setup(sc: &LoadedScenario) -> Result<RideSetup> {
+    let spec = &sc.spec;
+    let vehicle = &sc.vehicle.spec;
+    let (ride, _) = vehicle.ride3();
+    let (_, cg, _) = vehicle.sprung_body();
+    let model = RideModel::new(ride.clone()).map_err(|e| SimError::input(e.to_string()))?;
+    let files = ScenarioFiles {
+        scenario_file: sc.doc.file.clone(),
+    };
+    let speed = spec
+        .speed
+        .build(&files)
+        .map_err(|e| SimError::at(&sc.doc, "speed", e))?;
+    let start = spec
+        .start
+        .unwrap_or_else(|| CourseInput::default_start(&ride));
+    let needed = start + CourseInput::front_offset(&ride) + speed.distance(spec.duration) + 1.0;
+    let course = course_setup(sc, needed)?;
+    let opts = SimOptions {
+        duration: spec.duration,
+        output_dt: 1.0 / spec.output_rate,
+        substeps: spec.solver.substeps,
+        points: vehicle
+            .points
+            .iter()
+            .filter(|p| {
+                spec.outputs
+                    .points
+                    .as_ref()
+                    .is_none_or(|names| names.iter().any(|n| n == &p.name))
+            })
+            .map(|p| HullPoint {
+                name: p.name.clone(),
+                x: p.at[0] - cg[0],
+                y: p.at[1] - cg[1],
+            })
+            .collect(),
+        wheel_labels: if spec.outputs.wheel_loads {
+            vehicle.wheels().into_iter().map(|w| w.label).collect()
+        } else {
+            Vec::new()
+        },
+        ..SimOptions::default()
+    };
+    Ok(RideSetup {
+        ride,
+        model,
+        course,
+        speed,
+        start,
+        opts,
+    })
+}
+
+/// The scenario's course, made `needed` metres long when `course.length` is not given, and
+/// checked to reach that far. Failures are bad input located in the scenario file.
+pub fn course_setup(sc: &LoadedScenario, needed: f64) -> Result<Course> {
+    let spec = &sc.spec;
+    let files = ScenarioFiles {
+        scenario_file: sc.doc.file.clone(),
+    };
+    let mut course_spec = spec.course.clone();
+    let length_given = sc
+        .doc
+        .tree
+        .get("course")
+        .and_then(|c| c.get("length"))
+        .is_some();
+    if !length_given {
+        course_spec.length = needed.max(course_spec.lead_in + 1.0).ceil();
+    }
+    let course = course_spec.build(&files).map_err(|e| {
+        match e.violations().first().map(|v| format!("course.{}", v.path)) {
+            Some(p) => SimError::at(&sc.doc, &p, &e),
+            None => SimError::at(&sc.doc, "course", &e),
+        }
+    })?;
+    course
+        .check_reach(needed)
+        .map_err(|e| SimError::at(&sc.doc, "course.length", e))?;
+    Ok(course)
+}
+
+/// What a ride-model run gave: the summary written to `summary.json` and the typed pieces
+/// front ends print.
+pub struct RideOutcome {
+    pub summary: crate::summary::Summary,
+    /// Per-channel statistics, in channel order.
+    pub channels: Vec<tankdyn_core::Channel>,
+    pub stats: Vec<crate::results::RunningStats>,
+    pub modes: Vec<tankdyn_ride::Mode>,
+    /// The natural-frequency and comfort analysis of the vertical accelerations.
+    pub analysis: Vec<crate::analysis::AccelerationAnalysis>,
+    pub armament: Option<tankdyn_armament::StabilisationSummary>,
+    pub ratio: Option<Vec<tankdyn_armament::RatioPoint>>,
+    /// Names of the hull points recorded (`<name>_az` channels).
+    pub points: Vec<String>,
+    pub report: Option<tankdyn_ride::RunReport>,
+    pub notes: Vec<String>,
+    /// The failure, if the run did not complete (the results so far are on disk).
+    pub error: Option<SimError>,
+}
+
+/// Runs a ride-model scenario (with its armament unless disabled) into the results folder
+/// `out` (made ready by [`crate::results::prepare_folder`] first): `summary.json` says
+/// `running` at the start; `timeseries.csv` is streamed; at the end `summary.json`,
+/// the analysis and the plots. A stop request ends the run at the next sample with status
+/// `interrupted`, keeping the samples so far.
+pub fn execute(
+    sc: &LoadedScenario,
+    out: &std::path::Path,
+    progress: &mut dyn crate::progress::Progress,
+    stop: &crate::progress::Stop,
+    sets: &[String],
+) -> Result<RideOutcome> {
+    use crate::summary::{ScenarioInfo, Summary, VehicleInfo};
+    let armament = crate::armament::armament_setup(sc)?;
+    let spec = &sc.spec;
+    let vehicle = &sc.vehicle.spec;
+    let (_, static_loads) = vehicle.ride3();
+    let setup = ride_setup(sc)?;
+    let (ride, model, opts, start) = (&setup.ride, &setup.model, &setup.opts, setup.start);
+    let course_length = setup.course.left.s_end();
+    let mut summary = Summary::running(
+        "ride3",
+        ScenarioInfo {
+            file: sc.doc.file.clone(),
+            overrides: sets.to_vec(),
+            spec: serde_json::to_value(spec).unwrap_or_default(),
+            course_length: Some(course_length),
+            start: Some(start),
+        },
+        VehicleInfo {
+            name: vehicle.name.clone(),
+            file: sc.vehicle.doc.file.clone(),
+            ride3: serde_json::to_value(ride).ok(),
+        },
+    );
+    crate::results::prepare_folder(out, false)?;
+    crate::results::write_json(&out.join("summary.json"), &summary)?;
+    let mut csv = crate::results::CsvRecorder::create(out, true)?;
+    let mut rec = Monitor {
+        inner: &mut csv,
+        progress,
+        stop: stop.clone(),
+        duration: spec.duration,
+        every: ((spec.duration * spec.output_rate) as usize / 200).max(1),
+        count: 0,
+        stopped: false,
+        last_t: 0.0,
+    };
+    let t0 = std::time::Instant::now();
+    let (result, arm_summary) = simulate(&setup, armament.as_ref(), &mut rec)?;
+    let wall = t0.elapsed().as_secs_f64();
+    rec.progress.finish();
+    let stopped = rec.stopped.then_some(rec.last_t);
+    let ratio = match &armament {
+        Some(arm) => match &arm.run.ratio {
+            Some(rs) => Some(
+                tankdyn_armament::stabilisation_ratio(&arm.model, &arm.run, rs)
+                    .map_err(|e| SimError::run(format!("stabilisation ratio: {e}")))?,
+            ),
+            None => None,
+        },
+        None => None,
+    };
+    let armament_json = armament.as_ref().map(|arm| {
+        let m = &arm.model;
+        json!({
+            "summary": arm_summary,
+            "spec": m.spec,
+            "settings": arm.run,
+            "derived": {
+                "J_T": m.j_turret, "J_SR_i2": m.j_drive, "J_G": m.j_gun,
+                "K_ax": m.k_ax, "K_NW": m.k_nw, "T_NW": m.t_nw, "K_ay": m.k_ay, "K_az": m.k_az,
+                "l_n": m.l_n, "phi_o": m.phi_o, "barrel_modes": m.modes,
+            },
+            "stabilisation_ratio": ratio,
+        })
+    });
+    let io = csv.finish();
+    let (analysis, plot_notes) = match &csv.keep {
+        Some(mem) if mem.time.len() > 16 => {
+            crate::analysis::analyse_ride(mem, spec.output_rate, out, spec.outputs.plots)
+        }
+        _ => (Vec::new(), Vec::new()),
+    };
+    let sag = model.static_sag(tankdyn_core::STANDARD_GRAVITY);
+    let mut error: Option<SimError> = match &result {
+        Ok(_) => None,
+        Err(e) => Some(SimError::run(e.to_string())),
+    };
+    if let (Some(t), None) = (stopped, &error) {
+        error = Some(SimError::Interrupted { time: t });
+    }
+    if let (Err(e), None) = (io, &error) {
+        error = Some(e);
+    }
+    let simulated = csv.samples.saturating_sub(1) as f64 / spec.output_rate;
+    summary.ended(error.as_ref());
+    summary.samples = csv.samples;
+    summary.simulated_time = simulated;
+    summary.wall_time = wall;
+    summary.real_time_factor = Some(if wall > 0.0 {
+        simulated / wall
+    } else {
+        f64::INFINITY
+    });
+    summary.channels = csv.channels.clone();
+    summary.statistics = csv.statistics();
+    summary.section(
+        "static",
+        json!({
+            "sag": {"z": sag[0], "pitch": sag[1], "roll": sag[2]},
+            "wheel_loads": vehicle.wheels().iter().zip(&static_loads)
+                .map(|(w, f)| json!({"label": w.label, "load": f})).collect::<Vec<_>>(),
+        }),
+    );
+    summary.section("modes", crate::modes::modes_json(model));
+    summary.section("run", result.as_ref().ok());
+    summary.section(
+        "analysis",
+        analysis
+            .iter()
+            .map(|a| (a.channel.clone(), a.to_json()))
+            .collect::<serde_json::Map<_, _>>(),
+    );
+    summary.section("armament", &armament_json);
+    crate::results::write_json(&out.join("summary.json"), &summary)?;
+    let mut notes = plot_notes;
+    if let Ok(r) = &result {
+        if r.lift_off_samples > 0 {
+            notes.push(format!(
+                "a wheel load was negative in {} of {} samples (the linear model holds the wheel to the ground; in reality it would lift off)",
+                r.lift_off_samples, r.samples
+            ));
+        }
+    }
+    Ok(RideOutcome {
+        summary,
+        channels: csv.channels.clone(),
+        stats: csv.stats.clone(),
+        modes: model.modes(),
+        analysis,
+        armament: arm_summary,
+        ratio,
+        points: opts.points.iter().map(|p| p.name.clone()).collect(),
+        report: result.ok(),
+        notes,
+        error,
+    })
+}
+
+/// Passes samples on, reports progress by simulated time and ends the run on a stop request.
+struct Monitor<'a, R: Recorder> {
+    inner: &'a mut R,
+    progress: &'a mut dyn crate::progress::Progress,
+    stop: crate::progress::Stop,
+    duration: f64,
+    every: usize,
+    count: usize,
+    stopped: bool,
+    last_t: f64,
+}
+
+impl<R: Recorder> Recorder for Monitor<'_, R> {
+    fn begin(&mut self, channels: &[tankdyn_core::Channel]) {
+        self.inner.begin(channels);
+    }
+    fn record(&mut self, t: f64, values: &[f64]) -> std::ops::ControlFlow<()> {
+        self.count += 1;
+        self.last_t = t;
+        if self.count % self.every == 0 {
+            self.progress.update(t, self.duration, None);
+        }
+        let flow = self.inner.record(t, values);
+        if self.stop.requested() {
+            self.stopped = true;
+            return std::ops::ControlFlow::Break(());
+        }
+        flow
+    }
+}
+
+/// Runs the ride model (and the armament on its samples, when there is one) into `rec`:
+/// the run's report and the stabilisation summary.
+pub fn simulate<R: Recorder>(
+    setup: &RideSetup,
+    armament: Option<&crate::armament::ArmamentSetup>,
+    rec: &mut R,
+) -> Result<(
+    std::result::Result<tankdyn_ride::RunReport, tankdyn_ride::RideError>,
+    Option<tankdyn_armament::StabilisationSummary>,
+)> {
+    let mut road = setup.input();
+    Ok(match armament {
+        None => (
+            tankdyn_ride::simulate(&setup.model, &mut road, &setup.opts, rec),
+            None,
+        ),
+        Some(arm) => {
+            let mut arec = tankdyn_armament::ArmamentRecorder::new(&arm.model, &arm.run, rec)
+                .map_err(|e| SimError::input(e.to_string()))?;
+            let r = tankdyn_ride::simulate(&setup.model, &mut road, &setup.opts, &mut arec);
+            let failure = arec.error.take();
+            let summary = Some(arec.summary.clone());
+            let r = match (r, failure) {
+                (Ok(_), Some(e)) => Err(tankdyn_ride::RideError::Options(format!("armament: {e}"))),
+                (r, _) => r,
+            };
+            (r, summary)
+        }
+    })
+}
+
+/// A ride run kept in memory (statistics only, no files): for studies.
+pub struct InMemory {
+    pub channels: Vec<tankdyn_core::Channel>,
+    pub stats: Vec<crate::results::RunningStats>,
+    pub modes: Vec<tankdyn_ride::Mode>,
+    pub armament: Option<tankdyn_armament::StabilisationSummary>,
+    pub error: Option<SimError>,
+}
+
+/// Runs a ride scenario with running statistics of every channel and no files.
+pub fn run_in_memory(sc: &LoadedScenario, stop: &crate::progress::Stop) -> Result<InMemory> {
+    let armament = crate::armament::armament_setup(sc)?;
+    let setup = ride_setup(sc)?;
+    let mut stats = crate::results::StatsRecorder::default();
+    let mut rec = Monitor {
+        inner: &mut stats,
+        progress: &mut crate::progress::NoProgress,
+        stop: stop.clone(),
+        duration: sc.spec.duration,
+        every: usize::MAX,
+        count: 0,
+        stopped: false,
+        last_t: 0.0,
+    };
+    let (result, arm) = simulate(&setup, armament.as_ref(), &mut rec)?;
+    let stopped = rec.stopped.then_some(rec.last_t);
+    let error = match (result, stopped) {
+        (Err(e), _) => Some(SimError::run(e.to_string())),
+        (Ok(_), Some(t)) => Some(SimError::Interrupted { time: t }),
+        (Ok(_), None) => None,
+    };
+    Ok(InMemory {
+        channels: stats.channels,
+        stats: stats.stats,
+        modes: setup.model.modes(),
+        armament: arm,
+        error,
+    })
+}

@@ -1,0 +1,152 @@
+//! `summary.json`: the typed record of a run, with a schema version. Written with status
+//! `running` before the first step, and again at the end (`completed`, `failed`,
+//! `interrupted`), so a results folder never claims more than happened.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+use tankdyn_core::Channel;
+
+use crate::error::{ErrorKind, SimError};
+
+/// Version of the `summary.json` layout; raised when a field changes meaning or is removed.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// How a run ended (or that it is still going).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    Running,
+    Completed,
+    Failed,
+    Interrupted,
+}
+
+impl RunStatus {
+    pub fn name(self) -> &'static str {
+        match self {
+            RunStatus::Running => "running",
+            RunStatus::Completed => "completed",
+            RunStatus::Failed => "failed",
+            RunStatus::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// The status of a run that ended with `error` (none: completed).
+pub fn status(error: Option<&SimError>) -> RunStatus {
+    match error.map(SimError::kind) {
+        None => RunStatus::Completed,
+        Some(ErrorKind::Interrupted) => RunStatus::Interrupted,
+        Some(_) => RunStatus::Failed,
+    }
+}
+
+/// Running statistics of one channel over the whole run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChannelStats {
+    pub unit: String,
+    pub rms: f64,
+    pub peak: f64,
+    pub mean: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// The scenario as run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ScenarioInfo {
+    /// Scenario file (`builtin:NAME.toml` for a built-in one).
+    pub file: String,
+    /// The `--set` overrides, as given.
+    pub overrides: Vec<String>,
+    /// The validated scenario (after overrides).
+    pub spec: serde_json::Value,
+    /// Course length [m] and the hull's start position on it [m].
+    pub course_length: Option<f64>,
+    pub start: Option<f64>,
+}
+
+/// The vehicle as run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct VehicleInfo {
+    pub name: String,
+    pub file: String,
+    /// The ride model the vehicle reduces to (ride runs).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub ride3: Option<serde_json::Value>,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Summary {
+    pub schema_version: u32,
+    pub tankdyn_version: String,
+    pub status: RunStatus,
+    /// The failure, when the run did not complete, and its kind (`input`, `run`, `io`,
+    /// `interrupted`).
+    pub error: Option<String>,
+    pub error_kind: Option<String>,
+    /// `ride3` or `multibody`.
+    pub model: String,
+    pub scenario: ScenarioInfo,
+    pub vehicle: VehicleInfo,
+    /// Output samples written, simulated time [s], wall time [s] and their ratio.
+    pub samples: usize,
+    pub simulated_time: f64,
+    pub wall_time: f64,
+    pub real_time_factor: Option<f64>,
+    /// The channels of `timeseries.csv`, in column order after `time`.
+    pub channels: Vec<Channel>,
+    pub statistics: BTreeMap<String, ChannelStats>,
+    /// The model's own sections (ride: static, modes, run, analysis, armament; multibody:
+    /// model, drive, settle, run, analysis, notes).
+    #[serde(flatten)]
+    pub sections: serde_json::Map<String, serde_json::Value>,
+}
+
+impl Summary {
+    /// The summary of a run that is about to start.
+    pub fn running(model: &str, scenario: ScenarioInfo, vehicle: VehicleInfo) -> Self {
+        Self {
+            schema_version: SCHEMA_VERSION,
+            tankdyn_version: env!("CARGO_PKG_VERSION").to_string(),
+            status: RunStatus::Running,
+            error: None,
+            error_kind: None,
+            model: model.to_string(),
+            scenario,
+            vehicle,
+            samples: 0,
+            simulated_time: 0.0,
+            wall_time: 0.0,
+            real_time_factor: None,
+            channels: Vec::new(),
+            statistics: BTreeMap::new(),
+            sections: serde_json::Map::new(),
+        }
+    }
+
+    /// Records how the run ended.
+    pub fn ended(&mut self, error: Option<&SimError>) {
+        self.status = status(error);
+        self.error = error.map(|e| e.to_string());
+        self.error_kind = error.map(|e| {
+            match e.kind() {
+                ErrorKind::Input => "input",
+                ErrorKind::Run => "run",
+                ErrorKind::Io => "io",
+                ErrorKind::Interrupted => "interrupted",
+            }
+            .to_string()
+        });
+    }
+
+    /// Sets a model section.
+    pub fn section(&mut self, name: &str, value: impl Serialize) {
+        self.sections.insert(
+            name.to_string(),
+            serde_json::to_value(value).unwrap_or(serde_json::Value::Null),
+        );
+    }
+}

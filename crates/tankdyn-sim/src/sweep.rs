@@ -1,0 +1,497 @@
+//! Parameter studies (seed 000's concluding list, S0.11): one scenario run over varied
+//! parameters, every model kind, one row of figures per case. A case that fails is a row
+//! with its error; the others complete.
+//!
+//! A varied parameter is written `PATH=VALUES`:
+//! * `PATH=v1,v2,…` — TOML values;
+//! * `PATH=start:stop:count` — evenly spaced;
+//! * `PATH=x0.5,x2` — factors of the value the files give (`×` works too);
+//! * `PATH` may hold `[*]` (`vehicle.suspension.station[*].damper.rotary`): every element of
+//!   that array gets the value (grouped paths).
+//!
+//! Axes combine as the product of their values, or, zipped, advance together.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde::Serialize;
+use serde_json::{Value, json};
+use tankdyn_spec::{LoadedScenario, ModelKind};
+
+use crate::error::{Result, SimError};
+use crate::files;
+use crate::progress::{Progress, Stop};
+
+/// One varied parameter (an axis of the study).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Axis {
+    /// The path as written (may hold `[*]`).
+    pub path: String,
+    /// The values as written (TOML text, or `x<factor>`).
+    pub values: Vec<String>,
+}
+
+/// The largest number of cases a study may have (a budget: each case is a full run).
+pub const MAX_CASES: usize = 100_000;
+
+/// Parses one `PATH=VALUES`.
+pub fn parse_axis(text: &str) -> Result<Axis> {
+    let bad = || SimError::input(format!("--vary {text}: must be written PATH=VALUES"));
+    let (path, values) = text.split_once('=').ok_or_else(bad)?;
+    let (path, values) = (path.trim().to_string(), values.trim());
+    if path.is_empty() || values.is_empty() {
+        return Err(bad());
+    }
+    let parts: Vec<&str> = values.split(':').collect();
+    if parts.len() == 3 {
+        let num = |s: &str, what: &str| -> Result<f64> {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    SimError::input(format!(
+                        "--vary {text}: {what} `{s}` is not a finite number"
+                    ))
+                })
+        };
+        let (a, b) = (num(parts[0], "start")?, num(parts[1], "stop")?);
+        let n: usize = parts[2]
+            .trim()
+            .parse()
+            .ok()
+            .filter(|&n| (1..=MAX_CASES).contains(&n))
+            .ok_or_else(|| {
+                SimError::input(format!(
+                    "--vary {text}: count `{}` must be a whole number from 1 to {MAX_CASES}",
+                    parts[2]
+                ))
+            })?;
+        let values = (0..n)
+            .map(|i| {
+                let v = if n == 1 {
+                    a
+                } else {
+                    a + (b - a) * i as f64 / (n - 1) as f64
+                };
+                format!("{v:?}")
+            })
+            .collect();
+        return Ok(Axis { path, values });
+    }
+    Ok(Axis {
+        path,
+        values: values.split(',').map(|v| v.trim().to_string()).collect(),
+    })
+}
+
+/// A factor `x2` / `×0.5`, if the value is written so.
+fn factor(v: &str) -> Option<&str> {
+    v.strip_prefix('x').or_else(|| v.strip_prefix('×'))
+}
+
+/// The value at a dotted path with `[i]` indices in a document tree.
+fn lookup<'a>(tree: &'a Value, path: &str) -> Option<&'a Value> {
+    let mut v = tree;
+    for part in path.split('.') {
+        let (name, idx) = match part.split_once('[') {
+            Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
+        };
+        if !name.is_empty() {
+            v = v.get(name)?;
+        }
+        if let Some(i) = idx {
+            v = v.get(i)?;
+        }
+    }
+    // A parameter with provenance is stored as its plain value in the tree.
+    Some(v)
+}
+
+/// The paths a written path stands for: `[*]` expanded over the array the files give.
+fn expand(sc: &LoadedScenario, path: &str) -> Result<Vec<String>> {
+    let Some(star) = path.find("[*]") else {
+        return Ok(vec![path.to_string()]);
+    };
+    let prefix = &path[..star];
+    let (tree, inner) = match prefix.strip_prefix("vehicle.") {
+        Some(p) => (&sc.vehicle.doc.tree, p),
+        None => (&sc.doc.tree, prefix),
+    };
+    let n = lookup(tree, inner)
+        .and_then(Value::as_array)
+        .map(Vec::len)
+        .ok_or_else(|| {
+            SimError::input(format!(
+                "--vary {path}: `{prefix}` is not an array in the files (`[*]` needs one)"
+            ))
+        })?;
+    let mut out = Vec::new();
+    for i in 0..n {
+        out.extend(expand(
+            sc,
+            &format!("{prefix}[{i}]{}", &path[star + 3..]),
+        )?);
+    }
+    Ok(out)
+}
+
+/// The `--set` assignments of one axis value on the base scenario `sc`.
+fn assignments(sc: &LoadedScenario, axis: &Axis, value: &str) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for p in expand(sc, &axis.path)? {
+        match factor(value) {
+            None => out.push(format!("{p}={value}")),
+            Some(f) => {
+                let f: f64 = f.trim().parse().ok().filter(|f: &f64| f.is_finite()).ok_or_else(|| {
+                    SimError::input(format!(
+                        "--vary {}: factor `{value}` is not x<finite number>",
+                        axis.path
+                    ))
+                })?;
+                let (tree, inner) = match p.strip_prefix("vehicle.") {
+                    Some(q) => (&sc.vehicle.doc.tree, q),
+                    None => (&sc.doc.tree, p.as_str()),
+                };
+                let base = lookup(tree, inner).and_then(Value::as_f64).ok_or_else(|| {
+                    SimError::input(format!(
+                        "--vary {}: `{p}` has no numeric value in the files to scale by {value}",
+                        axis.path
+                    ))
+                })?;
+                out.push(format!("{p}={:?}", base * f));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A study: the scenario, fixed overrides, the axes and how they combine.
+#[derive(Debug, Clone, Serialize)]
+pub struct Study {
+    pub scenario: Option<String>,
+    pub fixed: Vec<String>,
+    pub axes: Vec<Axis>,
+    /// Axes advance together (all of one length) instead of their product.
+    pub zip: bool,
+    /// Channels whose RMS and peak are columns; empty: the model's defaults.
+    pub channels: Vec<String>,
+}
+
+/// One case: the axis values (as written) and the overrides they give.
+#[derive(Debug, Clone, Serialize)]
+pub struct Case {
+    pub values: Vec<String>,
+    pub sets: Vec<String>,
+}
+
+impl Study {
+    /// The cases, in row-major order of the axes (or zipped), each checked to load: a bad
+    /// value stops the study before anything runs.
+    pub fn cases(&self) -> Result<(Vec<Case>, Vec<LoadedScenario>)> {
+        if self.axes.is_empty() {
+            return Err(SimError::input("--vary: at least one varied parameter"));
+        }
+        let base = files::scenario(self.scenario.as_deref(), &self.fixed)?;
+        let combos: Vec<Vec<usize>> = if self.zip {
+            let n = self.axes[0].values.len();
+            if let Some(a) = self.axes.iter().find(|a| a.values.len() != n) {
+                return Err(SimError::input(format!(
+                    "--zip: every --vary needs the same number of values ({} has {}, {} has {n})",
+                    a.path,
+                    a.values.len(),
+                    self.axes[0].path
+                )));
+            }
+            (0..n).map(|i| vec![i; self.axes.len()]).collect()
+        } else {
+            let total = self
+                .axes
+                .iter()
+                .try_fold(1usize, |t, a| t.checked_mul(a.values.len()))
+                .filter(|&t| t <= MAX_CASES)
+                .ok_or_else(|| {
+                    SimError::input(format!(
+                        "--vary: more than {MAX_CASES} combinations; vary fewer values"
+                    ))
+                })?;
+            let mut c = vec![Vec::new()];
+            for a in &self.axes {
+                c = c
+                    .into_iter()
+                    .flat_map(|c| {
+                        (0..a.values.len()).map(move |i| {
+                            let mut c = c.clone();
+                            c.push(i);
+                            c
+                        })
+                    })
+                    .collect();
+            }
+            debug_assert_eq!(c.len(), total);
+            c
+        };
+        let mut cases = Vec::with_capacity(combos.len());
+        let mut loaded = Vec::with_capacity(combos.len());
+        for idx in combos {
+            let mut sets = self.fixed.clone();
+            let mut values = Vec::new();
+            for (a, &i) in self.axes.iter().zip(&idx) {
+                sets.extend(assignments(&base, a, &a.values[i])?);
+                values.push(a.values[i].clone());
+            }
+            let sc = files::scenario(self.scenario.as_deref(), &sets)
+                .map_err(|e| e.context(format!("sweep case {}", values.join(" "))))?;
+            loaded.push(sc);
+            cases.push(Case { values, sets });
+        }
+        Ok((cases, loaded))
+    }
+}
+
+/// One row of the study's table: the case's values, then its figures (or its error).
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub values: Vec<String>,
+    /// `completed`, `failed` or `interrupted`.
+    pub status: String,
+    pub error: Option<String>,
+    /// Figure name → value (modes, RMS and peaks, armament errors, multibody figures).
+    pub figures: std::collections::BTreeMap<String, f64>,
+}
+
+/// The default channels tabulated for a scenario's model.
+fn default_channels(sc: &LoadedScenario) -> Vec<String> {
+    match sc.spec.model {
+        ModelKind::Multibody => vec!["acc.above_wheel1".into(), "hull.pitch".into()],
+        _ => {
+            let mut c: Vec<String> = ["hull_z", "hull_pitch", "hull_roll", "hull_z_acc"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+            c.extend(
+                sc.vehicle
+                    .spec
+                    .points
+                    .iter()
+                    .map(|p| format!("{}_az", p.name)),
+            );
+            c
+        }
+    }
+}
+
+/// Runs one case in memory and returns its figures.
+fn run_case(
+    sc: &LoadedScenario,
+    channels: &[String],
+    dir: &std::path::Path,
+    stop: &Stop,
+) -> Result<std::collections::BTreeMap<String, f64>> {
+    let mut f = std::collections::BTreeMap::new();
+    let channels = if channels.is_empty() {
+        default_channels(sc)
+    } else {
+        channels.to_vec()
+    };
+    let stats = match sc.spec.model {
+        ModelKind::Multibody => {
+            let s = crate::multibody::setup(sc)?;
+            crate::results::prepare_folder(dir, false)?;
+            let o = crate::multibody::execute(
+                sc,
+                &s,
+                dir,
+                &mut crate::progress::NoProgress,
+                stop,
+                &[],
+                None,
+            )?;
+            if let Some(e) = o.error {
+                return Err(e);
+            }
+            let a = &o.analysis;
+            f.insert("speed_mean".into(), a.speed_mean);
+            if let Some(s) = a.slip {
+                f.insert("slip".into(), s);
+            }
+            f.insert("ground_force_over_weight".into(), a.ground_force_over_weight);
+            f.insert("acc.above_wheel1_window_rms".into(), a.above_wheel1_acc.rms);
+            for (n, p) in [
+                ("bounce_psd_hz", &a.bounce_psd),
+                ("pitch_psd_hz", &a.pitch_psd),
+                ("acc.above_wheel1_psd_hz", &a.above_wheel1_psd),
+            ] {
+                if let Some(p) = p {
+                    f.insert(n.into(), p.frequency);
+                }
+            }
+            o.summary
+                .statistics
+                .iter()
+                .map(|(k, v)| (k.clone(), (v.rms, v.peak)))
+                .collect::<std::collections::BTreeMap<_, _>>()
+        }
+        _ => {
+            let r = crate::ride::run_in_memory(sc, stop)?;
+            if let Some(e) = r.error {
+                return Err(e);
+            }
+            for m in &r.modes {
+                f.insert(format!("{}_hz", m.dominant.name()), m.undamped_hz);
+                f.insert(format!("{}_zeta", m.dominant.name()), m.damping_ratio);
+            }
+            if let Some(s) = &r.armament {
+                for (n, e) in [
+                    ("gun_elevation_error_mrad", &s.gun_elev_error_mrad),
+                    ("gun_azimuth_error_mrad", &s.gun_azim_error_mrad),
+                    ("muzzle_elevation_error_mrad", &s.muzzle_elev_error_mrad),
+                    ("muzzle_azimuth_error_mrad", &s.muzzle_azim_error_mrad),
+                    ("hull_pitch_at_gun_mrad", &s.hull_pitch_at_gun_mrad),
+                ] {
+                    f.insert(format!("{n}_rms"), e.rms);
+                    f.insert(format!("{n}_peak"), e.peak);
+                }
+                f.insert("stabilisation_ratio".into(), s.elevation_ratio);
+            }
+            r.channels
+                .iter()
+                .zip(&r.stats)
+                .map(|(c, s)| (c.name.clone(), (s.rms(), s.peak())))
+                .collect()
+        }
+    };
+    for ch in &channels {
+        let (rms, peak) = stats.get(ch).ok_or_else(|| {
+            SimError::input(format!(
+                "--channels: no channel `{ch}` (channels: {})",
+                stats.keys().cloned().collect::<Vec<_>>().join(", ")
+            ))
+        })?;
+        f.insert(format!("{ch}_rms"), *rms);
+        f.insert(format!("{ch}_peak"), *peak);
+    }
+    Ok(f)
+}
+
+/// Runs every case on `jobs` threads (0: all cores). Multibody cases write their results
+/// folders under `out/cases/<n>`; ride cases run in memory.
+pub fn run(
+    study: &Study,
+    cases: &[Case],
+    loaded: &[LoadedScenario],
+    out: &std::path::Path,
+    jobs: usize,
+    progress: &mut dyn Progress,
+    stop: &Stop,
+) -> Result<Vec<Row>> {
+    use rayon::prelude::*;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| SimError::run(format!("cannot start worker threads: {e}")))?;
+    let done = AtomicUsize::new(0);
+    let progress = std::sync::Mutex::new(progress);
+    let total = cases.len() as f64;
+    let rows: Vec<Row> = pool.install(|| {
+        loaded
+            .par_iter()
+            .zip(cases.par_iter())
+            .enumerate()
+            .map(|(i, (sc, case))| {
+                let dir = out.join("cases").join(format!("{i:05}"));
+                let r = if stop.requested() {
+                    Err(SimError::Interrupted { time: 0.0 })
+                } else {
+                    run_case(sc, &study.channels, &dir, stop)
+                };
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if let Ok(mut p) = progress.lock() {
+                    p.update(n as f64, total, None);
+                }
+                let (status, error, figures) = match r {
+                    Ok(f) => ("completed", None, f),
+                    Err(e) => (
+                        crate::summary::status(Some(&e)).name(),
+                        Some(e.to_string()),
+                        Default::default(),
+                    ),
+                };
+                Row {
+                    values: case.values.clone(),
+                    status: status.to_string(),
+                    error,
+                    figures,
+                }
+            })
+            .collect()
+    });
+    if let Ok(mut p) = progress.lock() {
+        p.finish();
+    }
+    // A wrong channel name is the user's mistake, not a failed case: report it once.
+    if let Some(e) = rows
+        .iter()
+        .filter_map(|r| r.error.as_deref())
+        .find(|e| e.contains("--channels: no channel"))
+    {
+        return Err(SimError::input(e.to_string()));
+    }
+    Ok(rows)
+}
+
+/// The table as CSV text: the axes' paths, `status`, `error`, then every figure column.
+pub fn to_csv(study: &Study, rows: &[Row]) -> String {
+    let mut cols: Vec<String> = rows
+        .iter()
+        .flat_map(|r| r.figures.keys().cloned())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    cols.sort();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = study.axes.iter().map(|a| a.path.clone()).collect();
+    header.extend(["status".to_string(), "error".to_string()]);
+    header.extend(cols.iter().cloned());
+    let _ = w.write_record(&header);
+    for r in rows {
+        let mut rec: Vec<String> = r.values.clone();
+        rec.push(r.status.clone());
+        rec.push(r.error.clone().unwrap_or_default());
+        rec.extend(
+            cols.iter()
+                .map(|c| r.figures.get(c).map(|v| format!("{v:?}")).unwrap_or_default()),
+        );
+        let _ = w.write_record(&rec);
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+}
+
+/// `sweep.json`: the study, the rows (flat: each axis path, `status`, `error`, each figure)
+/// and the wall time.
+pub fn to_json(study: &Study, first: &LoadedScenario, rows: &[Row], wall: f64) -> Value {
+    let flat: Vec<Value> = rows
+        .iter()
+        .map(|r| {
+            let mut m = serde_json::Map::new();
+            for (a, v) in study.axes.iter().zip(&r.values) {
+                m.insert(a.path.clone(), json!(v));
+            }
+            m.insert("status".into(), json!(r.status));
+            m.insert("error".into(), json!(r.error));
+            for (k, v) in &r.figures {
+                m.insert(k.clone(), json!(v));
+            }
+            Value::Object(m)
+        })
+        .collect();
+    json!({
+        "tankdyn_version": env!("CARGO_PKG_VERSION"),
+        "scenario": first.doc.file,
+        "study": study,
+        "cases": rows.len(),
+        "failed": rows.iter().filter(|r| r.status != "completed").count(),
+        "wall_time": wall,
+        "rows": flat,
+    })
+}

@@ -1,0 +1,913 @@
+//! `tankdyn verify`: the checks a credible tracked-vehicle model passes (seed 001, S1.13),
+//! computed and reported by tankdyn itself on the multibody model:
+//!
+//! * (a) the first hull modes — bounce and pitch — lie in 1–2 Hz with pitch below bounce,
+//!   from the engine's eigen-analysis about the settled state and from the spectra of the
+//!   class D runs;
+//! * (b) the RMS hull acceleration above road wheel 1 grows with speed (10, 20, 30 km/h);
+//! * (c) bounce and pitch are close to the 3-DOF ride model's of the same vehicle file;
+//! * (d) no run threw a track (or diverged).
+//!
+//! Exit code 0 when every check that ran passed; 1 when one failed or could not be decided
+//! (inconclusive, e.g. a spectrum too coarse to place a peak in 1–2 Hz); 2 for bad input.
+//! `--figures FILE` evaluates the checks on figures saved by an earlier `verify`
+//! (`verify.json`) or written by hand, without running anything.
+
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use tankdyn_tracked::{BuildOptions, TrackedParams};
+
+use crate::error::{Result, SimError};
+use crate::files;
+use crate::multibody::{self, SpectralPeak};
+use crate::progress::{ProgressFactory, Stop};
+use crate::results::write_json;
+
+/// How to verify: the vehicle, the class D runs and the analysis settings.
+#[derive(Debug, Clone, Serialize)]
+pub struct Settings {
+    /// Vehicle: a built-in name or a vehicle file.
+    pub vehicle: String,
+    /// Speeds of the class D runs [km/h], increasing.
+    pub speeds: Vec<f64>,
+    /// Simulated time of each class D run after settling [s].
+    pub duration: f64,
+    /// Settling at rest before each run [s].
+    pub settle: f64,
+    /// Smooth start of the sprocket speed [s]; statistics and spectra from ramp + 0.5 s.
+    pub ramp: f64,
+    /// Welch segment length [s]; `None`: the whole analysis window.
+    pub psd_segment: Option<f64>,
+    /// A spectrum coarser than this cannot place a peak inside 1–2 Hz [Hz].
+    pub max_resolution: f64,
+    /// Settling before the eigen-analysis [s].
+    pub modes_settle: f64,
+    /// Largest relative difference to the 3-DOF ride model's frequencies for check (c) [-].
+    pub ride_tolerance: f64,
+    pub skip_modes: bool,
+    pub skip_runs: bool,
+    /// Parallel jobs; `None`: the cores.
+    pub jobs: Option<usize>,
+    /// Extra overrides for the class D scenarios.
+    pub sets: Vec<String>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            vehicle: "t72".into(),
+            speeds: vec![10.0, 20.0, 30.0],
+            duration: 12.0,
+            settle: 1.0,
+            ramp: 2.0,
+            psd_segment: None,
+            max_resolution: 0.25,
+            modes_settle: 2.5,
+            ride_tolerance: 0.15,
+            skip_modes: false,
+            skip_runs: false,
+            jobs: None,
+            sets: Vec::new(),
+        }
+    }
+}
+
+/// One hull mode of the eigen-analysis.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ModeFigure {
+    /// Undamped natural frequency [Hz] and damping ratio [-].
+    pub frequency: f64,
+    pub damping_ratio: f64,
+    /// The largest share's motion (`bounce`, `pitch`, `roll`, `surge`, `sway`, `yaw`), or
+    /// `surge+pitch` when surge leads with pitch second (`tankdyn_tracked::modes`).
+    pub kind: String,
+    /// Kinetic-energy shares of the sprung mass's bounce, pitch, roll and surge [-].
+    pub bounce: f64,
+    pub pitch: f64,
+    pub roll: f64,
+    pub surge: f64,
+    /// Share of the mode's kinetic energy in the sprung mass [-].
+    #[serde(default)]
+    pub sprung_share: Option<f64>,
+    /// Height above the hull CG of the line that does not move fore-aft [m].
+    #[serde(default)]
+    pub pitch_centre_height: Option<f64>,
+}
+
+/// Figures of the eigen-analysis about the settled state.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct EigenFigures {
+    pub settle_time: f64,
+    pub coordinates: usize,
+    /// Hull modes between 0.3 and 4 Hz (sprung share ≥ 0.5), lowest first.
+    pub hull_modes: Vec<ModeFigure>,
+    pub wall_seconds: f64,
+}
+
+impl EigenFigures {
+    /// The first bounce mode.
+    pub fn bounce(&self) -> Option<&ModeFigure> {
+        self.hull_modes.iter().find(|m| m.kind == "bounce")
+    }
+    /// The first pitch mode (a pitch mode coupled with surge counts: it is the hull's pitch).
+    pub fn pitch(&self) -> Option<&ModeFigure> {
+        self.hull_modes
+            .iter()
+            .find(|m| m.kind == "pitch" || m.kind == "surge+pitch")
+    }
+}
+
+/// A spectral peak as the checks need it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct PeakFigure {
+    pub frequency: f64,
+    /// 1/(segment length) [Hz].
+    pub resolution: f64,
+    pub segments: usize,
+}
+
+impl From<&SpectralPeak> for PeakFigure {
+    fn from(p: &SpectralPeak) -> Self {
+        Self {
+            frequency: p.frequency,
+            resolution: p.resolution,
+            segments: p.segments,
+        }
+    }
+}
+
+/// Figures of one class D run.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct RunFigures {
+    pub speed_kmh: f64,
+    pub completed: bool,
+    #[serde(default)]
+    pub thrown_track: bool,
+    #[serde(default)]
+    pub error: Option<String>,
+    /// RMS vertical acceleration above road wheel 1 over the analysis window [m/s²].
+    pub rms_above_wheel1: f64,
+    pub bounce_psd: Option<PeakFigure>,
+    pub pitch_psd: Option<PeakFigure>,
+    /// Analysis window [s], mean speed [m/s], wall time [s].
+    #[serde(default)]
+    pub window: [f64; 2],
+    #[serde(default)]
+    pub speed_mean: f64,
+    #[serde(default)]
+    pub wall_seconds: f64,
+    #[serde(default)]
+    pub results: String,
+}
+
+/// The 3-DOF ride model's modes of the same file [Hz].
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct RideFigures {
+    pub bounce: f64,
+    pub pitch: f64,
+}
+
+/// Everything the checks are evaluated on.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct Figures {
+    pub vehicle: String,
+    pub eigen: Option<EigenFigures>,
+    /// The same with the sprocket torque-driven (zero torque) and carrying the engine's
+    /// reflected inertia (`TrackedParams::driveline_inertia`): the tank driven by its engine.
+    #[serde(default)]
+    pub eigen_driven: Option<EigenFigures>,
+    pub ride: RideFigures,
+    #[serde(default)]
+    pub runs: Vec<RunFigures>,
+}
+
+/// Outcome of one check.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Pass,
+    Fail,
+    /// Could not be decided from the figures (too coarse a spectrum, a missing value).
+    Inconclusive,
+    /// Not run (`--skip-modes`, `--skip-runs`).
+    Skipped,
+}
+
+impl Status {
+    pub fn label(self) -> &'static str {
+        match self {
+            Status::Pass => "PASS",
+            Status::Fail => "FAIL",
+            Status::Inconclusive => "INCONCLUSIVE",
+            Status::Skipped => "skipped",
+        }
+    }
+}
+
+/// One row of the report.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Check {
+    /// `a.modes.bounce`, `b.rms_grows`, …
+    pub id: String,
+    pub rule: String,
+    pub status: Status,
+    /// What was measured, in words and numbers.
+    pub measured: String,
+}
+
+fn in_band(f: f64) -> bool {
+    (1.0..=2.0).contains(&f)
+}
+
+fn band_check(id: String, what: &str, f: Option<f64>) -> Check {
+    let rule = format!("{what} in 1–2 Hz");
+    match f {
+        Some(f) => Check {
+            id,
+            rule,
+            status: if in_band(f) {
+                Status::Pass
+            } else {
+                Status::Fail
+            },
+            measured: format!("{f:.3} Hz"),
+        },
+        None => Check {
+            id,
+            rule,
+            status: Status::Inconclusive,
+            measured: "not found".into(),
+        },
+    }
+}
+
+fn skipped(id: &str, rule: &str, why: &str) -> Check {
+    Check {
+        id: id.into(),
+        rule: rule.into(),
+        status: Status::Skipped,
+        measured: why.into(),
+    }
+}
+
+/// The S1.13 checks on `f`. Pure: the numbers in, the verdicts out.
+/// The bounce, pitch and order checks of one eigen-analysis.
+fn eigen_checks(c: &mut Vec<Check>, id: &str, what: &str, e: Option<&EigenFigures>) {
+    match e {
+        None => {
+            for (sid, rule) in [
+                (format!("{id}.bounce"), format!("bounce ({what}) in 1–2 Hz")),
+                (format!("{id}.pitch"), format!("pitch ({what}) in 1–2 Hz")),
+                (
+                    format!("{id}.order"),
+                    format!("pitch below bounce ({what})"),
+                ),
+            ] {
+                c.push(skipped(&sid, &rule, "eigen-analysis not run"));
+            }
+        }
+        Some(e) => {
+            let b = e.bounce();
+            let p = e.pitch();
+            c.push(band_check(
+                format!("{id}.bounce"),
+                &format!("bounce ({what})"),
+                b.map(|m| m.frequency),
+            ));
+            let mut pc = band_check(
+                format!("{id}.pitch"),
+                &format!("pitch ({what})"),
+                p.map(|m| m.frequency),
+            );
+            if let Some(m) = p {
+                pc.measured = format!(
+                    "{:.3} Hz ({}; energy shares pitch {:.2}, surge {:.2}, bounce {:.2}{})",
+                    m.frequency,
+                    m.kind,
+                    m.pitch,
+                    m.surge,
+                    m.bounce,
+                    m.pitch_centre_height
+                        .map(|h| format!(
+                            "; rotation centre {:.2} m {} the hull CG",
+                            h.abs(),
+                            if h < 0.0 { "below" } else { "above" }
+                        ))
+                        .unwrap_or_default()
+                );
+            }
+            c.push(pc);
+            c.push(match (b, p) {
+                (Some(b), Some(p)) => Check {
+                    id: format!("{id}.order"),
+                    rule: format!("pitch below bounce ({what})"),
+                    status: if p.frequency < b.frequency {
+                        Status::Pass
+                    } else {
+                        Status::Fail
+                    },
+                    measured: format!("pitch {:.3} Hz, bounce {:.3} Hz", p.frequency, b.frequency),
+                },
+                _ => Check {
+                    id: format!("{id}.order"),
+                    rule: format!("pitch below bounce ({what})"),
+                    status: Status::Inconclusive,
+                    measured: "bounce or pitch mode not found".into(),
+                },
+            });
+        }
+    }
+}
+
+pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Check> {
+    let mut c = Vec::new();
+    // (a) eigen-analysis: sprocket held (as a prescribed sprocket speed), and driven by the
+    // engine (torque-driven sprocket with the reflected driveline inertia)
+    eigen_checks(&mut c, "a.modes", "eigen-analysis", f.eigen.as_ref());
+    eigen_checks(
+        &mut c,
+        "a.driven",
+        "eigen-analysis, engine-driven",
+        f.eigen_driven.as_ref(),
+    );
+    // (a) spectra of the runs
+    if f.runs.is_empty() {
+        for (id, rule) in [
+            (
+                "a.psd",
+                "bounce and pitch spectral peaks in 1–2 Hz, pitch below bounce",
+            ),
+            (
+                "b.rms_grows",
+                "RMS hull acceleration above wheel 1 grows with speed",
+            ),
+            ("d.no_thrown_track", "no thrown track (every run completed)"),
+        ] {
+            c.push(skipped(id, rule, "class D runs not run"));
+        }
+    } else {
+        for r in &f.runs {
+            let v = r.speed_kmh;
+            for (what, pk) in [("bounce", &r.bounce_psd), ("pitch", &r.pitch_psd)] {
+                let id = format!("a.psd.{what}@{v}kmh");
+                let rule = format!("{what} spectral peak at {v} km/h in 1–2 Hz");
+                c.push(match pk {
+                    None => Check {
+                        id,
+                        rule,
+                        status: Status::Inconclusive,
+                        measured: if r.completed {
+                            "no spectrum".into()
+                        } else {
+                            "run failed".into()
+                        },
+                    },
+                    Some(p) if p.resolution > max_resolution => Check {
+                        id,
+                        rule,
+                        status: Status::Inconclusive,
+                        measured: format!(
+                            "{:.3} Hz at a resolution of {:.3} Hz > {max_resolution} Hz: too coarse (run longer)",
+                            p.frequency, p.resolution
+                        ),
+                    },
+                    Some(p) => Check {
+                        id,
+                        rule,
+                        status: if in_band(p.frequency) {
+                            Status::Pass
+                        } else {
+                            Status::Fail
+                        },
+                        measured: format!(
+                            "{:.3} Hz (resolution {:.3} Hz, {} segment{})",
+                            p.frequency,
+                            p.resolution,
+                            p.segments,
+                            if p.segments == 1 { "" } else { "s" }
+                        ),
+                    },
+                });
+            }
+            let id = format!("a.psd.order@{v}kmh");
+            let rule = format!("pitch below bounce in the spectra at {v} km/h");
+            c.push(match (&r.bounce_psd, &r.pitch_psd) {
+                (Some(b), Some(p)) => {
+                    let res = b.resolution.max(p.resolution);
+                    let d = b.frequency - p.frequency;
+                    Check {
+                        id,
+                        rule,
+                        status: if res > max_resolution || d.abs() < res {
+                            Status::Inconclusive
+                        } else if d > 0.0 {
+                            Status::Pass
+                        } else {
+                            Status::Fail
+                        },
+                        measured: format!(
+                            "pitch {:.3} Hz, bounce {:.3} Hz (resolution {res:.3} Hz)",
+                            p.frequency, b.frequency
+                        ),
+                    }
+                }
+                _ => Check {
+                    id,
+                    rule,
+                    status: Status::Inconclusive,
+                    measured: "a spectrum is missing".into(),
+                },
+            });
+        }
+        // (b)
+        let mut runs: Vec<&RunFigures> = f.runs.iter().collect();
+        runs.sort_by(|a, b| a.speed_kmh.total_cmp(&b.speed_kmh));
+        let listing = runs
+            .iter()
+            .map(|r| {
+                if r.completed {
+                    format!("{:.3} m/s² at {} km/h", r.rms_above_wheel1, r.speed_kmh)
+                } else {
+                    format!("failed at {} km/h", r.speed_kmh)
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        let rule = "RMS hull acceleration above wheel 1 grows with speed".to_string();
+        c.push(if runs.len() < 2 || runs.iter().any(|r| !r.completed) {
+            Check {
+                id: "b.rms_grows".into(),
+                rule,
+                status: Status::Inconclusive,
+                measured: format!("needs ≥ 2 completed runs: {listing}"),
+            }
+        } else {
+            let grows = runs
+                .windows(2)
+                .all(|w| w[1].rms_above_wheel1 > w[0].rms_above_wheel1);
+            Check {
+                id: "b.rms_grows".into(),
+                rule,
+                status: if grows { Status::Pass } else { Status::Fail },
+                measured: listing,
+            }
+        });
+        // (d)
+        let failed: Vec<String> = f
+            .runs
+            .iter()
+            .filter(|r| !r.completed || r.thrown_track)
+            .map(|r| {
+                format!(
+                    "{} km/h: {}",
+                    r.speed_kmh,
+                    r.error.clone().unwrap_or_else(|| "failed".into())
+                )
+            })
+            .collect();
+        c.push(Check {
+            id: "d.no_thrown_track".into(),
+            rule: "no thrown track (every run completed)".into(),
+            status: if failed.is_empty() {
+                Status::Pass
+            } else {
+                Status::Fail
+            },
+            measured: if failed.is_empty() {
+                format!("{} runs completed", f.runs.len())
+            } else {
+                failed.join("; ")
+            },
+        });
+    }
+    // (c) against the 3-DOF ride model
+    for (what, ride, mb) in [
+        (
+            "bounce",
+            f.ride.bounce,
+            f.eigen
+                .as_ref()
+                .and_then(|e| e.bounce())
+                .map(|m| m.frequency),
+        ),
+        (
+            "pitch",
+            f.ride.pitch,
+            f.eigen
+                .as_ref()
+                .and_then(|e| e.pitch())
+                .map(|m| m.frequency),
+        ),
+    ] {
+        let id = format!("c.ride.{what}");
+        let rule = format!(
+            "{what} within {:.0} % of the 3-DOF ride model's",
+            100.0 * ride_tolerance
+        );
+        c.push(match (&f.eigen, mb) {
+            (None, _) => skipped(&id, &rule, "eigen-analysis not run"),
+            (Some(_), None) => Check {
+                id,
+                rule,
+                status: Status::Inconclusive,
+                measured: format!("no {what} mode found; ride model {ride:.3} Hz"),
+            },
+            (Some(_), Some(m)) => {
+                let rel = m / ride - 1.0;
+                Check {
+                    id,
+                    rule,
+                    status: if rel.abs() <= ride_tolerance {
+                        Status::Pass
+                    } else {
+                        Status::Fail
+                    },
+                    measured: format!(
+                        "multibody {m:.3} Hz, ride model {ride:.3} Hz ({:+.1} %)",
+                        100.0 * rel
+                    ),
+                }
+            }
+        });
+    }
+    c
+}
+
+/// Hull modes of the eigen-analysis about the settled state (flat ground, sprockets held),
+/// classified by `tankdyn_tracked::modes` (kinetic-energy shares of the sprung mass; modes
+/// with a sprung share ≥ 0.5 between 0.3 and 4 Hz).
+pub fn eigen_figures(
+    vehicle: &tankdyn_spec::VehicleSpec,
+    settle: f64,
+    engine_driven: bool,
+) -> Result<EigenFigures> {
+    use tankdyn_tracked::HullDof;
+    let t0 = Instant::now();
+    let course = tankdyn_terrain::Course::flat(60.0).map_err(|e| SimError::run(e.to_string()))?;
+    let mut tm = tankdyn_tracked::build(
+        vehicle,
+        &course,
+        BuildOptions {
+            params: TrackedParams::default(),
+            start_x: 20.0,
+            settle_time: settle,
+            drive: if engine_driven {
+                tankdyn_tracked::Drive::SprocketTorque(tankdyn_tracked::TimeTable::constant(0.0))
+            } else {
+                tankdyn_tracked::Drive::Locked
+            },
+            ..Default::default()
+        },
+    )
+    .map_err(|e| SimError::run(format!("building the multibody model: {e}")))?;
+    tm.settle(false)
+        .map_err(|e| SimError::run(format!("settling for the eigen-analysis: {e}")))?;
+    let report = tankdyn_tracked::hull_modes(&mut tm, 0.3, 4.0, 0.5)
+        .map_err(|e| SimError::run(format!("eigen-analysis: {e}")))?;
+    let hull_modes = report
+        .modes
+        .iter()
+        .map(|m| {
+            let kind = match (m.kind, m.secondary) {
+                (HullDof::Surge, Some(HullDof::Pitch)) => "surge+pitch".to_string(),
+                (k, _) => k.name().to_string(),
+            };
+            ModeFigure {
+                frequency: m.frequency,
+                damping_ratio: m.damping_ratio,
+                kind,
+                bounce: m.share(HullDof::Bounce),
+                pitch: m.share(HullDof::Pitch),
+                roll: m.share(HullDof::Roll),
+                surge: m.share(HullDof::Surge),
+                sprung_share: Some(m.sprung_share),
+                pitch_centre_height: m.pitch_centre_height,
+            }
+        })
+        .collect();
+    Ok(EigenFigures {
+        settle_time: settle,
+        coordinates: report.coordinates,
+        hull_modes,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+fn class_d_run(
+    a: &Settings,
+    v: f64,
+    out: &Path,
+    progress: &mut dyn crate::progress::Progress,
+    stop: &Stop,
+) -> Result<RunFigures> {
+    let name = "t72_mb_class_d_20kmh";
+    let mut sets = vec![
+        format!("vehicle={}", a.vehicle),
+        format!("speed={}", v / 3.6),
+        format!("duration={}", a.duration),
+        format!("multibody.settle_time={}", a.settle),
+        format!("multibody.drive.ramp={}", a.ramp),
+        "outputs.plots=true".to_string(),
+    ];
+    sets.extend(a.sets.iter().cloned());
+    let sc = files::scenario(Some(name), &sets)?;
+    let s = multibody::setup(&sc)?;
+    let dir = out.join(format!("class_d_{v}kmh"));
+    let n_window = ((a.duration - s.mb.analysis_start()) * sc.spec.output_rate).max(0.0) as usize;
+    let nperseg = a
+        .psd_segment
+        .map(|t| (t * sc.spec.output_rate).round() as usize)
+        .unwrap_or(n_window)
+        .max(8);
+    let t0 = Instant::now();
+    crate::results::prepare_folder(&dir, false)?;
+    let o = multibody::execute(&sc, &s, &dir, progress, stop, &sets, Some(nperseg))?;
+    Ok(RunFigures {
+        speed_kmh: v,
+        completed: o.error.is_none(),
+        thrown_track: o.thrown_track,
+        error: o.error.map(|e| e.to_string()),
+        rms_above_wheel1: o.analysis.above_wheel1_acc.rms,
+        bounce_psd: o.analysis.bounce_psd.as_ref().map(PeakFigure::from),
+        pitch_psd: o.analysis.pitch_psd.as_ref().map(PeakFigure::from),
+        window: [o.analysis.from, o.analysis.to],
+        speed_mean: o.analysis.speed_mean,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        results: dir.display().to_string(),
+    })
+}
+
+/// Checks the settings before anything runs (bad input: every problem at once).
+pub fn validate(a: &Settings) -> Result<()> {
+    let mut p = Vec::new();
+    if a.speeds.is_empty()
+        || a.speeds
+            .iter()
+            .any(|v| !(v.is_finite() && *v > 0.0 && *v <= 100.0))
+    {
+        p.push(format!(
+            "--speeds: each speed must lie in (0, 100] km/h (got {:?})",
+            a.speeds
+        ));
+    }
+    if a.speeds.windows(2).any(|w| w[1] <= w[0]) {
+        p.push(format!("--speeds: must increase (got {:?})", a.speeds));
+    }
+    if !(a.duration.is_finite() && a.duration > 0.0 && a.duration <= 1000.0) {
+        p.push(format!(
+            "--duration: must lie in (0, 1000] s (got {})",
+            a.duration
+        ));
+    }
+    if !(a.ramp.is_finite() && a.ramp >= 0.0) {
+        p.push(format!("--ramp: must be >= 0 s (got {})", a.ramp));
+    } else if a.duration.is_finite() && a.ramp + 0.5 >= a.duration {
+        p.push(format!(
+            "--duration: must be longer than --ramp + 0.5 s = {} s, the start of the analysis window (got {})",
+            a.ramp + 0.5,
+            a.duration
+        ));
+    }
+    for (n, v) in [("--settle", a.settle), ("--modes-settle", a.modes_settle)] {
+        if !(v.is_finite() && (0.0..=100.0).contains(&v)) {
+            p.push(format!("{n}: must lie in [0, 100] s (got {v})"));
+        }
+    }
+    if let Some(s) = a.psd_segment {
+        if !(s.is_finite() && s > 0.0) {
+            p.push(format!("--psd-segment: must be > 0 s (got {s})"));
+        }
+    }
+    if !(a.ride_tolerance.is_finite() && a.ride_tolerance > 0.0) {
+        p.push(format!(
+            "--ride-tolerance: must be > 0 (got {})",
+            a.ride_tolerance
+        ));
+    }
+    if !(a.max_resolution.is_finite() && a.max_resolution > 0.0) {
+        p.push(format!(
+            "--max-resolution: must be > 0 Hz (got {})",
+            a.max_resolution
+        ));
+    }
+    if a.jobs == Some(0) {
+        p.push("--jobs: must be >= 1".into());
+    }
+    if p.is_empty() {
+        Ok(())
+    } else {
+        Err(SimError::input(p.join("\n")))
+    }
+}
+
+/// Figures saved by an earlier `verify` (`verify.json` or its `figures` object).
+pub fn read_figures(path: &Path) -> Result<Figures> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        SimError::input(format!("{}: cannot read the figures ({e})", path.display()))
+    })?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| SimError::input(format!("{}: not JSON: {e}", path.display())))?;
+    let v = v.get("figures").cloned().unwrap_or(v);
+    serde_path_to_json(&v).map_err(|e| SimError::input(format!("{}: {e}", path.display())))
+}
+
+fn serde_path_to_json(v: &serde_json::Value) -> Result<Figures, String> {
+    Figures::deserialize(v).map_err(|e| format!("not a set of S1.13 figures: {e}"))
+}
+
+/// What `verify` found: the checks and the figures they were evaluated on.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    pub tankdyn_version: String,
+    pub check: String,
+    /// `pass`, `fail` or `inconclusive`.
+    pub status: String,
+    pub counts: Counts,
+    pub settings: serde_json::Value,
+    pub checks: Vec<Check>,
+    pub figures: Figures,
+    pub wall_time: f64,
+}
+
+/// How many checks ended how.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+pub struct Counts {
+    pub pass: usize,
+    pub fail: usize,
+    pub inconclusive: usize,
+    pub skipped: usize,
+}
+
+impl Report {
+    /// True when a check failed or could not be decided.
+    pub fn failed(&self) -> bool {
+        self.counts.fail > 0 || self.counts.inconclusive > 0
+    }
+}
+
+/// The report of checks evaluated on `figures` (a pure function of its inputs but the
+/// wall time).
+pub fn report(a: &Settings, figures: Figures, figures_from: Option<&Path>, wall: f64) -> Report {
+    let checks = evaluate(&figures, a.ride_tolerance, a.max_resolution);
+    let n = |s: Status| checks.iter().filter(|c| c.status == s).count();
+    let counts = Counts {
+        pass: n(Status::Pass),
+        fail: n(Status::Fail),
+        inconclusive: n(Status::Inconclusive),
+        skipped: n(Status::Skipped),
+    };
+    let status = if counts.fail > 0 {
+        "fail"
+    } else if counts.inconclusive > 0 {
+        "inconclusive"
+    } else {
+        "pass"
+    };
+    let mut settings = serde_json::to_value(a).unwrap_or_default();
+    settings["figures_from"] = json!(figures_from);
+    Report {
+        tankdyn_version: env!("CARGO_PKG_VERSION").to_string(),
+        check: "S1.13".into(),
+        status: status.into(),
+        counts,
+        settings,
+        checks,
+        figures,
+        wall_time: wall,
+    }
+}
+
+/// Computes the figures (or reads them from `figures_from`), evaluates the checks and writes
+/// `verify.json` into `out`.
+pub fn run(
+    a: &Settings,
+    figures_from: Option<&Path>,
+    out: &Path,
+    progress: &dyn ProgressFactory,
+    stop: &Stop,
+) -> Result<Report> {
+    validate(a)?;
+    let t_all = Instant::now();
+    let figures = match figures_from {
+        Some(p) => read_figures(p)?,
+        None => compute(a, out, progress, stop)?,
+    };
+    std::fs::create_dir_all(out)
+        .map_err(|e| SimError::io(format!("cannot create {}", out.display()), e))?;
+    let r = report(a, figures, figures_from, t_all.elapsed().as_secs_f64());
+    write_json(&out.join("verify.json"), &r)?;
+    Ok(r)
+}
+
+/// Runs the eigen-analysis and the class D runs (in parallel, `--jobs` at a time).
+fn compute(a: &Settings, out: &Path, progress: &dyn ProgressFactory, stop: &Stop) -> Result<Figures> {
+    let vehicle = files::vehicle(&a.vehicle, &[])?;
+    let (ride, _) = vehicle.spec.ride3();
+    let rm = tankdyn_ride::RideModel::new(ride).map_err(|e| SimError::input(e.to_string()))?;
+    let mut rf = RideFigures::default();
+    for m in rm.modes() {
+        match m.dominant.name() {
+            "bounce" if rf.bounce == 0.0 => rf.bounce = m.undamped_hz,
+            "pitch" if rf.pitch == 0.0 => rf.pitch = m.undamped_hz,
+            _ => {}
+        }
+    }
+    // Check the run inputs before any long job starts.
+    if !a.skip_runs {
+        for &v in &a.speeds {
+            let mut sets = vec![
+                format!("vehicle={}", a.vehicle),
+                format!("speed={}", v / 3.6),
+                format!("duration={}", a.duration),
+                format!("multibody.settle_time={}", a.settle),
+                format!("multibody.drive.ramp={}", a.ramp),
+            ];
+            sets.extend(a.sets.iter().cloned());
+            let sc = files::scenario(Some("t72_mb_class_d_20kmh"), &sets)?;
+            multibody::setup(&sc)?;
+        }
+    }
+    std::fs::create_dir_all(out)
+        .map_err(|e| SimError::io(format!("cannot create {}", out.display()), e))?;
+    enum Job {
+        Modes(bool),
+        Run(usize, f64),
+    }
+    let mut jobs: Vec<Job> = Vec::new();
+    if !a.skip_modes {
+        jobs.push(Job::Modes(false));
+        jobs.push(Job::Modes(true));
+    }
+    if !a.skip_runs {
+        jobs.extend(a.speeds.iter().enumerate().map(|(i, &v)| Job::Run(i, v)));
+    }
+    let threads = a
+        .jobs
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .min(jobs.len().max(1));
+    let queue = Mutex::new(jobs.into_iter());
+    let eigen: Mutex<Option<Result<EigenFigures>>> = Mutex::new(None);
+    let eigen_driven: Mutex<Option<Result<EigenFigures>>> = Mutex::new(None);
+    let runs: Mutex<Vec<Option<Result<RunFigures>>>> =
+        Mutex::new((0..a.speeds.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                loop {
+                    let job = queue.lock().unwrap().next();
+                    let Some(job) = job else { break };
+                    match job {
+                        Job::Modes(driven) => {
+                            let mut p = progress.job(
+                                if driven {
+                                    "eigen-analysis, engine-driven: settling, linearising, modes"
+                                } else {
+                                    "eigen-analysis, sprocket held: settling, linearising, modes"
+                                },
+                                0.0,
+                            );
+                            let r = eigen_figures(&vehicle.spec, a.modes_settle, driven);
+                            p.finish();
+                            let slot = if driven { &eigen_driven } else { &eigen };
+                            *slot.lock().unwrap() = Some(r);
+                        }
+                        Job::Run(i, v) => {
+                            let mut p = progress.job(&format!("{v} km/h"), a.duration);
+                            let r = class_d_run(a, v, out, p.as_mut(), stop);
+                            runs.lock().unwrap()[i] = Some(r);
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let eigen = match eigen.into_inner().unwrap() {
+        None => None,
+        Some(Ok(e)) => Some(e),
+        Some(Err(e)) => return Err(e.context("S1.13 eigen-analysis")),
+    };
+    let eigen_driven = match eigen_driven.into_inner().unwrap() {
+        None => None,
+        Some(Ok(e)) => Some(e),
+        Some(Err(e)) => return Err(e.context("S1.13 eigen-analysis, engine-driven")),
+    };
+    let mut rfs = Vec::new();
+    for r in runs.into_inner().unwrap().into_iter().flatten() {
+        rfs.push(r?);
+    }
+    Ok(Figures {
+        vehicle: vehicle.spec.name.clone(),
+        eigen,
+        eigen_driven,
+        ride: rf,
+        runs: rfs,
+    })
+}
