@@ -3,11 +3,13 @@
 //! with its error; the others complete.
 //!
 //! A varied parameter is written `PATH=VALUES`:
-//! * `PATH=v1,v2,…` — TOML values;
+//! * `PATH=v1,v2,…` — TOML values (an array or a table is one value:
+//!   `multibody.drive.table=[[0,0],[1,0]],[[0,5e3],[1,5e3]]`);
 //! * `PATH=start:stop:count` — evenly spaced;
 //! * `PATH=x0.5,x2` — factors of the value the files give (`×` works too);
 //! * `PATH` may hold `[*]` (`vehicle.suspension.station[*].damper.rotary`): every element of
-//!   that array gets the value (grouped paths).
+//!   that array that has the rest of the path gets the value (grouped paths; on the T-72 the
+//!   three stations with a damper).
 //!
 //! Axes combine as the product of their values, or, zipped, advance together.
 
@@ -78,10 +80,35 @@ pub fn parse_axis(text: &str) -> Result<Axis> {
             .collect();
         return Ok(Axis { path, values });
     }
-    Ok(Axis {
-        path,
-        values: values.split(',').map(|v| v.trim().to_string()).collect(),
-    })
+    let values = split_values(values);
+    if values.iter().any(|v| v.is_empty()) {
+        return Err(SimError::input(format!("--vary {text}: an empty value")));
+    }
+    Ok(Axis { path, values })
+}
+
+/// Splits `v1,v2,…` at the commas outside brackets, braces and quotes, so that an array or a
+/// table is one value: `[[0,1],[1,1]],[[0,2],[1,2]]` is two values.
+fn split_values(text: &str) -> Vec<String> {
+    let (mut out, mut cur) = (Vec::new(), String::new());
+    let (mut depth, mut quote) = (0i32, None::<char>);
+    for c in text.chars() {
+        match (quote, c) {
+            (Some(q), _) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => quote = Some(c),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => depth -= 1,
+            (None, ',') if depth == 0 => {
+                out.push(std::mem::take(&mut cur).trim().to_string());
+                continue;
+            }
+            _ => {}
+        }
+        cur.push(c);
+    }
+    out.push(cur.trim().to_string());
+    out
 }
 
 /// A factor `x2` / `×0.5`, if the value is written so.
@@ -126,12 +153,26 @@ fn expand(sc: &LoadedScenario, path: &str) -> Result<Vec<String>> {
                 "--vary {path}: `{prefix}` is not an array in the files (`[*]` needs one)"
             ))
         })?;
+    // The elements that have the rest of the path (stations without a damper are skipped
+    // by `station[*].damper.rotary`); none at all is an error.
+    let rest = &path[star + 3..];
     let mut out = Vec::new();
     for i in 0..n {
-        out.extend(expand(
-            sc,
-            &format!("{prefix}[{i}]{}", &path[star + 3..]),
-        )?);
+        let element = format!("{prefix}[{i}]{rest}");
+        if rest.contains("[*]") {
+            out.extend(expand(sc, &element).unwrap_or_default());
+        } else {
+            let inner = element.strip_prefix("vehicle.").unwrap_or(&element);
+            if rest.is_empty() || lookup(tree, inner).is_some() {
+                out.push(element);
+            }
+        }
+    }
+    if out.is_empty() {
+        return Err(SimError::input(format!(
+            "--vary {path}: no element of `{prefix}` has `{}`",
+            rest.trim_start_matches('.')
+        )));
     }
     Ok(out)
 }

@@ -66,9 +66,20 @@ fn grouped_paths_and_factors_vary_every_station_together() {
         &["vehicle.suspension.station[*].damper.rotary=x0.5,x2"],
     );
     let (cases, _) = s.cases().unwrap();
-    // Every station of the file, scaled from its own value.
-    assert!(cases[0].sets.len() >= 6, "{:?}", cases[0].sets);
-    assert!(cases[0].sets.iter().all(|a| a.contains("station[")), "{:?}", cases[0].sets);
+    // Every station of the file that has a damper (the T-72's stations 1, 2 and 6), each
+    // scaled from its own value.
+    let varied: Vec<&String> = cases[0].sets.iter().filter(|a| a.contains("station[")).collect();
+    assert_eq!(varied.len(), 3, "{:?}", cases[0].sets);
+    for (set, i) in varied.into_iter().zip([0, 1, 5]) {
+        assert!(set.starts_with(&format!("vehicle.suspension.station[{i}].damper.rotary=")), "{set}");
+    }
+    // A path no element has is an error before anything runs.
+    let bad = study(
+        "t72_class_d_20kmh",
+        &[],
+        &["vehicle.suspension.station[*].damper.no_such_key=x2"],
+    );
+    assert!(bad.cases().unwrap_err().is_bad_input());
     let rows = run(&s, "grouped");
     let z = |i: usize| rows[i].figures["hull_z_acc_rms"];
     // Damping changes the ride: the two cases differ.
@@ -97,26 +108,39 @@ fn zipped_axes_advance_together() {
 
 #[test]
 fn a_failing_case_is_a_row_with_its_error_and_the_others_complete() {
-    // The multibody T-72 with a 10 ms step: the shoe contacts are far too stiff for it and
-    // the run fails, while the 1 ms step runs.
+    // The multibody T-72 driven by a sprocket torque table: none (the vehicle stands on its
+    // tracks), and 10¹⁰ N·m, which breaks the model within milliseconds (thrown track or
+    // divergence). An array is one value of the axis.
     let s = study(
         "t72_mb_class_d_20kmh",
         &[
             "duration=0.6",
             "output_rate=100",
             "multibody.settle_time=0.3",
-            "multibody.drive.ramp=0.2",
+            "multibody.drive.type=\"sprocket_torque\"",
+            "multibody.drive.table=[[0.0,0.0],[1.0,0.0]]",
         ],
-        &["multibody.step=0.001,0.01"],
+        &["multibody.drive.table=[[0.0,0.0],[1.0,0.0]],[[0.0,1e10],[1.0,1e10]]"],
     );
     let rows = run(&s, "failing");
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[0].status, "completed", "{:?}", rows[0].error);
     assert!(rows[0].figures.contains_key("acc.above_wheel1_rms"));
-    assert!(rows[0].figures["speed_mean"].is_finite());
+    assert!(rows[0].figures["speed_mean"].abs() < 0.5, "no torque: the vehicle stands");
     assert_eq!(rows[1].status, "failed");
     assert!(rows[1].error.is_some());
     assert!(rows[1].figures.is_empty());
     let csv = sweep::to_csv(&s, &rows);
     assert!(csv.lines().nth(2).unwrap().contains("failed"), "{csv}");
+}
+
+#[test]
+fn axis_values_split_outside_brackets_and_quotes() {
+    let a = sweep::parse_axis("multibody.drive.table=[[0,1],[1,1]], [[0,2],[1,2]]").unwrap();
+    assert_eq!(a.values, vec!["[[0,1],[1,1]]", "[[0,2],[1,2]]"]);
+    let a = sweep::parse_axis("name=\"a,b\",'c'").unwrap();
+    assert_eq!(a.values, vec!["\"a,b\"", "'c'"]);
+    let a = sweep::parse_axis("speed.kmh=10:30:3").unwrap();
+    assert_eq!(a.values, vec!["10.0", "20.0", "30.0"]);
+    assert!(sweep::parse_axis("speed.kmh=10,,20").unwrap_err().is_bad_input());
 }
