@@ -28,10 +28,11 @@ def test_pendulum_equals_the_cli(root, run_cli, tmp_path):
     with open(tmp_path / "out" / "timeseries.csv", newline="") as f:
         rows = list(csv.reader(f))
     r = td.run_mechanism(model)
-    assert list(r) == rows[0][1:]
+    # The CSV header carries the unit: `bob.x [m]`.
+    assert [f"{n} [{r.units[n]}]" if r.units[n] else n for n in r] == rows[0][1:]
     data = np.array([[float(v) for v in row] for row in rows[1:]])
     assert np.array_equal(r.time, data[:, 0])
-    for j, name in enumerate(rows[0][1:], start=1):
+    for j, name in enumerate(r, start=1):
         assert np.array_equal(r[name], data[:, j]), name
     assert r.units["bob.theta"] == "rad" and r.units["bob.az"] == "m/s^2"
     calls = []
