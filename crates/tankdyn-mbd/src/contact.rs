@@ -67,6 +67,15 @@ pub enum ContactJacobian {
 /// A force element between two bodies (one may be [`crate::GROUND`]) that may switch on and
 /// off: contacts. The two bodies are fixed at compile time, so the sparsity pattern is too.
 /// Implementations must not allocate in `evaluate` beyond what `out` already holds.
+///
+/// The element itself is part of the immutable [`crate::Model`] (shared by every run of it).
+/// What it must remember from step to step — stick anchors of friction, shear displacement of
+/// soil under a ground point — lives in the run's [`crate::Data`]: the element declares
+/// [`ContactElement::history_len`] slots, `Data` allocates them once and sets them with
+/// [`ContactElement::init_history`]; [`ContactElement::evaluate`] reads them (the values
+/// committed after the last converged step, constant during a step's Newton iterations) and
+/// [`ContactElement::commit`] updates them once a step has converged. A snapshot of the run
+/// (`Data::clone`) therefore includes them, and two runs of one model do not share them.
 pub trait ContactElement: Send + Sync + std::fmt::Debug {
     fn name(&self) -> &str;
     /// The two bodies [a, b]; forces in [`ContactForce`] act on b, reactions on a.
@@ -83,8 +92,28 @@ pub trait ContactElement: Send + Sync + std::fmt::Debug {
     fn may_touch(&self, _a: &BodyState, _b: &BodyState, _h: f64) -> bool {
         true
     }
-    /// Pushes the current contact forces (none when separated) into `out`.
-    fn evaluate(&self, time: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>);
+    /// Pushes the current contact forces (none when separated) into `out`; `history` is this
+    /// element's slice of the run's history store (empty when `history_len` is 0).
+    fn evaluate(
+        &self,
+        time: f64,
+        a: &BodyState,
+        b: &BodyState,
+        history: &[f64],
+        out: &mut Vec<ContactForce>,
+    );
+    /// Number of f64 history slots the element needs per run (default 0: memoryless).
+    fn history_len(&self) -> usize {
+        0
+    }
+    /// Initial history of a run (at `Data::new`); default all zeros.
+    fn init_history(&self, history: &mut [f64]) {
+        history.fill(0.0);
+    }
+    /// Updates the history after a converged step at time `time`, from the bodies' states at
+    /// the end of the step. Called by the engine's stepping ([`crate::step`], [`crate::run`])
+    /// once per step for every element with `history_len() > 0`. Must not allocate.
+    fn commit(&self, _time: f64, _a: &BodyState, _b: &BodyState, _history: &mut [f64]) {}
 }
 
 /// The penalty law of S1.5: F = τ·(δ1 − δ)^e − ε·δ̇ for δ ≤ δ1, else 0 (clamped at F ≥ 0 so
@@ -184,7 +213,14 @@ impl ContactElement for SpherePlane {
     fn bodies(&self) -> [BodyId; 2] {
         [self.plane_body, self.sphere_body]
     }
-    fn evaluate(&self, _t: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
+    fn evaluate(
+        &self,
+        _t: f64,
+        a: &BodyState,
+        b: &BodyState,
+        _history: &[f64],
+        out: &mut Vec<ContactForce>,
+    ) {
         let n = (a.r * self.plane_normal).normalize();
         let p0 = a.point(&self.plane_point);
         let c = b.point(&self.centre);

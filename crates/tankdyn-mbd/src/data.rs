@@ -3,6 +3,7 @@
 //! `Data::new` (contacts reuse one buffer).
 
 use crate::contact::{BodyState, ContactForce};
+use crate::error::MbdError;
 use crate::math::{M3, V3, exp_so3, skew, wrap_pi};
 use crate::model::{BodyId, Force, Model, Prim};
 use crate::sparse::{NONE, SparseLu};
@@ -42,6 +43,33 @@ pub struct Energy {
     pub potential: f64,
     /// Energy dissipated by dampers since t = 0 (trapezoidal integral of the power).
     pub dissipated: f64,
+}
+
+/// Bounds of the run-time state guard (after every step, as MuJoCo checks its state): a body
+/// beyond one of them, or any non-finite position, rotation, velocity, acceleration or
+/// multiplier, stops the run with [`MbdError::Diverged`] naming the body (or joint) and the
+/// quantity. Far above anything a vehicle or machine reaches, far below where the
+/// arithmetic degrades (a diverging Newton or an unstable element passes them within a few
+/// steps, before the values become non-finite).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateBounds {
+    /// Largest CG coordinate, world [m].
+    pub position: f64,
+    /// Largest CG speed |v| [m/s].
+    pub speed: f64,
+    /// Largest angular speed |ω| [rad/s].
+    pub angular_speed: f64,
+}
+
+impl Default for StateBounds {
+    /// 100 km, 1 km/s, 10⁴ rad/s (95 000 rpm).
+    fn default() -> Self {
+        Self {
+            position: 1e5,
+            speed: 1e3,
+            angular_speed: 1e4,
+        }
+    }
 }
 
 /// Mutable state of one run.
@@ -87,11 +115,23 @@ pub struct Data {
     /// used by `eval_forces` while `cull` is set (inside an integrator step only).
     pub(crate) contact_candidates: Vec<u32>,
     pub(crate) cull: bool,
+    // ---- per-run history of contact elements ([`crate::ContactElement::history_len`])
+    /// All elements' history slots, back to back.
+    pub(crate) history: Vec<f64>,
+    /// Start of each contact element's slots in `history` (one entry per contact, plus the end).
+    pub(crate) history_at: Vec<u32>,
+    /// The contact elements that have history (committed after every step).
+    pub(crate) history_elems: Vec<u32>,
     // ---- linear algebra
     pub(crate) vals: Vec<f64>,
     pub(crate) rhs: Vec<f64>,
     pub(crate) lu: Option<SparseLu>,
     pub(crate) lu_h: f64,
+    /// Set by `clone`/`clone_from`: the copy does not carry the source's numeric
+    /// factorisation, but `vals` holds the matrix it was computed from; it is recomputed from
+    /// `vals` before the next step ([`Data::refresh_factorization`]) so that a restored run
+    /// takes exactly the same Newton path (the factorisation is reused across steps).
+    pub(crate) lu_pending: bool,
     pub(crate) h_cur: f64,
     pub(crate) initialized: bool,
     /// Newton trace on stderr (environment variable `MBD_DEBUG` set at `Data::new`).
@@ -104,6 +144,92 @@ pub struct Data {
     // ---- statistics
     pub last_step: StepStats,
     pub totals: SolverTotals,
+    /// Bounds of the state guard checked after every step ([`StateBounds`]).
+    pub bounds: StateBounds,
+}
+
+/// Calls `$m!` with every field of [`Data`] except the factorisation (`lu`, `lu_pending`):
+/// one list for `clone` (whose struct literal the compiler checks for completeness) and
+/// `clone_from`.
+macro_rules! data_fields {
+    ($m:ident) => {
+        $m!(
+            time,
+            x,
+            r,
+            vel,
+            acc,
+            alpha_acc,
+            lambda,
+            inputs,
+            joint_angle,
+            force_angle,
+            joint_angle_tmp,
+            force_angle_tmp,
+            x_n,
+            r_n,
+            vel_n,
+            acc_n,
+            alpha_n,
+            lambda_n,
+            dqh,
+            qf,
+            phi,
+            jac,
+            contact_buf,
+            contact_candidates,
+            cull,
+            history,
+            history_at,
+            history_elems,
+            vals,
+            rhs,
+            lu_h,
+            h_cur,
+            initialized,
+            debug,
+            potential,
+            diss_power,
+            diss_power_n,
+            dissipated,
+            last_step,
+            totals,
+            bounds
+        )
+    };
+}
+
+/// A snapshot of the run: the whole state, the contact history and the solver's memory, so
+/// that stepping a clone gives bit-identical results to stepping the original. The numeric
+/// factorisation is not copied but recomputed from the same matrix at the next step.
+/// `clone_from` (restore into a `Data` of the same model) does not allocate.
+impl Clone for Data {
+    fn clone(&self) -> Self {
+        macro_rules! mk {
+            ($($f:ident),*) => {
+                Data {
+                    $($f: self.$f.clone(),)*
+                    lu: None,
+                    lu_pending: self.has_factorization(),
+                }
+            };
+        }
+        data_fields!(mk)
+    }
+
+    fn clone_from(&mut self, src: &Self) {
+        macro_rules! cp {
+            ($($f:ident),*) => {
+                $(self.$f.clone_from(&src.$f);)*
+            };
+        }
+        data_fields!(cp);
+        // keep this run's symbolic analysis and scratch; its numbers are stale
+        if let Some(lu) = self.lu.as_mut() {
+            lu.factorized = false;
+        }
+        self.lu_pending = src.has_factorization();
+    }
 }
 
 impl std::fmt::Debug for Data {
@@ -136,6 +262,24 @@ impl Data {
         let r: Vec<M3> = model.bodies.iter().map(|b| b.r0).collect();
         let nj = model.joints.len();
         let nf = model.forces.len();
+        let mut history_at = Vec::with_capacity(model.contacts.len() + 1);
+        let mut history_elems = Vec::new();
+        let mut n_hist = 0usize;
+        for (ci, ce) in model.contacts.iter().enumerate() {
+            history_at.push(n_hist as u32);
+            let n = ce.history_len();
+            if n > 0 {
+                history_elems.push(ci as u32);
+            }
+            n_hist += n;
+        }
+        history_at.push(n_hist as u32);
+        let mut history = vec![0.0; n_hist];
+        for &ci in &history_elems {
+            let ci = ci as usize;
+            let (a, b) = (history_at[ci] as usize, history_at[ci + 1] as usize);
+            model.contacts[ci].init_history(&mut history[a..b]);
+        }
         Data {
             time: 0.0,
             x_n: x.clone(),
@@ -162,10 +306,14 @@ impl Data {
             contact_buf: Vec::with_capacity(16),
             contact_candidates: Vec::with_capacity(model.contacts.len()),
             cull: false,
+            history,
+            history_at,
+            history_elems,
             vals: vec![0.0; model.pattern.nnz()],
             rhs: vec![0.0; model.pattern.n],
             lu: None,
             lu_h: 0.0,
+            lu_pending: false,
             h_cur: model.solver.h,
             initialized: false,
             debug: std::env::var_os("MBD_DEBUG").is_some(),
@@ -175,6 +323,7 @@ impl Data {
             dissipated: 0.0,
             last_step: StepStats::default(),
             totals: SolverTotals::default(),
+            bounds: StateBounds::default(),
         }
     }
 
@@ -195,10 +344,167 @@ impl Data {
             (v3s(&self.vel[k..k + 3]), v3s(&self.vel[k + 3..k + 6]))
         }
     }
-    pub(crate) fn body_state(&self, b: BodyId) -> BodyState {
+    /// Pose and velocity of body `b` as a contact element sees it (ground: at rest).
+    pub fn body_state(&self, b: BodyId) -> BodyState {
         let (x, r) = self.pose(b);
         let (v, w) = self.twist(b);
         BodyState { x, r, v, w }
+    }
+
+    /// Whether a numeric factorisation exists (held, or pending recomputation from `vals`).
+    fn has_factorization(&self) -> bool {
+        self.lu_pending || self.lu.as_ref().is_some_and(|l| l.factorized)
+    }
+
+    /// Recomputes the factorisation a clone did not copy, from the matrix `vals` it was
+    /// computed from, if the integrator may reuse it (a reused iteration matrix, `lu_h` > 0).
+    /// Called before a step; it does not count as a factorisation in the statistics (it
+    /// restores what the original run had).
+    pub(crate) fn refresh_factorization(&mut self, model: &Model) -> Result<(), MbdError> {
+        if !self.lu_pending {
+            return Ok(());
+        }
+        self.lu_pending = false;
+        if !(model.solver.reuse_jacobian && self.lu_h > 0.0) {
+            return Ok(());
+        }
+        if self.lu.is_none() {
+            self.lu = Some(SparseLu::new(&model.pattern, model.solver.linear_solver)?);
+        }
+        let lu = self.lu.as_mut().expect("created above");
+        lu.factor(&model.pattern, &self.vals)
+    }
+
+    /// The history slots of contact element `ci` (index into `Model::contacts`), as committed
+    /// after the last step.
+    pub fn contact_history(&self, ci: usize) -> &[f64] {
+        let (a, b) = (
+            self.history_at[ci] as usize,
+            self.history_at[ci + 1] as usize,
+        );
+        &self.history[a..b]
+    }
+
+    /// Mutable history slots of contact element `ci` (to set up a run's memory by hand).
+    pub fn contact_history_mut(&mut self, ci: usize) -> &mut [f64] {
+        let (a, b) = (
+            self.history_at[ci] as usize,
+            self.history_at[ci + 1] as usize,
+        );
+        &mut self.history[a..b]
+    }
+
+    /// Commits the contact elements' history after a converged step (see
+    /// [`crate::ContactElement::commit`]); called once per step by [`crate::step`] and
+    /// [`crate::run`]. Does not allocate.
+    pub(crate) fn commit_history(&mut self, model: &Model) {
+        for k in 0..self.history_elems.len() {
+            let ci = self.history_elems[k] as usize;
+            let ce = &model.contacts[ci];
+            let [ba, bb] = ce.bodies();
+            let (sa, sb) = (self.body_state(ba), self.body_state(bb));
+            let (a, b) = (
+                self.history_at[ci] as usize,
+                self.history_at[ci + 1] as usize,
+            );
+            ce.commit(self.time, &sa, &sb, &mut self.history[a..b]);
+        }
+    }
+
+    /// The run-time state guard: `Err(MbdError::Diverged)` naming the body (or joint) with the
+    /// largest excess over [`Data::bounds`] (non-finite values first) and the quantity.
+    pub fn check_state(&self, model: &Model) -> Result<(), MbdError> {
+        let bd = &self.bounds;
+        // (ratio to the bound, element, quantity, value, unit, bound)
+        let mut worst: Option<(f64, String, &'static str, f64, &'static str, f64)> = None;
+        let mut note = |ratio: f64, el: &dyn Fn() -> String, q, v, u, b| {
+            let ratio = if ratio.is_finite() {
+                ratio
+            } else {
+                f64::INFINITY
+            };
+            if ratio > 1.0 && worst.as_ref().is_none_or(|w| ratio > w.0) {
+                worst = Some((ratio, el(), q, v, u, b));
+            }
+        };
+        for (b, body) in model.bodies.iter().enumerate() {
+            let k = 6 * b;
+            let name = || body.name.clone();
+            let xmax = self.x[b].amax();
+            let rot_ok = self.r[b].iter().all(|v| v.is_finite());
+            note(
+                xmax / bd.position,
+                &name,
+                "position",
+                xmax,
+                "m",
+                bd.position,
+            );
+            if !rot_ok {
+                note(f64::INFINITY, &name, "rotation", f64::NAN, "-", 1.0);
+            }
+            let v = v3s(&self.vel[k..k + 3]).norm();
+            let w = v3s(&self.vel[k + 3..k + 6]).norm();
+            note(v / bd.speed, &name, "speed", v, "m/s", bd.speed);
+            note(
+                w / bd.angular_speed,
+                &name,
+                "angular speed",
+                w,
+                "rad/s",
+                bd.angular_speed,
+            );
+            let a = v3s(&self.acc[k..k + 3]).norm();
+            let al = v3s(&self.acc[k + 3..k + 6]).norm();
+            if !a.is_finite() {
+                note(
+                    f64::INFINITY,
+                    &name,
+                    "acceleration",
+                    a,
+                    "m/s^2",
+                    f64::INFINITY,
+                );
+            }
+            if !al.is_finite() {
+                note(
+                    f64::INFINITY,
+                    &name,
+                    "angular acceleration",
+                    al,
+                    "rad/s^2",
+                    f64::INFINITY,
+                );
+            }
+        }
+        // a non-finite multiplier names its joint (unless a body is already non-finite)
+        if let Some(r) = self.lambda.iter().position(|l| !l.is_finite()) {
+            note(
+                f64::INFINITY,
+                &|| model.row_name(r),
+                "constraint multiplier",
+                self.lambda[r],
+                "N|N*m",
+                f64::INFINITY,
+            );
+        }
+        let Some((_, element, quantity, value, unit, bound)) = worst else {
+            return Ok(());
+        };
+        let reason = if value.is_finite() {
+            format!(
+                "state guard: {quantity} {value:.3e} {unit} beyond the bound {bound:.1e} {unit}"
+            )
+        } else {
+            format!("state guard: non-finite {quantity}")
+        };
+        Err(MbdError::Diverged(Box::new(crate::error::Divergence {
+            time: self.time,
+            element,
+            quantity: quantity.into(),
+            value,
+            reason,
+        })))
     }
 
     /// Sets positions from the saved step start and the increments `dqh`.
@@ -771,7 +1077,8 @@ pub(crate) fn eval_forces(model: &Model, d: &mut Data, t: f64, mut tan: Option<T
         let [ba, bb] = ce.bodies();
         let (sa, sb) = (d.body_state(ba), d.body_state(bb));
         d.contact_buf.clear();
-        ce.evaluate(t, &sa, &sb, &mut d.contact_buf);
+        let hist = &d.history[d.history_at[ci] as usize..d.history_at[ci + 1] as usize];
+        ce.evaluate(t, &sa, &sb, hist, &mut d.contact_buf);
         let blk = &p.contact_blocks[ci];
         for cf in d.contact_buf.iter() {
             pe += cf.potential;

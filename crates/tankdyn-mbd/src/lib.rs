@@ -52,7 +52,7 @@ pub use analysis::{
 pub use contact::{
     BodyState, ContactElement, ContactForce, ContactJacobian, PenaltyLaw, SpherePlane,
 };
-pub use data::{Data, Energy, SolverTotals, StepStats};
+pub use data::{Data, Energy, SolverTotals, StateBounds, StepStats};
 pub use error::{Divergence, MbdError, Problem};
 pub use function::{FunctionSpec, TimeFunction};
 pub use integrator::AlphaCoefficients;

@@ -307,26 +307,8 @@ pub fn run(
             data.inputs.copy_from_slice(&inputs);
         }
         let hk = (model.solver.t_end - data.time).min(h);
-        match advance(model, data, hk) {
+        match step(model, data, Some(hk)) {
             Ok(st) => {
-                let bad = data.x.iter().any(|x| !x.iter().all(|v| v.is_finite()));
-                if bad {
-                    let e = crate::error::MbdError::Diverged(Box::new(crate::error::Divergence {
-                        time: data.time,
-                        element: model.bodies[data
-                            .x
-                            .iter()
-                            .position(|x| !x.iter().all(|v| v.is_finite()))
-                            .unwrap()]
-                        .name
-                        .clone(),
-                        quantity: "position".into(),
-                        value: f64::NAN,
-                        reason: "non-finite state".into(),
-                    }));
-                    finish(recorder, &mut summary, data);
-                    return Err(e);
-                }
                 if k % model.solver.output_every == 0 || k == n_steps {
                     sample(model, data, &st, &mut buf);
                     summary.samples += 1;
@@ -347,7 +329,12 @@ pub fn run(
 }
 
 /// Steps `data` by one nominal step `model.solver.h` (or `h` if given): for callers that run
-/// their own loop (split step: read sensors, set `data.inputs`, step).
+/// their own loop (split step: read sensors, set `data.inputs`, step). After the step the
+/// state guard ([`Data::check_state`]) runs and the contact elements commit their history.
 pub fn step(model: &Model, data: &mut Data, h: Option<f64>) -> Result<StepStats, MbdError> {
-    advance(model, data, h.unwrap_or(model.solver.h))
+    data.refresh_factorization(model)?;
+    let st = advance(model, data, h.unwrap_or(model.solver.h))?;
+    data.check_state(model)?;
+    data.commit_history(model);
+    Ok(st)
 }

@@ -252,9 +252,6 @@ pub struct TrackedModel {
     pub(crate) torque_input: Option<usize>,
     pub(crate) settled: bool,
     pub(crate) driver_integral: f64,
-    /// The shoe–ground contacts (shared with the model) whose stick anchors are committed
-    /// after every step.
-    pub(crate) ground_elems: Vec<Arc<ShoeGround>>,
     pub(crate) track_width: f64,
     /// The elevation cylinder, if built (the vehicle file gives its data).
     pub elevation: Option<ElevationCylinder>,
@@ -546,7 +543,6 @@ pub fn build(
     let mut sides = Vec::new();
     let mut contacts: Vec<ContactInfo> = Vec::new();
     let mut torque_input = None;
-    let mut ground_elems: Vec<Arc<ShoeGround>> = Vec::new();
     if let Drive::VehicleSpeed { .. } = options.drive {
         torque_input = Some(0);
     }
@@ -1068,9 +1064,7 @@ pub fn build(
                     stick_stiffness: prm.stick_stiffness,
                     stick_damping: prm.stick_damping,
                     course: course.clone(),
-                    anchors: std::sync::Mutex::new(vec![None; gpts.len()]),
                 });
-                ground_elems.push(ge.clone());
                 s.contacts.push(ge);
                 contacts.push(ContactInfo {
                     side,
@@ -1128,7 +1122,6 @@ pub fn build(
         torque_input,
         settled: false,
         driver_integral: 0.0,
-        ground_elems,
         track_width: vehicle.track.width,
         elevation,
     })
@@ -1236,6 +1229,7 @@ impl tankdyn_mbd::ContactElement for TrunnionFriction {
         _time: f64,
         a: &tankdyn_mbd::BodyState,
         b: &tankdyn_mbd::BodyState,
+        _history: &[f64],
         out: &mut Vec<tankdyn_mbd::ContactForce>,
     ) {
         if self.coulomb <= 0.0 {

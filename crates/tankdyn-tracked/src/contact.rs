@@ -95,7 +95,14 @@ impl ContactElement for WheelShoe {
         let speed = (a.v - b.v).norm() + b.w.norm() * ext;
         (a.x - b.x).norm() < self.radius + ext + broad_phase_margin(speed, h)
     }
-    fn evaluate(&self, _t: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
+    fn evaluate(
+        &self,
+        _t: f64,
+        a: &BodyState,
+        b: &BodyState,
+        _history: &[f64],
+        out: &mut Vec<ContactForce>,
+    ) {
         let q = b.r.transpose() * (a.x - b.x);
         let h = q.z - self.guide_offset;
         if h <= 0.0 || h >= self.radius || q.x.abs() >= self.half_length + self.radius {
@@ -181,7 +188,14 @@ impl ContactElement for SprocketPin {
         (q.x.hypot(q.z) - self.pitch_radius).abs()
             < self.tooth_radius + self.pin_radius + broad_phase_margin(speed, h)
     }
-    fn evaluate(&self, _t: f64, a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
+    fn evaluate(
+        &self,
+        _t: f64,
+        a: &BodyState,
+        b: &BodyState,
+        _history: &[f64],
+        out: &mut Vec<ContactForce>,
+    ) {
         let pw = b.point(&self.pin);
         let q = a.r.transpose() * (pw - a.x);
         let r = q.x.hypot(q.z);
@@ -251,11 +265,13 @@ impl ContactElement for SprocketPin {
 ///
 /// Friction: with `stick_stiffness` > 0, an elastic stick-slip law: each contact point has
 /// an anchor on the ground (set when it touches down, moved when it slides, committed after
-/// each converged step by [`ShoeGround::commit`]); the tangential force is
+/// each converged step by [`ContactElement::commit`] into the run's history store — three
+/// slots per point, the anchor's world position, NaN while the point has none); the
+/// tangential force is
 /// F_t = −k_t·d − c_t·v_t for the tangential displacement d from the anchor, limited to
 /// μ·F_n (then it slides, F_t = −μF_n·d/|d|). Points without an anchor yet (the step in
 /// which they touch down) use the regularised law F_t = −μ·F_n·v_t / max(|v_t|, v_s).
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct ShoeGround {
     pub name: String,
     pub shoe: BodyId,
@@ -273,8 +289,25 @@ pub struct ShoeGround {
     pub stick_stiffness: f64,
     pub stick_damping: f64,
     pub course: Arc<Course>,
-    /// Committed anchors (world points on the ground), one per contact point.
-    pub anchors: std::sync::Mutex<Vec<Option<V3>>>,
+}
+
+/// History slots per ground point: the anchor's world position (x, y, z), x = NaN for none.
+const ANCHOR_SLOTS: usize = 3;
+
+/// The committed anchor of point `k` in a [`ShoeGround`]'s history slice.
+#[inline]
+fn anchor(history: &[f64], k: usize) -> Option<V3> {
+    let s = history.get(ANCHOR_SLOTS * k..ANCHOR_SLOTS * (k + 1))?;
+    (!s[0].is_nan()).then(|| V3::new(s[0], s[1], s[2]))
+}
+
+#[inline]
+fn set_anchor(history: &mut [f64], k: usize, a: Option<V3>) {
+    let s = &mut history[ANCHOR_SLOTS * k..ANCHOR_SLOTS * (k + 1)];
+    match a {
+        Some(p) => s.copy_from_slice(p.as_slice()),
+        None => s.fill(f64::NAN),
+    }
 }
 
 impl ShoeGround {
@@ -338,49 +371,30 @@ impl ShoeGround {
     /// After a converged step: sets the anchors of points that touched down, drops those of
     /// points that lifted off, and moves the anchors of sliding points so that the spring
     /// force is on the friction limit.
-    pub fn commit(&self, b: &BodyState) {
+    fn commit_anchors(&self, b: &BodyState, history: &mut [f64]) {
         if self.stick_stiffness <= 0.0 {
             return;
         }
-        let mut anchors = self.anchors.lock().unwrap();
         for (k, s) in self.points.iter().enumerate() {
             let p = b.point(s);
             let (delta, n, _) = self.frame(&p);
             let v = b.velocity_at(&p);
             let f_n = self.law.force(delta, n.dot(&v)).map(|x| x.0).unwrap_or(0.0);
             if delta >= self.law.base_distance || f_n <= 0.0 {
-                anchors[k] = None;
+                set_anchor(history, k, None);
                 continue;
             }
-            match anchors[k] {
-                None => anchors[k] = Some(p - n * delta),
+            match anchor(history, k) {
+                None => set_anchor(history, k, Some(p - n * delta)),
                 Some(a) => {
                     let d0 = p - a;
                     let d = d0 - n * n.dot(&d0);
                     let limit = self.friction * f_n / self.stick_stiffness;
                     if d.norm() > limit {
-                        anchors[k] = Some(p - n * delta - d * (limit / d.norm()));
+                        set_anchor(history, k, Some(p - n * delta - d * (limit / d.norm())));
                     }
                 }
             }
-        }
-    }
-}
-
-impl Clone for ShoeGround {
-    fn clone(&self) -> Self {
-        Self {
-            name: self.name.clone(),
-            shoe: self.shoe,
-            side: self.side,
-            points: self.points.clone(),
-            law: self.law,
-            friction: self.friction,
-            slip_velocity: self.slip_velocity,
-            stick_stiffness: self.stick_stiffness,
-            stick_damping: self.stick_damping,
-            course: self.course.clone(),
-            anchors: std::sync::Mutex::new(self.anchors.lock().unwrap().clone()),
         }
     }
 }
@@ -400,8 +414,28 @@ impl ContactElement for ShoeGround {
         let ground = self.profile().max_z_between(b.x.x - reach, b.x.x + reach);
         b.x.z - reach < ground + self.law.base_distance.max(0.0)
     }
-    fn evaluate(&self, _t: f64, _a: &BodyState, b: &BodyState, out: &mut Vec<ContactForce>) {
-        let anchors = self.anchors.lock().unwrap();
+    /// The stick anchors: three slots per ground point (none without stick stiffness).
+    fn history_len(&self) -> usize {
+        if self.stick_stiffness > 0.0 {
+            ANCHOR_SLOTS * self.points.len()
+        } else {
+            0
+        }
+    }
+    fn init_history(&self, history: &mut [f64]) {
+        history.fill(f64::NAN);
+    }
+    fn commit(&self, _t: f64, _a: &BodyState, b: &BodyState, history: &mut [f64]) {
+        self.commit_anchors(b, history);
+    }
+    fn evaluate(
+        &self,
+        _t: f64,
+        _a: &BodyState,
+        b: &BodyState,
+        history: &[f64],
+        out: &mut Vec<ContactForce>,
+    ) {
         for (k, s) in self.points.iter().enumerate() {
             let p = b.point(s);
             let (delta, n, t1) = self.frame(&p);
@@ -413,8 +447,7 @@ impl ContactElement for ShoeGround {
             let Some((f, kn, c)) = self.law.force(delta, dd) else {
                 continue;
             };
-            let (ft, ct, kt, _) =
-                self.friction_force(&p, &n, &v, f, anchors.get(k).copied().flatten());
+            let (ft, ct, kt, _) = self.friction_force(&p, &n, &v, f, anchor(history, k));
             let vt = v - n * dd;
             out.push(ContactForce {
                 point: p,
@@ -489,6 +522,7 @@ mod tests {
             0.0,
             &at(V3::new(0.01, 0.005, 0.03 + 0.375 - pen)),
             &shoe,
+            &[],
             &mut out,
         );
         assert_eq!(out.len(), 1);
@@ -504,6 +538,7 @@ mod tests {
             0.0,
             &at(V3::new(0.0, 0.025, 0.03 + 0.375 - pen)),
             &shoe,
+            &[],
             &mut out,
         );
         assert_eq!(out.len(), 2);
@@ -511,14 +546,14 @@ mod tests {
         // off the end of the face: force through the face's end point towards the centre
         out.clear();
         let p = V3::new(0.0685 + 0.2, 0.0, 0.03 + 0.2);
-        c.evaluate(0.0, &at(p), &shoe, &mut out);
+        c.evaluate(0.0, &at(p), &shoe, &[], &mut out);
         let d = (0.2f64 * 0.2 * 2.0).sqrt();
         let n = out[0].normal;
         assert!((n - V3::new(1.0, 0.0, 1.0).normalize()).norm() < 1e-12);
         assert!((out[0].force.norm() - 2e8 * (0.375 - d).powf(1.5)).abs() < 1e-3);
         // wheel on the outer side of the shoe: no contact
         out.clear();
-        c.evaluate(0.0, &at(V3::new(0.0, 0.0, -0.3)), &shoe, &mut out);
+        c.evaluate(0.0, &at(V3::new(0.0, 0.0, -0.3)), &shoe, &[], &mut out);
         assert!(out.is_empty());
     }
 
@@ -545,10 +580,10 @@ mod tests {
         let sp = at(V3::zeros());
         let mut out = Vec::new();
         // seated exactly: no force
-        c.evaluate(0.0, &sp, &at(V3::new(rp, 0.0, 0.0)), &mut out);
+        c.evaluate(0.0, &sp, &at(V3::new(rp, 0.0, 0.0)), &[], &mut out);
         assert!(out.is_empty(), "{out:?}");
         // 1 mm inside the seat: the root pushes it out radially with τ·1 mm
-        c.evaluate(0.0, &sp, &at(V3::new(rp - 1e-3, 0.0, 0.0)), &mut out);
+        c.evaluate(0.0, &sp, &at(V3::new(rp - 1e-3, 0.0, 0.0)), &[], &mut out);
         assert_eq!(out.len(), 1);
         assert!((out[0].force - V3::new(1e5, 0.0, 0.0)).norm() < 1e-3);
         // moved 3 mm along the pitch circle towards +z: the tooth at +π/n pushes back (−z)
@@ -558,6 +593,7 @@ mod tests {
             0.0,
             &sp,
             &at(V3::new(rp * a.cos(), 0.0, rp * a.sin())),
+            &[],
             &mut out,
         );
         let fz: f64 = out.iter().map(|f| f.force.z).sum();
@@ -578,7 +614,6 @@ mod tests {
             stick_stiffness: 0.0,
             stick_damping: 0.0,
             course,
-            anchors: std::sync::Mutex::new(vec![None]),
         };
         let ground = at(V3::zeros());
         let mut shoe = at(V3::new(1.0, 0.0, -0.002));
@@ -587,7 +622,7 @@ mod tests {
         for (v, ft) in [(0.01, -0.8 * fn_ * 0.5), (0.5, -0.8 * fn_)] {
             shoe.v = V3::new(v, 0.0, 0.0);
             out.clear();
-            c.evaluate(0.0, &ground, &shoe, &mut out);
+            c.evaluate(0.0, &ground, &shoe, &[], &mut out);
             assert_eq!(out.len(), 3, "normal + two friction damping entries");
             assert!((out[0].force.z - fn_).abs() < 1e-9);
             assert!(
@@ -604,8 +639,15 @@ mod tests {
             ..c.clone()
         };
         shoe.v = V3::zeros();
-        stick.commit(&shoe);
-        let a = stick.anchors.lock().unwrap()[0].unwrap();
+        let mut hist = vec![0.0; stick.history_len()];
+        stick.init_history(&mut hist);
+        assert_eq!(hist.len(), 3);
+        assert!(
+            anchor(&hist, 0).is_none(),
+            "no anchor before the first commit"
+        );
+        stick.commit(0.0, &ground, &shoe, &mut hist);
+        let a = anchor(&hist, 0).unwrap();
         assert!(
             (a - V3::new(1.0, 0.0, 0.0)).norm() < 1e-12,
             "anchor on the ground under the point"
@@ -613,7 +655,7 @@ mod tests {
         for (dx, ft) in [(0.001, -1e3), (0.01, -0.8 * fn_)] {
             let moved = at(V3::new(1.0 + dx, 0.0, -0.002));
             out.clear();
-            stick.evaluate(0.0, &ground, &moved, &mut out);
+            stick.evaluate(0.0, &ground, &moved, &hist, &mut out);
             assert!(
                 (out[0].force.x - ft).abs() < 1e-9,
                 "dx {dx}: {:?}",
@@ -621,13 +663,13 @@ mod tests {
             );
         }
         // sliding: the committed anchor follows to the friction limit
-        stick.commit(&at(V3::new(1.01, 0.0, -0.002)));
-        let a = stick.anchors.lock().unwrap()[0].unwrap();
+        stick.commit(0.0, &ground, &at(V3::new(1.01, 0.0, -0.002)), &mut hist);
+        let a = anchor(&hist, 0).unwrap();
         assert!((a.x - (1.01 - 0.8 * fn_ / 1e6)).abs() < 1e-12);
         // above the ground: nothing
         shoe.x.z = 0.001;
         out.clear();
-        c.evaluate(0.0, &ground, &shoe, &mut out);
+        c.evaluate(0.0, &ground, &shoe, &[], &mut out);
         assert!(out.is_empty());
     }
 }

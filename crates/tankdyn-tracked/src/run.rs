@@ -8,8 +8,8 @@ use crate::contact::Side;
 use std::ops::ControlFlow;
 use std::time::Instant;
 use tankdyn_core::{Channel, Recorder};
-use tankdyn_mbd::math::{M3, V3};
-use tankdyn_mbd::{BodyId, BodyState, ContactForce, MbdError, analysis::force_quantities};
+use tankdyn_mbd::math::V3;
+use tankdyn_mbd::{ContactForce, MbdError, analysis::force_quantities};
 
 /// Errors of a tracked-vehicle run.
 #[derive(Debug, thiserror::Error)]
@@ -124,24 +124,6 @@ pub struct Outputs {
     pub active_contacts: usize,
 }
 
-fn body_state(tm: &TrackedModel, b: BodyId) -> BodyState {
-    if b.is_ground() {
-        return BodyState {
-            x: V3::zeros(),
-            r: M3::identity(),
-            v: V3::zeros(),
-            w: V3::zeros(),
-        };
-    }
-    let r = tm.data.rotation(b);
-    BodyState {
-        x: tm.data.position(b),
-        r,
-        v: tm.data.velocity(b),
-        w: r.transpose() * tm.data.angular_velocity(b),
-    }
-}
-
 impl TrackedModel {
     /// Forces of every contact element now: (what it is, sum of its forces on the shoe [N]).
     pub fn contact_forces(&self) -> Vec<(ContactInfo, V3)> {
@@ -150,13 +132,15 @@ impl TrackedModel {
             .contacts
             .iter()
             .zip(&self.contacts)
-            .map(|(ce, info)| {
+            .enumerate()
+            .map(|(ci, (ce, info))| {
                 let [a, b] = ce.bodies();
                 buf.clear();
                 ce.evaluate(
                     self.data.time,
-                    &body_state(self, a),
-                    &body_state(self, b),
+                    &self.data.body_state(a),
+                    &self.data.body_state(b),
+                    self.data.contact_history(ci),
                     &mut buf,
                 );
                 let f = buf.iter().fold(V3::zeros(), |s, c| s + c.force);
@@ -394,13 +378,14 @@ impl TrackedModel {
         };
         let mut best = (String::from("none"), 0.0);
         let mut buf: Vec<ContactForce> = Vec::new();
-        for ce in self.model.contacts.iter() {
+        for (ci, ce) in self.model.contacts.iter().enumerate() {
             let [a, b] = ce.bodies();
             buf.clear();
             ce.evaluate(
                 self.data.time,
-                &body_state(self, a),
-                &body_state(self, b),
+                &self.data.body_state(a),
+                &self.data.body_state(b),
+                self.data.contact_history(ci),
                 &mut buf,
             );
             let f: f64 = buf.iter().map(|c| c.force.norm()).sum();
@@ -445,9 +430,6 @@ impl TrackedModel {
             self.drive_controller();
             match tankdyn_mbd::step(&self.model, &mut self.data, Some(h)) {
                 Ok(st) => {
-                    for ge in &self.ground_elems {
-                        ge.commit(&body_state(self, ge.shoe));
-                    }
                     steps += 1;
                     it += st.iterations;
                     rej += st.rejected;
