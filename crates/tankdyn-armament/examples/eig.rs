@@ -2,7 +2,7 @@
 //! `cargo run --release -p tankdyn-armament --example eig -- [PATH=VALUE ...]` with paths
 //! relative to the vehicle (`armament.stabiliser.elevation.rate_kp=10`).
 
-use tankdyn_armament::{ArmamentModel, ArmamentRunSpec, ArmamentSpec, Control, Geometry};
+use tankdyn_armament::{ArmamentModel, ArmamentRunSpec, ArmamentSpec, Control};
 
 fn main() {
     let sets: Vec<String> = std::env::args().skip(1).collect();
@@ -15,20 +15,7 @@ fn main() {
     .unwrap_or_else(|e| panic!("{e}"));
     let s = &v.spec;
     let spec: ArmamentSpec = tankdyn_armament::parse(s.armament.as_ref().unwrap()).unwrap();
-    let (t, g) = (s.turret.as_ref().unwrap(), s.gun.as_ref().unwrap());
-    let geometry = Geometry {
-        turret_mass: t.mass,
-        turret_cg: t.cg,
-        turret_izz: t.inertia.zz,
-        ring: t.ring,
-        gun_mass: g.mass,
-        gun_cg: g.cg,
-        gun_iyy: g.inertia.yy,
-        gun_izz: g.inertia.zz,
-        trunnion: g.trunnion,
-        barrel_length: g.barrel_length,
-        sprung_cg: s.sprung_body().1,
-    };
+    let geometry = s.armament_geometry().unwrap();
     let m = ArmamentModel::new(spec, geometry).unwrap();
     println!(
         "J_T {:.0} J_SR i2 {:.0} J_G {:.0}",
@@ -47,7 +34,7 @@ fn main() {
         let mut c = Control::new(&m, &run);
         c.lock_turret = lt;
         c.lock_gun = lg;
-        let mut ev = tankdyn_armament::eigenvalues(&m, &c);
+        let mut ev = tankdyn_armament::eigenvalues(&m, &c).unwrap();
         ev.sort_by(|a, b| b.0.total_cmp(&a.0));
         println!("{name}:");
         for (re, im) in ev

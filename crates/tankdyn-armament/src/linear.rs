@@ -1,7 +1,8 @@
 //! Linearisation of the closed loop at start-up (stability check of the gains) and the
 //! stabilisation ratio versus frequency from stepped sines of hull pitch (S0.13).
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Schur};
+use tankdyn_core::Violation;
 
 use crate::ArmamentError;
 use crate::input::HullSample;
@@ -91,18 +92,39 @@ fn balance(mut a: DMatrix<f64>) -> DMatrix<f64> {
     a
 }
 
-/// Eigenvalues (re, im) [1/s] of the linearised closed loop.
-pub fn eigenvalues(model: &ArmamentModel, ctl: &Control) -> Vec<(f64, f64)> {
-    balance(jacobian(model, ctl))
+/// Cap on the sweeps of the Schur (QR) iteration for the eigenvalues: a balanced, finite
+/// matrix of the loop's size converges in a few hundred; the cap turns one that does not
+/// into an error instead of a hang.
+const SCHUR_ITERATIONS: usize = 100_000;
+
+/// Eigenvalues (re, im) [1/s] of the linearised closed loop. Fails (naming the stabiliser)
+/// when the Jacobian has a non-finite entry or the eigenvalue iteration does not converge
+/// within its cap.
+pub fn eigenvalues(model: &ArmamentModel, ctl: &Control) -> Result<Vec<(f64, f64)>, ArmamentError> {
+    let bad = |rule: String| ArmamentError::Invalid(vec![Violation::new("stabiliser", rule)]);
+    let j = jacobian(model, ctl);
+    if let Some(k) = j.iter().position(|x| !x.is_finite()) {
+        let (row, col) = (k % j.nrows(), k / j.nrows());
+        return Err(bad(format!(
+            "gives a closed loop whose linearisation is not finite (∂f{row}/∂x{col} = {}): the gains, sensor bandwidths and drive constants together are out of any physical range",
+            j[k]
+        )));
+    }
+    let schur = Schur::try_new(balance(j), f64::EPSILON, SCHUR_ITERATIONS).ok_or_else(|| {
+        bad(format!(
+            "gives a closed loop whose eigenvalues do not converge in {SCHUR_ITERATIONS} iterations"
+        ))
+    })?;
+    Ok(schur
         .complex_eigenvalues()
         .iter()
         .map(|z| (z.re, z.im))
-        .collect()
+        .collect())
 }
 
 /// Fails when the linearised closed loop has an eigenvalue with a real part above 0.01 1/s.
 pub fn check_stability(model: &ArmamentModel, ctl: &Control) -> Result<(), ArmamentError> {
-    let ev = eigenvalues(model, ctl);
+    let ev = eigenvalues(model, ctl)?;
     if let Some(&(re, im)) = ev
         .iter()
         .filter(|z| z.0 > 1e-2)

@@ -5,7 +5,7 @@
 //! the turret azimuth α (relative to the hull, positive left, about Z_T ∥ Z). The gun plane
 //! contains X_T and Z_T; the gun elevation ε (relative to the turret) is positive muzzle up.
 
-use tankdyn_core::{STANDARD_GRAVITY, Violation};
+use tankdyn_core::{Checker, STANDARD_GRAVITY, Violation, bounds};
 
 use crate::ArmamentError;
 use crate::barrel::{self, BendingMode};
@@ -93,19 +93,32 @@ impl ArmamentModel {
     pub fn new(spec: ArmamentSpec, geometry: Geometry) -> Result<Self, ArmamentError> {
         let mut v = spec.validate();
         let g = &geometry;
+        // The vehicle's bodies, with the bounds of the vehicle file ([`tankdyn_core::bounds`]).
+        let mut c = Checker::new();
+        for (k, x) in [("turret.mass", g.turret_mass), ("gun.mass", g.gun_mass)] {
+            bounds::MASS.positive(&mut c, k, x);
+        }
         for (k, x) in [
-            ("turret.mass", g.turret_mass),
-            ("gun.mass", g.gun_mass),
             ("turret.inertia.zz", g.turret_izz),
             ("gun.inertia.yy", g.gun_iyy),
+            ("gun.inertia.zz", g.gun_izz),
         ] {
-            if !(x > 0.0 && x.is_finite()) {
-                v.push(Violation::new(
-                    format!("(vehicle) {k}"),
-                    format!("must be > 0 for the armament model (got {x})"),
-                ));
-            }
+            bounds::INERTIA.positive(&mut c, k, x);
         }
+        for (k, p) in [
+            ("turret.cg", g.turret_cg),
+            ("turret.ring", g.ring),
+            ("gun.cg", g.gun_cg),
+            ("gun.trunnion", g.trunnion),
+            ("(sprung body) cg", g.sprung_cg),
+        ] {
+            bounds::POSITION.point(&mut c, k, &p);
+        }
+        bounds::SIZE.positive(&mut c, "gun.barrel_length", g.barrel_length);
+        v.extend(c.violations.into_iter().map(|x| Violation {
+            path: format!("(vehicle) {}", x.path),
+            rule: format!("{} for the armament model", x.rule),
+        }));
         if !v.is_empty() {
             return Err(ArmamentError::Invalid(v));
         }
@@ -147,6 +160,27 @@ impl ArmamentModel {
         let mut c = [0.0; 3];
         for k in 0..3 {
             c[k] = g.ring[k] - g.sprung_cg[k];
+        }
+        // Bounded inputs give finite constants; this guards the derivations themselves.
+        let derived = [
+            j_turret,
+            j_drive,
+            j_gun,
+            l_n,
+            phi_o,
+            valve_k,
+            valve_q_nominal,
+            cylinder_l0,
+        ];
+        if derived.iter().chain(&off).any(|x| !x.is_finite())
+            || modes
+                .iter()
+                .any(|m| !(m.omega.is_finite() && m.p.is_finite() && m.r.is_finite()))
+        {
+            return Err(ArmamentError::Invalid(vec![Violation::new(
+                "",
+                "gives non-finite derived constants (inertias, valve coefficient or barrel modes)",
+            )]));
         }
         Ok(Self {
             j_turret,

@@ -6,7 +6,12 @@
 //! table (the caller prefixes `armament.`).
 
 use serde::{Deserialize, Serialize};
-use tankdyn_core::{Checker, Violation};
+use tankdyn_core::bounds::{
+    ANGLE, ANGLE_GAIN, ANGLE_PSD, ANGULAR_RATE, AREA, DAMPING, DENSITY, ERROR_THRESHOLD, FACTOR,
+    FLOW, FREQUENCY, INERTIA, LEAKAGE, MODULUS, NOISE_DENSITY, POSITION, PRESSURE, RATE_GAIN,
+    RATE_INTEGRAL_GAIN, RATIO, SIZE, STEP, STIFFNESS, TIME, TIME_CONSTANT, TORQUE, VOLUME,
+};
+use tankdyn_core::{Checker, Violation, bounds};
 
 fn one() -> f64 {
     1.0
@@ -496,9 +501,9 @@ pub fn parse<T: serde::de::DeserializeOwned>(v: &serde_json::Value) -> Result<T,
 }
 
 fn friction(c: &mut Checker, p: &str, f: &FrictionSpec) {
-    c.non_negative(&format!("{p}.coulomb"), f.coulomb);
-    c.non_negative(&format!("{p}.static"), f.breakaway);
-    c.non_negative(&format!("{p}.viscous"), f.viscous);
+    TORQUE.non_negative(c, &format!("{p}.coulomb"), f.coulomb);
+    TORQUE.non_negative(c, &format!("{p}.static"), f.breakaway);
+    DAMPING.non_negative(c, &format!("{p}.viscous"), f.viscous);
     if f.breakaway < f.coulomb {
         c.push(
             format!("{p}.static"),
@@ -512,18 +517,18 @@ fn friction(c: &mut Checker, p: &str, f: &FrictionSpec) {
 
 fn gyro(c: &mut Checker, p: &str, g: &GyroSpec) {
     if let Some(b) = g.bandwidth {
-        c.positive(&format!("{p}.bandwidth"), b);
+        FREQUENCY.positive(c, &format!("{p}.bandwidth"), b);
     }
-    c.non_negative(&format!("{p}.noise_density"), g.noise_density);
-    c.finite(&format!("{p}.bias"), g.bias);
+    NOISE_DENSITY.non_negative(c, &format!("{p}.noise_density"), g.noise_density);
+    ANGULAR_RATE.signed(c, &format!("{p}.bias"), g.bias);
 }
 
 fn lp(c: &mut Checker, p: &str, l: &LoopSpec) {
-    c.non_negative(&format!("{p}.angle_gain"), l.angle_gain);
-    c.non_negative(&format!("{p}.rate_kp"), l.rate_kp);
-    c.non_negative(&format!("{p}.rate_ki"), l.rate_ki);
-    c.positive(&format!("{p}.rate_limit"), l.rate_limit);
-    c.finite(&format!("{p}.feedforward_gain"), l.feedforward_gain);
+    ANGLE_GAIN.non_negative(c, &format!("{p}.angle_gain"), l.angle_gain);
+    RATE_GAIN.non_negative(c, &format!("{p}.rate_kp"), l.rate_kp);
+    RATE_INTEGRAL_GAIN.non_negative(c, &format!("{p}.rate_ki"), l.rate_ki);
+    ANGULAR_RATE.positive(c, &format!("{p}.rate_limit"), l.rate_limit);
+    FACTOR.signed(c, &format!("{p}.feedforward_gain"), l.feedforward_gain);
 }
 
 impl ArmamentSpec {
@@ -534,21 +539,35 @@ impl ArmamentSpec {
         c.in_range("elevation0", self.elevation0, -0.5, 0.5);
         let t = &self.turret;
         if let Some(j) = t.yaw_inertia {
-            c.positive("turret.yaw_inertia", j);
+            INERTIA.positive(&mut c, "turret.yaw_inertia", j);
         }
         friction(&mut c, "turret.race", &t.race);
         let d = &t.drive;
-        c.positive("turret.drive.ratio", d.ratio);
-        c.positive("turret.drive.rotor_inertia", d.rotor_inertia);
-        c.non_negative("turret.drive.damping", d.damping);
-        c.positive("turret.drive.stiffness", d.stiffness);
-        c.non_negative("turret.drive.contact_damping", d.contact_damping);
-        c.non_negative("turret.drive.backlash", d.backlash);
-        c.positive("turret.drive.torque_limit", d.torque_limit);
-        c.non_negative("turret.drive.time_constant", d.time_constant);
+        RATIO.positive(&mut c, "turret.drive.ratio", d.ratio);
+        INERTIA.positive(&mut c, "turret.drive.rotor_inertia", d.rotor_inertia);
+        DAMPING.non_negative(&mut c, "turret.drive.damping", d.damping);
+        STIFFNESS.positive(&mut c, "turret.drive.stiffness", d.stiffness);
+        DAMPING.non_negative(&mut c, "turret.drive.contact_damping", d.contact_damping);
+        ANGLE.non_negative(&mut c, "turret.drive.backlash", d.backlash);
+        TORQUE.positive(&mut c, "turret.drive.torque_limit", d.torque_limit);
+        TIME_CONSTANT.non_negative(&mut c, "turret.drive.time_constant", d.time_constant);
+        // The rotor's inertia reflected to the turret, J_SR·i², is an inertia like any other.
+        if d.rotor_inertia.is_finite()
+            && d.ratio.is_finite()
+            && d.rotor_inertia * d.ratio * d.ratio > INERTIA.max
+        {
+            c.push(
+                "turret.drive.rotor_inertia",
+                format!(
+                    "reflected to the turret, J_SR·i² = {} kg·m², must be at most {} kg·m², the bound for a moment of inertia",
+                    bounds::num(d.rotor_inertia * d.ratio * d.ratio),
+                    bounds::num(INERTIA.max)
+                ),
+            );
+        }
         let g = &self.gun;
         if let Some(j) = g.inertia {
-            c.positive("gun.inertia", j);
+            INERTIA.positive(&mut c, "gun.inertia", j);
         }
         friction(&mut c, "gun.trunnion", &g.trunnion);
         match g.drive.kind {
@@ -559,8 +578,13 @@ impl ArmamentSpec {
                 ),
                 Some(h) => {
                     let p = "gun.drive.hydraulic";
-                    c.positive(&format!("{p}.supply_pressure"), h.supply_pressure);
-                    c.non_negative(&format!("{p}.return_pressure"), h.return_pressure);
+                    PRESSURE.positive(&mut c, &format!("{p}.supply_pressure"), h.supply_pressure);
+                    PRESSURE.non_negative(
+                        &mut c,
+                        &format!("{p}.return_pressure"),
+                        h.return_pressure,
+                    );
+                    PRESSURE.positive(&mut c, &format!("{p}.relief_pressure"), h.relief_pressure);
                     if h.return_pressure >= h.supply_pressure {
                         c.push(
                             format!("{p}.return_pressure"),
@@ -576,22 +600,24 @@ impl ArmamentSpec {
                             ),
                         );
                     }
-                    c.positive(&format!("{p}.piston_area"), h.piston_area);
-                    c.positive(&format!("{p}.chamber_volume"), h.chamber_volume);
-                    c.positive(&format!("{p}.bulk_modulus"), h.bulk_modulus);
-                    c.non_negative(&format!("{p}.leakage"), h.leakage);
-                    c.positive(&format!("{p}.rated_flow"), h.rated_flow);
-                    c.positive(&format!("{p}.rated_pressure_drop"), h.rated_pressure_drop);
-                    c.non_negative(&format!("{p}.valve_time_constant"), h.valve_time_constant);
-                    c.positive(&format!("{p}.laminar_pressure"), h.laminar_pressure);
-                    for (k, v) in [
-                        ("turret_anchor[0]", h.turret_anchor[0]),
-                        ("turret_anchor[1]", h.turret_anchor[1]),
-                        ("gun_anchor[0]", h.gun_anchor[0]),
-                        ("gun_anchor[1]", h.gun_anchor[1]),
-                    ] {
-                        c.finite(&format!("{p}.{k}"), v);
-                    }
+                    AREA.positive(&mut c, &format!("{p}.piston_area"), h.piston_area);
+                    VOLUME.positive(&mut c, &format!("{p}.chamber_volume"), h.chamber_volume);
+                    MODULUS.positive(&mut c, &format!("{p}.bulk_modulus"), h.bulk_modulus);
+                    LEAKAGE.non_negative(&mut c, &format!("{p}.leakage"), h.leakage);
+                    FLOW.positive(&mut c, &format!("{p}.rated_flow"), h.rated_flow);
+                    PRESSURE.positive(
+                        &mut c,
+                        &format!("{p}.rated_pressure_drop"),
+                        h.rated_pressure_drop,
+                    );
+                    TIME_CONSTANT.non_negative(
+                        &mut c,
+                        &format!("{p}.valve_time_constant"),
+                        h.valve_time_constant,
+                    );
+                    PRESSURE.positive(&mut c, &format!("{p}.laminar_pressure"), h.laminar_pressure);
+                    POSITION.point(&mut c, &format!("{p}.turret_anchor"), &h.turret_anchor);
+                    POSITION.point(&mut c, &format!("{p}.gun_anchor"), &h.gun_anchor);
                     let r = (h.gun_anchor[0].powi(2) + h.gun_anchor[1].powi(2)).sqrt();
                     let (dx, dz) = (
                         h.gun_anchor[0] - h.turret_anchor[0],
@@ -624,24 +650,28 @@ impl ArmamentSpec {
             GunDriveKind::Torque => match &g.drive.torque {
                 None => c.push("gun.drive.torque", "is required with type = \"torque\""),
                 Some(t) => {
-                    c.positive("gun.drive.torque.limit", t.limit);
-                    c.non_negative("gun.drive.torque.time_constant", t.time_constant);
+                    TORQUE.positive(&mut c, "gun.drive.torque.limit", t.limit);
+                    TIME_CONSTANT.non_negative(
+                        &mut c,
+                        "gun.drive.torque.time_constant",
+                        t.time_constant,
+                    );
                 }
             },
         }
         if let Some(b) = &self.barrel {
-            c.positive("barrel.length", b.length);
-            c.non_negative("barrel.root_offset", b.root_offset);
-            c.positive("barrel.outer_diameter", b.outer_diameter);
-            c.non_negative("barrel.inner_diameter", b.inner_diameter);
+            SIZE.positive(&mut c, "barrel.length", b.length);
+            SIZE.non_negative(&mut c, "barrel.root_offset", b.root_offset);
+            SIZE.positive(&mut c, "barrel.outer_diameter", b.outer_diameter);
+            SIZE.non_negative(&mut c, "barrel.inner_diameter", b.inner_diameter);
             if b.inner_diameter >= b.outer_diameter {
                 c.push(
                     "barrel.inner_diameter",
                     "must be smaller than outer_diameter",
                 );
             }
-            c.positive("barrel.youngs_modulus", b.youngs_modulus);
-            c.positive("barrel.density", b.density);
+            MODULUS.positive(&mut c, "barrel.youngs_modulus", b.youngs_modulus);
+            DENSITY.positive(&mut c, "barrel.density", b.density);
             c.in_range("barrel.damping_ratio", b.damping_ratio, 0.0, 1.0);
             if !(1..=3).contains(&b.modes) {
                 c.push(
@@ -657,7 +687,11 @@ impl ArmamentSpec {
                     );
                 }
                 for (i, x) in m.iter().enumerate() {
-                    c.positive(&format!("barrel.modal[{i}].frequency"), x.frequency);
+                    FREQUENCY.positive(
+                        &mut c,
+                        &format!("barrel.modal[{i}].frequency"),
+                        x.frequency,
+                    );
                     c.in_range(&format!("barrel.modal[{i}].damping"), x.damping, 0.0, 1.0);
                 }
             }
@@ -669,13 +703,7 @@ impl ArmamentSpec {
         gyro(&mut c, "sensors.hull_yaw_gyro", &s.hull_yaw_gyro);
         lp(&mut c, "stabiliser.elevation", &self.stabiliser.elevation);
         lp(&mut c, "stabiliser.azimuth", &self.stabiliser.azimuth);
-        c.positive("max_step", self.max_step);
-        if self.max_step > 0.01 {
-            c.push(
-                "max_step",
-                format!("must be <= 0.01 s (got {})", self.max_step),
-            );
-        }
+        STEP.positive(&mut c, "max_step", self.max_step);
         c.violations
     }
 }
@@ -684,42 +712,68 @@ impl ArmamentRunSpec {
     /// Every broken rule; paths relative to the scenario's `[armament]` table.
     pub fn validate(&self) -> Vec<Violation> {
         let mut c = Checker::new();
-        c.positive("error_threshold_mrad", self.error_threshold_mrad);
-        c.non_negative("settle", self.settle);
+        ERROR_THRESHOLD.positive(&mut c, "error_threshold_mrad", self.error_threshold_mrad);
+        TIME.non_negative(&mut c, "settle", self.settle);
         for (i, s) in self.reference.slew.iter().enumerate() {
             let p = format!("reference.slew[{i}]");
-            c.non_negative(&format!("{p}.start"), s.start);
-            if !(s.end >= s.start) {
+            TIME.non_negative(&mut c, &format!("{p}.start"), s.start);
+            if TIME.non_negative(&mut c, &format!("{p}.end"), s.end) && !(s.end >= s.start) {
                 c.push(format!("{p}.end"), "must be >= start");
             }
-            c.finite(&format!("{p}.azimuth_rate"), s.azimuth_rate);
-            c.finite(&format!("{p}.elevation_rate"), s.elevation_rate);
+            ANGULAR_RATE.signed(&mut c, &format!("{p}.azimuth_rate"), s.azimuth_rate);
+            ANGULAR_RATE.signed(&mut c, &format!("{p}.elevation_rate"), s.elevation_rate);
         }
         if let Some(t) = &self.reference.track {
-            c.positive("reference.track.frequency", t.frequency);
-            c.finite("reference.track.azimuth_amplitude", t.azimuth_amplitude);
-            c.finite("reference.track.elevation_amplitude", t.elevation_amplitude);
+            FREQUENCY.positive(&mut c, "reference.track.frequency", t.frequency);
+            ANGLE.signed(
+                &mut c,
+                "reference.track.azimuth_amplitude",
+                t.azimuth_amplitude,
+            );
+            ANGLE.signed(
+                &mut c,
+                "reference.track.elevation_amplitude",
+                t.elevation_amplitude,
+            );
         }
         let y = &self.hull_yaw;
-        c.finite("hull_yaw.roll_gain", y.roll_gain);
-        c.finite("hull_yaw.pitch_gain", y.pitch_gain);
+        FACTOR.signed(&mut c, "hull_yaw.roll_gain", y.roll_gain);
+        FACTOR.signed(&mut c, "hull_yaw.pitch_gain", y.pitch_gain);
         for (i, s) in y.sine.iter().enumerate() {
-            c.finite(&format!("hull_yaw.sine[{i}].amplitude"), s.amplitude);
-            c.positive(&format!("hull_yaw.sine[{i}].frequency"), s.frequency);
-            c.finite(&format!("hull_yaw.sine[{i}].phase"), s.phase);
+            ANGLE.signed(
+                &mut c,
+                &format!("hull_yaw.sine[{i}].amplitude"),
+                s.amplitude,
+            );
+            FREQUENCY.positive(
+                &mut c,
+                &format!("hull_yaw.sine[{i}].frequency"),
+                s.frequency,
+            );
+            ANGLE.signed(&mut c, &format!("hull_yaw.sine[{i}].phase"), s.phase);
         }
         for (i, b) in y.bump.iter().enumerate() {
-            c.finite(&format!("hull_yaw.bump[{i}].at"), b.at);
-            c.finite(&format!("hull_yaw.bump[{i}].amplitude"), b.amplitude);
-            c.positive(&format!("hull_yaw.bump[{i}].duration"), b.duration);
+            TIME.signed(&mut c, &format!("hull_yaw.bump[{i}].at"), b.at);
+            ANGLE.signed(
+                &mut c,
+                &format!("hull_yaw.bump[{i}].amplitude"),
+                b.amplitude,
+            );
+            TIME.positive(&mut c, &format!("hull_yaw.bump[{i}].duration"), b.duration);
         }
         if let Some(r) = &y.random {
             if r.psd.len() < 2 {
                 c.push("hull_yaw.random.psd", "needs at least two [f, S] points");
             }
+            if r.psd.len() > bounds::MAX_TABLE_ROWS {
+                c.push(
+                    "hull_yaw.random.psd",
+                    format!("has more than {} points", bounds::MAX_TABLE_ROWS),
+                );
+            }
             for (i, p) in r.psd.iter().enumerate() {
-                c.positive(&format!("hull_yaw.random.psd[{i}][0]"), p[0]);
-                c.non_negative(&format!("hull_yaw.random.psd[{i}][1]"), p[1]);
+                FREQUENCY.positive(&mut c, &format!("hull_yaw.random.psd[{i}][0]"), p[0]);
+                ANGLE_PSD.non_negative(&mut c, &format!("hull_yaw.random.psd[{i}][1]"), p[1]);
                 if i > 0 && !(p[0] > r.psd[i - 1][0]) {
                     c.push(
                         format!("hull_yaw.random.psd[{i}][0]"),
@@ -738,9 +792,21 @@ impl ArmamentRunSpec {
             for (i, f) in r.frequencies.iter().enumerate() {
                 c.in_range(&format!("ratio.frequencies[{i}]"), *f, 1e-3, 100.0);
             }
-            c.positive("ratio.amplitude", r.amplitude);
+            ANGLE.positive(&mut c, "ratio.amplitude", r.amplitude);
             if r.periods < 2 {
                 c.push("ratio.periods", "must be >= 2");
+            }
+            if r.periods > bounds::MAX_PERIODS {
+                c.push(
+                    "ratio.periods",
+                    format!("must be <= {} (got {})", bounds::MAX_PERIODS, r.periods),
+                );
+            }
+            if r.frequencies.len() > bounds::MAX_TABLE_ROWS {
+                c.push(
+                    "ratio.frequencies",
+                    format!("has more than {} entries", bounds::MAX_TABLE_ROWS),
+                );
             }
         }
         c.violations

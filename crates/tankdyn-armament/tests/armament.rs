@@ -19,20 +19,7 @@ fn t72() -> (serde_json::Value, Geometry) {
     )
     .unwrap();
     let s = &v.spec;
-    let (t, g) = (s.turret.as_ref().unwrap(), s.gun.as_ref().unwrap());
-    let geometry = Geometry {
-        turret_mass: t.mass,
-        turret_cg: t.cg,
-        turret_izz: t.inertia.zz,
-        ring: t.ring,
-        gun_mass: g.mass,
-        gun_cg: g.cg,
-        gun_iyy: g.inertia.yy,
-        gun_izz: g.inertia.zz,
-        trunnion: g.trunnion,
-        barrel_length: g.barrel_length,
-        sprung_cg: s.sprung_body().1,
-    };
+    let geometry = s.armament_geometry().unwrap();
     (s.armament.clone().unwrap(), geometry)
 }
 
@@ -166,7 +153,9 @@ fn ideal_linear_loop_matches_its_transfer_function() {
         set(
             v,
             "gun.drive",
-            serde_json::json!({"type": "torque", "torque": {"limit": 1e12}}),
+            // Limits at their bounds (tankdyn_core::bounds), far above what the loop demands
+            // (≈ 4e4 N·m, 0.3 rad/s): the loop stays linear.
+            serde_json::json!({"type": "torque", "torque": {"limit": 1e10}}),
         );
         set(v, "turret.locked", true.into());
         set(v, "sensors", serde_json::json!({}));
@@ -175,7 +164,7 @@ fn ideal_linear_loop_matches_its_transfer_function() {
         set(
             v,
             "stabiliser.elevation",
-            serde_json::json!({"angle_gain": ka, "rate_kp": kp, "rate_ki": ki, "rate_limit": 1e6}),
+            serde_json::json!({"angle_gain": ka, "rate_kp": kp, "rate_ki": ki, "rate_limit": 1e3}),
         );
     });
     for freq in [0.5, 2.0, 5.0] {
@@ -1002,4 +991,83 @@ fn armament_recorder_leaves_the_ride_run_unchanged() {
         inner.channels.len(),
         alone.channels.len() + tankdyn_armament::CHANNELS.len()
     );
+}
+
+/// Runs `f` on its own thread and fails the test when it takes longer than `secs` (a hang).
+fn within<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(secs))
+        .expect("no answer in time: the routine hangs")
+}
+
+/// Issue 11: `--set vehicle.armament.sensors.hull_yaw_gyro.bandwidth=1e308` (also `rate_ki`,
+/// `angle_gain`, the gyro bias, the trunnion position) hung in the stability check. The
+/// bounds now refuse each of them when the model is built, naming the key and the bound.
+#[test]
+fn huge_gains_bandwidths_and_positions_are_refused_not_a_hang() {
+    let cases: [(&str, serde_json::Value, &str); 5] = [
+        (
+            "sensors.hull_yaw_gyro",
+            serde_json::json!({"bandwidth": 1e308}),
+            "sensors.hull_yaw_gyro.bandwidth",
+        ),
+        (
+            "sensors.gun_gyro",
+            serde_json::json!({"bias": 1e308}),
+            "sensors.gun_gyro.bias",
+        ),
+        (
+            "stabiliser.elevation",
+            serde_json::json!({"angle_gain": 8.0, "rate_kp": 1.0, "rate_ki": 1e308, "rate_limit": 1.0}),
+            "stabiliser.elevation.rate_ki",
+        ),
+        (
+            "stabiliser.azimuth",
+            serde_json::json!({"angle_gain": 1e308, "rate_kp": 1.0, "rate_ki": 1.0, "rate_limit": 1.0}),
+            "stabiliser.azimuth.angle_gain",
+        ),
+        ("max_step", serde_json::json!(1e-12), "max_step"),
+    ];
+    for (path, value, key) in cases {
+        let (mut v, g) = t72();
+        set(&mut v, path, value);
+        let spec: ArmamentSpec = tankdyn_armament::parse(&v).unwrap();
+        match ArmamentModel::new(spec, g) {
+            Err(ArmamentError::Invalid(v)) => assert!(
+                v.iter()
+                    .any(|x| x.path == key && x.rule.contains("the bound for")),
+                "{key}: {v:?}"
+            ),
+            other => panic!("{key}: accepted: {:?}", other.map(|_| ())),
+        }
+    }
+    // The trunnion comes from the vehicle.
+    let (v, mut g) = t72();
+    g.trunnion[0] = 1e200;
+    let spec: ArmamentSpec = tankdyn_armament::parse(&v).unwrap();
+    let e = ArmamentModel::new(spec, g).map(|_| ()).unwrap_err();
+    assert!(
+        e.to_string().contains("gun.trunnion[0]") && e.to_string().contains("±50 m"),
+        "{e}"
+    );
+}
+
+/// Issue 11: the stability check iterated for ever on a non-finite loop matrix. A model
+/// whose constants were changed after validation (the fields are public) now gives an error
+/// naming the stabiliser, at once.
+#[test]
+fn stability_check_of_a_non_finite_loop_ends_with_an_error() {
+    let mut m = model(|_| {});
+    m.spec.sensors.hull_yaw_gyro.bandwidth = Some(1e308);
+    m.spec.stabiliser.azimuth.rate_ki = 1e308;
+    m.j_gun = f64::INFINITY;
+    let r = within(20, move || {
+        let ctl = Control::new(&m, &ArmamentRunSpec::default());
+        tankdyn_armament::check_stability(&m, &ctl).map_err(|e| e.to_string())
+    });
+    let e = r.unwrap_err();
+    assert!(e.contains("stabiliser") && e.contains("not finite"), "{e}");
 }

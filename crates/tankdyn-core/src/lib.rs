@@ -8,6 +8,8 @@
 //! Frames and units used throughout the project (see `docs/MODEL.md`):
 //! SI units, angles in radians, ISO 8855 vehicle axes (X forward, Y left, Z up).
 
+pub mod bounds;
+
 use serde::{Deserialize, Serialize};
 
 pub mod reference;

@@ -12,10 +12,16 @@
 //!   K = Σ k_i b_i b_iᵀ, C = Σ c_i b_i b_iᵀ (from (8), (9)),
 //!   M q̈ + C q̇ + K q = Σ b_i (k_i z_i + c_i ż_i)  (the seed's F·w, with no z̈_i term).
 
-use nalgebra::{Complex, Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{Cholesky, Complex, Matrix3, Schur, SymmetricEigen, U3, Vector3};
 use serde::Serialize;
+use tankdyn_core::Violation;
 
 use crate::{RideError, RideParams};
+
+/// Cap on the sweeps of the eigenvalue iterations (3×3 Jacobi, 6×6 Schur). Bounded, finite
+/// matrices converge in a few dozen; the cap turns a matrix that never converges into an
+/// error instead of a hang.
+const EIGEN_ITERATIONS: usize = 10_000;
 
 /// The three generalised coordinates, for reporting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -75,6 +81,11 @@ pub struct RideModel {
     pub stiffness_matrix: Matrix3<f64>,
     /// Lever vectors b_i = [1, −x_i, y_i].
     pub levers: Vec<Vector3<f64>>,
+    /// K = L_K L_Kᵀ (K is positive definite: checked in [`RideModel::new`]).
+    k_factor: Cholesky<f64, U3>,
+    /// Undamped and damped modes, computed once in [`RideModel::new`].
+    modes: Vec<Mode>,
+    damped: Vec<(Complex<f64>, [Complex<f64>; 3])>,
 }
 
 impl RideModel {
@@ -105,13 +116,54 @@ impl RideModel {
             c += w.c * b * b.transpose();
             levers.push(b);
         }
-        Ok(Self {
+        let bad = |path: &str, rule: &str| RideError::Invalid(vec![Violation::new(path, rule)]);
+        if !(m.iter().chain(c.iter()).chain(k.iter())).all(|x| x.is_finite()) {
+            return Err(bad(
+                "wheels",
+                "with the mass and inertia give non-finite mass, damping or stiffness matrices",
+            ));
+        }
+        let Some(k_factor) = k.cholesky() else {
+            return Err(bad(
+                "wheels",
+                "give a stiffness matrix that is not positive definite (bounce, pitch and roll not all restrained)",
+            ));
+        };
+        let Some(m_factor) = m.cholesky() else {
+            return Err(bad(
+                "inertia",
+                "gives a mass matrix that is not positive definite",
+            ));
+        };
+        let Some(l_inv) = m_factor.l().try_inverse() else {
+            return Err(bad("inertia", "gives a singular mass matrix"));
+        };
+        if m.try_inverse().is_none() {
+            return Err(bad("inertia", "gives a singular mass matrix"));
+        }
+        let mut model = Self {
             params,
             mass_matrix: m,
             damping_matrix: c,
             stiffness_matrix: k,
             levers,
-        })
+            k_factor,
+            modes: Vec::new(),
+            damped: Vec::new(),
+        };
+        model.damped = model.compute_damped().ok_or_else(|| {
+            bad(
+                "wheels",
+                "give a state matrix whose eigenvalues do not converge",
+            )
+        })?;
+        model.modes = model.compute_modes(&l_inv).ok_or_else(|| {
+            bad(
+                "wheels",
+                "give mass and stiffness matrices whose modes do not converge",
+            )
+        })?;
+        Ok(model)
     }
 
     pub fn wheel_count(&self) -> usize {
@@ -123,10 +175,7 @@ impl RideModel {
     /// q_s = −K⁻¹·[m·g, 0, 0].
     pub fn static_sag(&self, g: f64) -> Vector3<f64> {
         let f = Vector3::new(-self.params.mass * g, 0.0, 0.0);
-        self.stiffness_matrix
-            .cholesky()
-            .expect("K is positive definite after validation")
-            .solve(&f)
+        self.k_factor.solve(&f)
     }
 
     /// Static wheel loads [N] (compression positive) on level ground: −k_i·b_iᵀ q_s. They sum
@@ -143,15 +192,20 @@ impl RideModel {
 
     /// Undamped and damped modes, sorted by undamped frequency.
     pub fn modes(&self) -> Vec<Mode> {
+        self.modes.clone()
+    }
+
+    /// The modes from `linv` = L⁻¹ of M = L Lᵀ; `None` when the eigenvalue iteration does not
+    /// converge within its cap.
+    fn compute_modes(&self, linv: &Matrix3<f64>) -> Option<Vec<Mode>> {
         let m = self.mass_matrix;
         let k = self.stiffness_matrix;
         // M = L Lᵀ;  L⁻¹ K L⁻ᵀ ψ = ω² ψ;  φ = L⁻ᵀ ψ.
-        let l = m.cholesky().expect("M is positive definite").l();
-        let linv = l.try_inverse().expect("L is invertible");
+        let linv = *linv;
         let a = linv * k * linv.transpose();
         let a = (a + a.transpose()) * 0.5;
-        let eig = SymmetricEigen::new(a);
-        let damped = self.damped_eigenvalues();
+        let eig = SymmetricEigen::try_new(a, f64::EPSILON, EIGEN_ITERATIONS)?;
+        let damped = &self.damped;
         let mut modes: Vec<Mode> = (0..3)
             .map(|j| {
                 let omega2 = eig.eigenvalues[j].max(0.0);
@@ -193,14 +247,20 @@ impl RideModel {
             })
             .collect();
         modes.sort_by(|a, b| a.undamped_hz.total_cmp(&b.undamped_hz));
-        modes
+        Some(modes)
     }
 
     /// The eigenvalues λ of (λ²M + λC + K)v = 0 with Im λ ≥ 0 (one per oscillatory mode,
     /// both of an overdamped pair), each with its (unit) eigenvector.
     pub fn damped_eigenvalues(&self) -> Vec<(Complex<f64>, [Complex<f64>; 3])> {
+        self.damped.clone()
+    }
+
+    /// [`RideModel::damped_eigenvalues`]; `None` when the Schur iteration does not converge
+    /// within its cap.
+    fn compute_damped(&self) -> Option<Vec<(Complex<f64>, [Complex<f64>; 3])>> {
         let (a, _, _) = self.state_space();
-        let eig = a.complex_eigenvalues();
+        let eig = Schur::try_new(a, f64::EPSILON, EIGEN_ITERATIONS)?.complex_eigenvalues();
         let mut out = Vec::new();
         for lam in eig.iter() {
             if lam.im < -1e-12 {
@@ -228,7 +288,7 @@ impl RideModel {
             let n = best_norm.max(f64::MIN_POSITIVE);
             out.push((*lam, best.map(|x| x / n)));
         }
-        out
+        Some(out)
     }
 
     /// D(s) = s²M + sC + K.

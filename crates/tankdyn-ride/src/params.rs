@@ -1,7 +1,7 @@
 //! The parameters of the seed-000 hull ride model (S0.8, S0.9), as the vehicle reduces to.
 
 use serde::{Deserialize, Serialize};
-use tankdyn_core::{Checker, Violation};
+use tankdyn_core::{Checker, Violation, bounds};
 
 /// Hull inertia for the ride model, about the sprung-mass CG, in the hull frame
 /// (ISO 8855: X forward, Y left, Z up) [kg·m²].
@@ -46,13 +46,16 @@ pub struct RideParams {
 }
 
 impl RideParams {
-    /// All broken rules at once; paths relative to this struct.
+    /// All broken rules at once; paths relative to this struct. Every number is checked
+    /// against the bound of its kind ([`tankdyn_core::bounds`]), so that the matrices built
+    /// from them (k·x², m) stay finite.
     pub fn validate(&self) -> Vec<Violation> {
+        use bounds::{DAMPING, INERTIA, MASS, POSITION, STIFFNESS};
         let mut c = Checker::new();
-        c.positive("mass", self.mass);
-        c.positive("inertia.roll", self.inertia.roll);
-        c.positive("inertia.pitch", self.inertia.pitch);
-        c.finite("inertia.product", self.inertia.product);
+        MASS.positive(&mut c, "mass", self.mass);
+        INERTIA.positive(&mut c, "inertia.roll", self.inertia.roll);
+        INERTIA.positive(&mut c, "inertia.pitch", self.inertia.pitch);
+        INERTIA.signed(&mut c, "inertia.product", self.inertia.product);
         let i = &self.inertia;
         if i.roll > 0.0 && i.pitch > 0.0 && i.roll * i.pitch - i.product * i.product <= 0.0 {
             c.push(
@@ -68,10 +71,10 @@ impl RideParams {
         }
         for (n, w) in self.wheels.iter().enumerate() {
             let p = format!("wheels[{n}]");
-            c.finite(&format!("{p}.x"), w.x);
-            c.finite(&format!("{p}.y"), w.y);
-            c.positive(&format!("{p}.k"), w.k);
-            c.non_negative(&format!("{p}.c"), w.c);
+            POSITION.signed(&mut c, &format!("{p}.x"), w.x);
+            POSITION.signed(&mut c, &format!("{p}.y"), w.y);
+            STIFFNESS.positive(&mut c, &format!("{p}.k"), w.k);
+            DAMPING.non_negative(&mut c, &format!("{p}.c"), w.c);
         }
         if c.is_ok() {
             // Bounce, pitch and roll must all be restrained: the wheel lever vectors

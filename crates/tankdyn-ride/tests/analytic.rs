@@ -432,3 +432,29 @@ fn divergence_is_diagnosed_and_results_kept() {
     assert_eq!(rec.time.len(), 501);
     assert!(rec.data.iter().all(|v| v.is_finite()));
 }
+
+/// Issue 11: `tankdyn modes --set 'suspension.station[0].x=1e154'` panicked at an `expect`
+/// (k·x² overflowed to inf and K lost its Cholesky factor). A wheel beyond the position bound
+/// is now refused with the rule; at the bounds themselves everything stays finite.
+#[test]
+fn wheel_at_1e154_is_an_error_not_a_panic() {
+    let mut p = lopsided();
+    p.wheels[0].x = 1e154;
+    let e = RideModel::new(p).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("wheels[0].x") && e.contains("±50 m"), "{e}");
+    let mut p = lopsided();
+    p.wheels[0].k = 1e300;
+    let e = RideModel::new(p).map(|_| ()).unwrap_err().to_string();
+    assert!(
+        e.contains("wheels[0].k") && e.contains("at most 1e10"),
+        "{e}"
+    );
+    // The extreme corner of the bounds: 50 m lever, 1e10 N/m, 1e6 kg.
+    let mut p = lopsided();
+    p.mass = 1e6;
+    p.wheels[0].x = 50.0;
+    p.wheels[0].k = 1e10;
+    let m = RideModel::new(p).unwrap();
+    assert!(m.static_sag(STANDARD_GRAVITY).iter().all(|x| x.is_finite()));
+    assert!(m.modes().iter().all(|x| x.undamped_hz.is_finite()));
+}

@@ -39,8 +39,9 @@ pub const VEHICLES: &[&str] = &["t72", "marder", "m113"];
 /// The default vehicle.
 pub const DEFAULT_VEHICLE: &str = "t72";
 
-/// The text of a built-in vehicle or embedded file: `t72` or `t72.toml`.
+/// The text of a built-in vehicle or embedded file: `t72`, `t72.toml` or `builtin:t72`.
 pub fn text(name: &str) -> Option<&'static str> {
+    let name = name.strip_prefix("builtin:").unwrap_or(name);
     let file = if name.ends_with(".toml") {
         name.to_string()
     } else {
@@ -54,8 +55,9 @@ pub struct BuiltinResolver;
 
 impl Resolver for BuiltinResolver {
     fn read(&self, _from: &str, name: &str) -> Result<(String, String), String> {
+        let name = name.strip_prefix("builtin:").unwrap_or(name);
         text(name)
-            .map(|t| (format!("builtin:{name}"), t.to_string()))
+            .map(|t| (crate::source::builtin_name(name), t.to_string()))
             .ok_or_else(|| format!("no built-in file `{name}`"))
     }
 }

@@ -2,16 +2,23 @@
 //!
 //! Files are TOML, written by people, in SI units (radians). This crate turns their text into
 //! validated specs and reports *every* problem at once with the file, line and key and the
-//! rule broken. It never opens files itself: the caller passes text and a [`Resolver`] for
-//! includes; built-in vehicles are embedded text ([`builtin`]).
+//! rule broken. The loaders take text and a [`Resolver`] for includes; [`files`] reads files
+//! from disk safely (regular files of bounded size, UTF-8 located) and resolves includes
+//! between them ([`FsResolver`]); built-in vehicles are embedded text ([`builtin`]), named
+//! `builtin:t72` from any file.
 
 pub mod builtin;
+pub mod files;
 mod scenario;
 mod source;
 mod vehicle;
 
+pub use files::{FsResolver, ReadError, read_text_file};
 pub use scenario::*;
-pub use source::{Document, Origin, Resolver};
+pub use source::{
+    Document, MAX_INCLUDE_DEPTH, MAX_INCLUDED_BYTES, MAX_INCLUDED_FILES, Origin, Resolver,
+    normalise_path,
+};
 pub use vehicle::*;
 
 /// One problem in a description.
@@ -93,27 +100,137 @@ pub fn load_vehicle(
         // The derived ride model must be physical too (e.g. the geometric softening of an arm
         // spring must not exceed its rate).
         let (ride, _) = spec.ride3();
-        for v in ride.validate() {
-            let path = match v.path.strip_prefix("wheels[") {
-                Some(rest) => {
-                    let i: usize = rest
-                        .split(']')
-                        .next()
-                        .and_then(|n| n.parse().ok())
-                        .unwrap_or(0);
-                    let st = spec.wheels().get(i).map(|w| w.station).unwrap_or(0);
-                    format!("suspension.station[{st}]")
-                }
-                None => String::new(),
-            };
-            problems.push(doc.problem(&path, format!("gives an unphysical ride model: {v}")));
+        let violations = match tankdyn_ride::RideModel::new(ride) {
+            Ok(_) => Vec::new(),
+            Err(tankdyn_ride::RideError::Invalid(v)) => v,
+            Err(e) => vec![tankdyn_core::Violation::new("", e.to_string())],
+        };
+        for v in violations {
+            problems.push(doc.problem(
+                &ride_key(&spec, &v.path),
+                format!("gives an unphysical ride model: {v}"),
+            ));
         }
+    }
+    if problems.is_empty()
+        && let Some(value) = &spec.armament
+    {
+        problems.extend(armament_problems(&doc, &spec, value));
     }
     if problems.is_empty() {
         Ok(LoadedVehicle { spec, doc })
     } else {
         Err(SpecError { problems })
     }
+}
+
+/// `armament.` + a path inside the `[armament]` table.
+fn armament_key(path: &str) -> String {
+    if path.is_empty() {
+        "armament".to_string()
+    } else if path.starts_with('[') {
+        format!("armament{path}")
+    } else {
+        format!("armament.{path}")
+    }
+}
+
+/// The vehicle's `[armament]` table read, validated and compiled against the turret and gun,
+/// every problem located.
+fn armament_problems(
+    doc: &Document,
+    spec: &VehicleSpec,
+    value: &serde_json::Value,
+) -> Vec<Problem> {
+    use tankdyn_armament::{ArmamentError, ArmamentModel, ArmamentSpec};
+    let a: ArmamentSpec = match tankdyn_armament::parse(value) {
+        Ok(a) => a,
+        Err(p) => return vec![doc.problem(&armament_key(&p.path), source::humanise(&p.message))],
+    };
+    let v = a.validate();
+    if !v.is_empty() {
+        return v
+            .into_iter()
+            .map(|v| doc.problem(&armament_key(&v.path), v.rule))
+            .collect();
+    }
+    let Some(geometry) = spec.armament_geometry() else {
+        return vec![doc.problem("armament", "needs the vehicle's [turret] and [gun] bodies")];
+    };
+    match ArmamentModel::new(a, geometry) {
+        Ok(_) => Vec::new(),
+        Err(ArmamentError::Invalid(v)) => v
+            .into_iter()
+            .map(|v| match v.path.strip_prefix("(vehicle) ") {
+                Some(p) => doc.problem(p, v.rule),
+                None => doc.problem(&armament_key(&v.path), v.rule),
+            })
+            .collect(),
+        Err(e) => vec![doc.problem("armament", e.to_string())],
+    }
+}
+
+/// The key of the vehicle file behind a path of its derived ride model: a wheel's station,
+/// else the hull (the sprung body is hull, turret and gun).
+fn ride_key(spec: &VehicleSpec, path: &str) -> String {
+    match path.strip_prefix("wheels[") {
+        Some(rest) => {
+            let i: usize = rest
+                .split(']')
+                .next()
+                .and_then(|n| n.parse().ok())
+                .unwrap_or(0);
+            let st = spec.wheels().get(i).map(|w| w.station).unwrap_or(0);
+            format!("suspension.station[{st}]")
+        }
+        None if path == "wheels" => "suspension.station".to_string(),
+        None => "hull".to_string(),
+    }
+}
+
+/// When `course.length` is not written the course is made as long as the run travels: that
+/// derived length must fit the course bounds, and a failure names the keys the user wrote
+/// (`speed`, with `duration` and `course.resolution` in the rule), not `course.length`.
+fn course_reach_problem(doc: &Document, spec: &ScenarioSpec) -> Option<Problem> {
+    let length_given = doc
+        .tree
+        .get("course")
+        .and_then(|c| c.get("length"))
+        .is_some();
+    let v = spec.top_speed()?;
+    if length_given {
+        return None;
+    }
+    // Travel plus the start and the vehicle ahead of its CG (≤ 2 × the position bound).
+    let reach = spec.start.unwrap_or(0.0).abs()
+        + v * spec.duration
+        + 2.0 * tankdyn_core::bounds::POSITION.max
+        + 1.0;
+    let num = tankdyn_core::bounds::num;
+    let max = tankdyn_core::bounds::COURSE_DISTANCE.max;
+    let nodes = reach / spec.course.resolution + 1.0;
+    let rule = if reach > max {
+        format!(
+            "at up to {} m/s for duration = {} s the run travels about {:.2e} m, farther than {} m, the bound for a course; lower the speed or shorten the run",
+            num(v),
+            num(spec.duration),
+            reach,
+            num(max)
+        )
+    } else if nodes > tankdyn_terrain::MAX_NODES as f64 {
+        format!(
+            "at up to {} m/s for duration = {} s the run travels about {:.2e} m; a course that long at course.resolution = {} m has {:.2e} nodes a track, more than the limit {}; lower the speed, shorten the run, or give a coarser course.resolution or a course.length",
+            num(v),
+            num(spec.duration),
+            reach,
+            num(spec.course.resolution),
+            nodes,
+            tankdyn_terrain::MAX_NODES
+        )
+    } else {
+        return None;
+    };
+    Some(doc.problem("speed", rule))
 }
 
 /// A scenario with its vehicle.
@@ -154,13 +271,45 @@ pub fn load_scenario(
     let mut problems: Vec<Problem> = spec
         .validate()
         .into_iter()
-        .map(|v| doc.problem(&v.path, v.rule))
+        .map(|v| {
+            // The sample budget is a rule on two keys: name the one the user wrote.
+            let path = if v.path == "output_rate" && !doc.origins.contains_key("output_rate") {
+                "duration"
+            } else {
+                v.path.as_str()
+            };
+            doc.problem(path, v.rule)
+        })
         .collect();
+    if let Some(value) = &spec.armament {
+        match tankdyn_armament::parse::<tankdyn_armament::ArmamentRunSpec>(value) {
+            Ok(run) => problems.extend(
+                run.validate()
+                    .into_iter()
+                    .map(|v| doc.problem(&armament_key(&v.path), v.rule)),
+            ),
+            Err(p) => {
+                problems.push(doc.problem(&armament_key(&p.path), source::humanise(&p.message)))
+            }
+        }
+    }
+    if problems.is_empty()
+        && let Some(p) = course_reach_problem(&doc, &spec)
+    {
+        problems.push(p);
+    }
     // The vehicle: a built-in name, or a file next to the scenario.
-    let vehicle = if !spec.vehicle.ends_with(".toml") && builtin::text(&spec.vehicle).is_some() {
+    let builtin_vehicle = match spec.vehicle.strip_prefix("builtin:") {
+        Some(name) => builtin::text(name).map(|t| (name, t)),
+        None if !spec.vehicle.ends_with(".toml") => {
+            builtin::text(&spec.vehicle).map(|t| (spec.vehicle.as_str(), t))
+        }
+        None => None,
+    };
+    let vehicle = if let Some((name, text)) = builtin_vehicle {
         load_vehicle(
-            &format!("builtin:{}.toml", spec.vehicle),
-            builtin::text(&spec.vehicle).unwrap_or_default(),
+            &source::builtin_name(name),
+            text,
             &builtin::BuiltinResolver,
             &vehicle_sets,
         )

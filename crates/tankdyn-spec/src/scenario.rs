@@ -2,7 +2,7 @@
 //! which course at which speed, for how long, with which outputs.
 
 use serde::{Deserialize, Serialize};
-use tankdyn_core::{Checker, Violation};
+use tankdyn_core::{Checker, Violation, bounds};
 use tankdyn_terrain::{CourseSpec, SpeedSpec};
 
 /// Which model of the vehicle runs.
@@ -132,8 +132,7 @@ impl DriveSpec {
     }
 
     fn validate(&self, c: &mut Checker) {
-        c.non_negative("ramp", self.ramp);
-        if self.ramp > 100.0 {
+        if bounds::TIME.non_negative(c, "ramp", self.ramp) && self.ramp > 100.0 {
             c.push("ramp", format!("must be <= 100 s (got {})", self.ramp));
         }
         let tabled = matches!(
@@ -141,8 +140,8 @@ impl DriveSpec {
             DriveKind::SprocketSpeed | DriveKind::SprocketTorque
         );
         if self.kind == DriveKind::SpeedTarget {
-            c.positive("kp", self.kp);
-            c.non_negative("ki", self.ki);
+            bounds::DRIVER_GAIN.positive(c, "kp", self.kp);
+            bounds::DRIVER_GAIN.non_negative(c, "ki", self.ki);
         }
         if !tabled && (self.file.is_some() || self.table.is_some()) {
             let k = if self.file.is_some() { "file" } else { "table" };
@@ -172,9 +171,36 @@ impl DriveSpec {
             if t.len() < 2 {
                 c.push("table", format!("needs >= 2 rows (got {})", t.len()));
             }
+            if t.len() > bounds::MAX_TABLE_ROWS {
+                c.push(
+                    "table",
+                    format!(
+                        "has {} rows, more than the bound {}",
+                        t.len(),
+                        bounds::MAX_TABLE_ROWS
+                    ),
+                );
+            }
+            // The value's kind and the unit it is written in.
+            let factor = self.unit_factor().unwrap_or(1.0);
+            let unit = self.unit.clone().unwrap_or_default();
+            let (bound, unit) = match self.kind {
+                DriveKind::SprocketTorque => (
+                    bounds::TORQUE,
+                    if unit.is_empty() { "N·m".into() } else { unit },
+                ),
+                _ => (
+                    bounds::ANGULAR_RATE,
+                    if unit.is_empty() {
+                        "rad/s".into()
+                    } else {
+                        unit
+                    },
+                ),
+            };
             for (i, r) in t.iter().enumerate() {
-                c.finite(&format!("table[{i}][0]"), r[0]);
-                c.finite(&format!("table[{i}][1]"), r[1]);
+                bounds::TIME.signed(c, &format!("table[{i}][0]"), r[0]);
+                bound.signed_in(c, &format!("table[{i}][1]"), r[1], factor, &unit);
                 if i > 0 && r[0] <= t[i - 1][0] {
                     c.push(
                         format!("table[{i}][0]"),
@@ -280,19 +306,15 @@ impl MultibodySpec {
     /// scenario's.
     pub fn validate(&self, duration: f64, output_rate: f64) -> Vec<Violation> {
         let mut c = Checker::new();
-        c.non_negative("settle_time", self.settle_time);
-        if self.settle_time > 100.0 {
+        if bounds::TIME.non_negative(&mut c, "settle_time", self.settle_time)
+            && self.settle_time > 100.0
+        {
             c.push(
                 "settle_time",
                 format!("must be <= 100 s (got {})", self.settle_time),
             );
         }
-        if c.finite("step", self.step) && !(self.step > 0.0 && self.step <= 0.01) {
-            c.push(
-                "step",
-                format!("must lie in (0, 0.01] s (got {})", self.step),
-            );
-        }
+        bounds::STEP.positive(&mut c, "step", self.step);
         if c.finite("tolerance", self.tolerance)
             && !(self.tolerance > 0.0 && self.tolerance <= 1e-2)
         {
@@ -314,7 +336,7 @@ impl MultibodySpec {
             c.push("sides", "names more than two tracks");
         }
         if let Some(a) = self.analysis_start {
-            c.non_negative("analysis_start", a);
+            bounds::TIME.non_negative(&mut c, "analysis_start", a);
             if a.is_finite() && duration.is_finite() && a >= duration {
                 c.push(
                     "analysis_start",
@@ -402,6 +424,64 @@ impl Default for OutputSpec {
     }
 }
 
+/// The bounds of the speed entry beyond its own rules (which refuse negative and non-finite
+/// values): speeds within [`bounds::SPEED`] in the unit written, table times within
+/// [`bounds::TIME`].
+fn speed_bounds(c: &mut Checker, speed: &SpeedSpec) {
+    use tankdyn_terrain::SpeedUnit;
+    let mut cap = |path: &str, v: f64, factor: f64, unit: &str| {
+        if v.is_finite() && v >= 0.0 {
+            bounds::SPEED.non_negative_in(c, path, v, factor, unit);
+        }
+    };
+    match speed {
+        SpeedSpec::Constant(v) => cap("speed", *v, 1.0, "m/s"),
+        SpeedSpec::Kmh(v) => cap("speed.kmh", *v, 1.0 / 3.6, "km/h"),
+        SpeedSpec::Table { table, unit } => {
+            let name = match unit {
+                SpeedUnit::MetresPerSecond => "m/s",
+                SpeedUnit::KilometresPerHour => "km/h",
+            };
+            for (i, r) in table.iter().enumerate() {
+                cap(&format!("speed.table[{i}][1]"), r[1], unit.to_si(), name);
+            }
+            if table.len() > bounds::MAX_TABLE_ROWS {
+                c.push(
+                    "speed.table",
+                    format!(
+                        "has {} rows, more than the bound {}",
+                        table.len(),
+                        bounds::MAX_TABLE_ROWS
+                    ),
+                );
+            }
+            for (i, r) in table.iter().enumerate() {
+                if r[0].is_finite() && r[0] >= 0.0 {
+                    bounds::TIME.non_negative(c, &format!("speed.table[{i}][0]"), r[0]);
+                }
+            }
+        }
+        SpeedSpec::File { .. } => {}
+    }
+}
+
+impl ScenarioSpec {
+    /// The highest speed of the schedule [m/s], when the scenario gives it (not for a file).
+    pub fn top_speed(&self) -> Option<f64> {
+        match &self.speed {
+            SpeedSpec::Constant(v) => Some(*v),
+            SpeedSpec::Kmh(v) => Some(v / 3.6),
+            SpeedSpec::Table { table, unit } => Some(
+                table
+                    .iter()
+                    .map(|r| r[1] * unit.to_si())
+                    .fold(0.0, f64::max),
+            ),
+            SpeedSpec::File { .. } => None,
+        }
+    }
+}
+
 /// A whole scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -454,34 +534,19 @@ impl ScenarioSpec {
         if self.name.trim().is_empty() {
             c.push("name", "must not be empty");
         }
-        c.positive("duration", self.duration);
-        if self.duration > 1e6 {
-            c.push(
-                "duration",
-                format!("must be <= 1e6 s (got {})", self.duration),
-            );
-        }
-        c.positive("output_rate", self.output_rate);
-        if self.output_rate > 1e6 {
-            c.push(
-                "output_rate",
-                format!("must be <= 1 MHz (got {})", self.output_rate),
-            );
-        }
-        if self.duration.is_finite()
-            && self.output_rate.is_finite()
-            && self.duration * self.output_rate > 2e8
-        {
+        let duration_ok = bounds::TIME.positive(&mut c, "duration", self.duration);
+        let rate_ok = bounds::SAMPLE_RATE.positive(&mut c, "output_rate", self.output_rate);
+        if duration_ok && rate_ok && self.duration * self.output_rate > 2e8 {
             c.push(
                 "output_rate",
                 format!(
-                    "duration × output_rate = {:.3e} samples is more than 2e8; lower the rate",
+                    "duration × output_rate = {:.3e} samples is more than 2e8; shorten the run or lower the output rate",
                     self.duration * self.output_rate
                 ),
             );
         }
         if let Some(s) = self.start {
-            c.finite("start", s);
+            bounds::COURSE_DISTANCE.signed(&mut c, "start", s);
         }
         if self.solver.substeps == 0 || self.solver.substeps > 10_000 {
             c.push(
@@ -490,6 +555,7 @@ impl ScenarioSpec {
             );
         }
         c.extend_prefixed("speed", self.speed.validate());
+        speed_bounds(&mut c, &self.speed);
         c.extend_prefixed("course", self.course.validate());
         match self.model {
             ModelKind::Ride3 => {

@@ -26,7 +26,15 @@ use crate::{Problem, SpecError};
 pub trait Resolver {
     /// Reads `name` as seen from the file `from` (its display name). Returns the display name of
     /// the file found (used in messages and as the base of its own includes) and its text.
+    /// `builtin:` names and names inside built-in files never reach it.
     fn read(&self, from: &str, name: &str) -> Result<(String, String), String>;
+
+    /// What makes two display names the same file, for the cycle check: by default the name
+    /// with `.` and `..` resolved ([`normalise_path`]); a resolver of real files gives the
+    /// canonical path, so links are seen through too.
+    fn identity(&self, found: &str) -> String {
+        normalise_path(found)
+    }
 }
 
 /// Where a key was written.
@@ -68,16 +76,12 @@ impl Document {
             provenance: BTreeMap::new(),
         };
         let mut problems = Vec::new();
-        let mut stack = vec![file.to_string()];
-        let tree = load_file(
-            file,
-            text,
-            "",
-            resolver,
-            &mut stack,
-            &mut doc,
-            &mut problems,
-        );
+        let mut inc = Includes {
+            stack: vec![(resolver.identity(file), file.to_string())],
+            files: 1,
+            bytes: text.len(),
+        };
+        let tree = load_file(file, text, "", resolver, &mut inc, &mut doc, &mut problems);
         if !problems.is_empty() {
             return Err(SpecError { problems });
         }
@@ -102,6 +106,16 @@ impl Document {
                 }
             }
         }
+    }
+
+    /// Drops the provenance of `path` and of everything under it (a value replaced).
+    fn forget_provenance(&mut self, path: &str) {
+        let under = |k: &str| {
+            k == path
+                || k.strip_prefix(path)
+                    .is_some_and(|r| r.starts_with('.') || r.starts_with('['))
+        };
+        self.provenance.retain(|k, _| !under(k));
     }
 
     /// A problem located at `path`.
@@ -131,7 +145,8 @@ impl Document {
         let path = path.trim();
         let raw = raw.trim();
         let segments = parse_path(path).ok_or_else(|| bad("is not a valid key path"))?;
-        let value = parse_value(raw);
+        let value =
+            parse_value(raw).map_err(|x| bad(&format!("must be a finite number (got {x})")))?;
         let mut node = &mut self.tree;
         for (i, seg) in segments.iter().enumerate() {
             let last = i + 1 == segments.len();
@@ -167,7 +182,7 @@ impl Document {
         }
         self.origins
             .insert(path.to_string(), Origin::Set(assignment.to_string()));
-        self.provenance.remove(path);
+        self.forget_provenance(path);
         Ok(())
     }
 
@@ -198,7 +213,14 @@ impl Document {
     }
 }
 
-fn humanise(msg: &str) -> String {
+/// serde's words for a wrong type in the words of a description file.
+pub(crate) fn humanise(msg: &str) -> String {
+    if let Some(n) = msg
+        .strip_prefix("invalid length ")
+        .and_then(|r| r.strip_suffix(", expected fewer elements in array"))
+    {
+        return format!("has {n} elements, more than it takes");
+    }
     msg.replace("invalid type: integer", "wrong type: a whole number")
         .replace("invalid type: floating point", "wrong type: a number")
         .replace("invalid type: string", "wrong type: a string")
@@ -258,10 +280,24 @@ fn parse_path(path: &str) -> Option<Vec<Seg>> {
     Some(out)
 }
 
-fn parse_value(raw: &str) -> Value {
+/// The value of a `--set`; `Err` with the first NaN or infinity in it (no key takes one).
+fn parse_value(raw: &str) -> Result<Value, f64> {
     match raw.parse::<toml_edit::Value>() {
-        Ok(v) => value_to_json(&v),
-        Err(_) => Value::String(raw.to_string()),
+        Ok(v) => match non_finite(&v) {
+            Some(x) => Err(x),
+            None => Ok(value_to_json(&v)),
+        },
+        Err(_) => Ok(Value::String(raw.to_string())),
+    }
+}
+
+/// The first NaN or infinity in a TOML value.
+fn non_finite(v: &toml_edit::Value) -> Option<f64> {
+    match v {
+        toml_edit::Value::Float(f) if !f.value().is_finite() => Some(*f.value()),
+        toml_edit::Value::Array(a) => a.iter().find_map(non_finite),
+        toml_edit::Value::InlineTable(t) => t.iter().find_map(|(_, x)| non_finite(x)),
+        _ => None,
     }
 }
 
@@ -273,12 +309,98 @@ fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
+/// Most files one description may nest through `include` (the built-in vehicles nest 2).
+pub const MAX_INCLUDE_DEPTH: usize = 16;
+/// Most files one description may read through its includes, repeats counted (the T-72
+/// reads 11); includes that repeat at every level grow exponentially without it.
+pub const MAX_INCLUDED_FILES: usize = 1000;
+/// Most bytes of text one description may read through its includes.
+pub const MAX_INCLUDED_BYTES: usize = 64 << 20;
+
+/// The include chain being read and what it has read so far.
+struct Includes {
+    /// (identity, display name) from the top file to the file being read.
+    stack: Vec<(String, String)>,
+    files: usize,
+    bytes: usize,
+}
+
+impl Includes {
+    /// `a → b → c`, then `tail` when given.
+    fn chain(&self, tail: Option<&str>) -> String {
+        let mut names: Vec<&str> = self.stack.iter().map(|(_, d)| d.as_str()).collect();
+        names.extend(tail);
+        names.join(" → ")
+    }
+}
+
+/// The text of an included file: a `builtin:` name, a name inside a built-in file (the
+/// built-ins include each other), else the caller's resolver.
+fn read_include(
+    resolver: &dyn Resolver,
+    from: &str,
+    name: &str,
+) -> Result<(String, String), String> {
+    if let Some(b) = name.strip_prefix("builtin:") {
+        return match crate::builtin::text(b) {
+            Some(t) => Ok((builtin_name(b), t.to_string())),
+            None => Err(format!(
+                "there is no built-in file `{b}` (built-in vehicles: {})",
+                crate::builtin::VEHICLES.join(", ")
+            )),
+        };
+    }
+    if from.starts_with("builtin:")
+        && let Some(t) = crate::builtin::text(name)
+    {
+        return Ok((builtin_name(name), t.to_string()));
+    }
+    resolver.read(from, name)
+}
+
+/// `builtin:t72.toml` for `t72` or `t72.toml`.
+pub(crate) fn builtin_name(name: &str) -> String {
+    if name.ends_with(".toml") {
+        format!("builtin:{name}")
+    } else {
+        format!("builtin:{name}.toml")
+    }
+}
+
+/// `a/./b/../c` → `a/c`: the same file named two ways is one file for the cycle check
+/// (symbolic links are the resolver's [`Resolver::identity`]).
+pub fn normalise_path(path: &str) -> String {
+    let absolute = path.starts_with('/');
+    let mut parts: Vec<&str> = Vec::new();
+    for p in path.split('/') {
+        match p {
+            "" | "." => {}
+            ".." => {
+                if parts.last().is_some_and(|l| *l != "..") {
+                    parts.pop();
+                } else if !absolute {
+                    parts.push("..");
+                }
+            }
+            _ => parts.push(p),
+        }
+    }
+    let joined = parts.join("/");
+    if absolute {
+        format!("/{joined}")
+    } else if joined.is_empty() {
+        ".".to_string()
+    } else {
+        joined
+    }
+}
+
 fn load_file(
     file: &str,
     text: &str,
     prefix: &str,
     resolver: &dyn Resolver,
-    stack: &mut Vec<String>,
+    stack: &mut Includes,
     doc: &mut Document,
     problems: &mut Vec<Problem>,
 ) -> Map<String, Value> {
@@ -317,7 +439,7 @@ struct Ctx<'a> {
     file: &'a str,
     text: &'a str,
     resolver: &'a dyn Resolver,
-    stack: &'a mut Vec<String>,
+    stack: &'a mut Includes,
     doc: &'a mut Document,
     problems: &'a mut Vec<Problem>,
 }
@@ -350,52 +472,77 @@ impl Ctx<'_> {
         // Includes first, so that the keys written here override them.
         if let Some((k, item)) = t.entry("include") {
             let here = self.origin_at(k.span());
+            let key = join(prefix, "include");
+            let problem = |rule: String| Problem {
+                origin: here.to_string(),
+                key: key.clone(),
+                rule,
+            };
             let names: Vec<String> = match item.as_value() {
                 Some(toml_edit::Value::String(s)) => vec![s.value().clone()],
-                Some(toml_edit::Value::Array(a)) => a
+                Some(toml_edit::Value::Array(a)) if a.iter().all(|v| v.as_str().is_some()) => a
                     .iter()
                     .filter_map(|v| v.as_str().map(str::to_string))
                     .collect(),
                 _ => {
-                    self.problems.push(Problem {
-                        origin: here.to_string(),
-                        key: join(prefix, "include"),
-                        rule: "must be a file name or a list of file names".into(),
-                    });
+                    self.problems.push(problem(
+                        "must be a file name or a list of file names".into(),
+                    ));
                     Vec::new()
                 }
             };
             for name in names {
-                match self.resolver.read(self.file, &name) {
-                    Ok((found, text)) => {
-                        if self.stack.contains(&found) {
-                            self.problems.push(Problem {
-                                origin: here.to_string(),
-                                key: join(prefix, "include"),
-                                rule: format!("includes `{found}` in a cycle"),
-                            });
-                            continue;
-                        }
-                        self.stack.push(found.clone());
-                        let sub = load_file(
-                            &found,
-                            &text,
-                            prefix,
-                            self.resolver,
-                            self.stack,
-                            self.doc,
-                            self.problems,
-                        );
-                        self.stack.pop();
-                        for (k, v) in sub {
-                            merge(&mut out, k, v);
-                        }
+                if self.stack.stack.len() >= MAX_INCLUDE_DEPTH {
+                    self.problems.push(problem(format!(
+                        "nests includes deeper than {MAX_INCLUDE_DEPTH} files ({}); is there a cycle through a link?",
+                        self.stack.chain(Some(&name))
+                    )));
+                    break;
+                }
+                if self.stack.files >= MAX_INCLUDED_FILES {
+                    self.problems.push(problem(format!(
+                        "reads more than {MAX_INCLUDED_FILES} files through includes (repeated includes at every level?)"
+                    )));
+                    break;
+                }
+                let (found, text) = match read_include(self.resolver, self.file, &name) {
+                    Ok(x) => x,
+                    Err(e) => {
+                        self.problems
+                            .push(problem(format!("cannot read `{name}`: {e}")));
+                        continue;
                     }
-                    Err(e) => self.problems.push(Problem {
-                        origin: here.to_string(),
-                        key: join(prefix, "include"),
-                        rule: format!("cannot read `{name}`: {e}"),
-                    }),
+                };
+                let id = self.resolver.identity(&found);
+                if self.stack.stack.iter().any(|(i, _)| *i == id) {
+                    self.problems.push(problem(format!(
+                        "includes `{found}` again, a cycle: {}",
+                        self.stack.chain(Some(&found))
+                    )));
+                    continue;
+                }
+                self.stack.files += 1;
+                self.stack.bytes += text.len();
+                if self.stack.bytes > MAX_INCLUDED_BYTES {
+                    self.problems.push(problem(format!(
+                        "reads more than {} MiB of text through includes",
+                        MAX_INCLUDED_BYTES >> 20
+                    )));
+                    break;
+                }
+                self.stack.stack.push((id, found.clone()));
+                let sub = load_file(
+                    &found,
+                    &text,
+                    prefix,
+                    self.resolver,
+                    self.stack,
+                    self.doc,
+                    self.problems,
+                );
+                self.stack.stack.pop();
+                for (k, v) in sub {
+                    merge(&mut out, k, v);
                 }
             }
         }
@@ -409,6 +556,13 @@ impl Ctx<'_> {
             let path = join(prefix, &key);
             let origin = self.origin_at(k.span().or_else(|| item.span()));
             self.doc.origins.insert(path.clone(), origin);
+            // A value written here replaces an included one, and its provenance with it
+            // (a table merges: only the keys written in it replace).
+            if !matches!(item, Item::Table(_))
+                && !matches!(item, Item::Value(toml_edit::Value::InlineTable(t)) if !is_parameter(t))
+            {
+                self.doc.forget_provenance(&path);
+            }
             let v = self.item(item, &path);
             merge(&mut out, key, v);
         }
@@ -442,9 +596,7 @@ impl Ctx<'_> {
         match v {
             toml_edit::Value::InlineTable(t) => {
                 let keys: Vec<String> = t.iter().map(|(k, _)| k.to_string()).collect();
-                if keys.iter().any(|k| k == "value")
-                    && keys.iter().all(|k| PARAM_KEYS.contains(&k.as_str()))
-                {
+                if is_parameter(t) {
                     return self.parameter(t, path);
                 }
                 Value::Object(self.table(keys, t, path))
@@ -460,6 +612,16 @@ impl Ctx<'_> {
                     })
                     .collect(),
             ),
+            toml_edit::Value::Float(f) if !f.value().is_finite() => {
+                // No key of any description takes NaN or an infinity.
+                let here = self.origin_at(v.span());
+                self.problems.push(Problem {
+                    origin: here.to_string(),
+                    key: path.to_string(),
+                    rule: format!("must be a finite number (got {})", f.value()),
+                });
+                value_to_json(v)
+            }
             other => value_to_json(other),
         }
     }
@@ -513,6 +675,11 @@ impl Ctx<'_> {
             None => Value::Null,
         }
     }
+}
+
+/// Whether an inline table is a parameter with provenance, `{ value = …, status = … }`.
+fn is_parameter(t: &toml_edit::InlineTable) -> bool {
+    t.contains_key("value") && t.iter().all(|(k, _)| PARAM_KEYS.contains(&k))
 }
 
 /// Inserts `k = v`, merging tables recursively (later keys win).

@@ -7,7 +7,7 @@
 //! radians.
 
 use serde::{Deserialize, Serialize};
-use tankdyn_core::{Checker, STANDARD_GRAVITY, Violation};
+use tankdyn_core::{Checker, STANDARD_GRAVITY, Violation, bounds};
 use tankdyn_ride::{RideInertia, RideParams, RideWheel};
 
 /// Inertia tensor about a body's own CG, in the hull frame axes [kg·m²]. Off-diagonal entries
@@ -36,18 +36,26 @@ impl InertiaSpec {
     }
 
     fn validate(&self, c: &mut Checker, path: &str) {
-        for (k, v) in [
-            ("xx", self.xx),
-            ("yy", self.yy),
-            ("zz", self.zz),
-            ("xy", self.xy),
-            ("xz", self.xz),
-            ("yz", self.yz),
-        ] {
-            c.finite(&format!("{path}.{k}"), v);
+        let mut ok = true;
+        for (k, v) in [("xx", self.xx), ("yy", self.yy), ("zz", self.zz)] {
+            ok &= bounds::INERTIA.positive(c, &format!("{path}.{k}"), v);
+        }
+        for (k, v) in [("xy", self.xy), ("xz", self.xz), ("yz", self.yz)] {
+            ok &= bounds::INERTIA.signed(c, &format!("{path}.{k}"), v);
+        }
+        if !ok {
+            return;
         }
         let m = nalgebra::Matrix3::from(self.matrix()).transpose();
-        let ev = m.symmetric_eigenvalues();
+        // Bounded entries: the Jacobi iteration converges in a few sweeps; the cap only guards.
+        let Some(eig) = nalgebra::SymmetricEigen::try_new(m, f64::EPSILON, 1000) else {
+            c.push(
+                path,
+                "has no principal moments (the eigenvalue iteration did not converge)",
+            );
+            return;
+        };
+        let ev = eig.eigenvalues;
         let min = ev.iter().copied().fold(f64::INFINITY, f64::min);
         if !(min > 0.0) {
             c.push(
@@ -85,11 +93,9 @@ pub struct MassSpec {
 
 impl MassSpec {
     fn validate(&self, c: &mut Checker, path: &str) {
-        c.positive(&format!("{path}.mass"), self.mass);
+        bounds::MASS.positive(c, &format!("{path}.mass"), self.mass);
         self.inertia.validate(c, &format!("{path}.inertia"));
-        for (i, v) in self.cg.iter().enumerate() {
-            c.finite(&format!("{path}.cg[{i}]"), *v);
-        }
+        bounds::POSITION.point(c, &format!("{path}.cg"), &self.cg);
     }
 }
 
@@ -251,6 +257,116 @@ pub struct StationSpec {
     pub damper: Option<DamperSpec>,
 }
 
+impl StationSpec {
+    /// The station's rules, paths under `p` (`suspension.station[i]`).
+    fn validate(&self, c: &mut Checker, p: &str) {
+        use bounds::{DAMPING, FACTOR, MASS, MODULUS, POSITION, SIZE, STIFFNESS};
+        let st = self;
+        POSITION.signed(c, &format!("{p}.x"), st.x);
+        POSITION.signed(c, &format!("{p}.z"), st.z);
+        if let Some(y) = st.y {
+            POSITION.signed(c, &format!("{p}.y"), y);
+        }
+        if let Some(a) = &st.arm {
+            SIZE.positive(c, &format!("{p}.arm.length"), a.length);
+            c.in_range(&format!("{p}.arm.angle"), a.angle, -1.4, 1.4);
+            MASS.non_negative(c, &format!("{p}.arm.mass"), a.mass);
+        }
+        let sp = &st.spring;
+        let given = [
+            sp.wheel_rate.is_some(),
+            sp.torsion_rate.is_some(),
+            sp.torsion_bar.is_some(),
+        ]
+        .iter()
+        .filter(|&&b| b)
+        .count();
+        if given != 1 {
+            c.push(
+                format!("{p}.spring"),
+                format!(
+                    "needs exactly one of wheel_rate, torsion_rate, torsion_bar (got {given}): a wheel with no stiffness cannot carry the hull"
+                ),
+            );
+        }
+        if let Some(k) = sp.wheel_rate {
+            STIFFNESS.positive(c, &format!("{p}.spring.wheel_rate"), k);
+        }
+        if let Some(k) = sp.torsion_rate {
+            STIFFNESS.positive(c, &format!("{p}.spring.torsion_rate"), k);
+        }
+        if let Some(v) = sp.rotary_damping {
+            DAMPING.non_negative(c, &format!("{p}.spring.rotary_damping"), v);
+            if st.arm.is_none() {
+                c.push(format!("{p}.arm"), "is required with spring.rotary_damping");
+            }
+        }
+        if let Some(b) = &sp.torsion_bar {
+            let d = SIZE.positive(c, &format!("{p}.spring.torsion_bar.d"), b.d);
+            let g = MODULUS.positive(c, &format!("{p}.spring.torsion_bar.G"), b.g);
+            let l = SIZE.positive(c, &format!("{p}.spring.torsion_bar.L"), b.l);
+            // The bar's rate π d⁴ G/(32 L) is a stiffness like any other.
+            if d && g && l && !STIFFNESS.positive(&mut Checker::new(), "", b.rate()) {
+                c.push(
+                    format!("{p}.spring.torsion_bar"),
+                    format!(
+                        "gives a torsional rate π d⁴ G/(32 L) = {} N·m/rad outside [{}, {}], the bound for a stiffness",
+                        bounds::num(b.rate()),
+                        bounds::num(STIFFNESS.min),
+                        bounds::num(STIFFNESS.max)
+                    ),
+                );
+            }
+        }
+        if (sp.torsion_rate.is_some() || sp.torsion_bar.is_some()) && st.arm.is_none() {
+            c.push(
+                format!("{p}.arm"),
+                "is required when the spring is given on the arm (torsion_rate or torsion_bar)",
+            );
+        }
+        if let Some(d) = &st.damper {
+            let forms = [
+                d.wheel_rate.is_some(),
+                d.rotary.is_some(),
+                d.c_prime.is_some() || d.ratio.is_some(),
+            ]
+            .iter()
+            .filter(|&&b| b)
+            .count();
+            if forms != 1 {
+                c.push(
+                    format!("{p}.damper"),
+                    "needs exactly one of wheel_rate, rotary, or c_prime with ratio",
+                );
+            }
+            if let Some(v) = d.wheel_rate {
+                DAMPING.non_negative(c, &format!("{p}.damper.wheel_rate"), v);
+            }
+            if let Some(v) = d.rotary {
+                DAMPING.non_negative(c, &format!("{p}.damper.rotary"), v);
+            }
+            if d.c_prime.is_some() != d.ratio.is_some() {
+                c.push(
+                    format!("{p}.damper"),
+                    "c_prime and ratio go together (T_c = i²·c'·α̇)",
+                );
+            }
+            if let Some(v) = d.c_prime {
+                DAMPING.non_negative(c, &format!("{p}.damper.c_prime"), v);
+            }
+            if let Some(v) = d.ratio {
+                FACTOR.positive(c, &format!("{p}.damper.ratio"), v);
+            }
+            if (d.rotary.is_some() || d.c_prime.is_some()) && st.arm.is_none() {
+                c.push(
+                    format!("{p}.arm"),
+                    "is required when the damper acts on the arm",
+                );
+            }
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RoadWheelSpec {
@@ -372,8 +488,10 @@ pub struct Wheel {
 }
 
 impl VehicleSpec {
-    /// All broken rules; paths relative to the vehicle file's root.
+    /// All broken rules; paths relative to the vehicle file's root. Every number is checked
+    /// against the bound of its kind ([`tankdyn_core::bounds`]).
     pub fn validate(&self) -> Vec<Violation> {
+        use bounds::{FREQUENCY, MASS, POSITION, SIZE};
         let mut c = Checker::new();
         if self.name.trim().is_empty() {
             c.push("name", "must not be empty");
@@ -381,26 +499,35 @@ impl VehicleSpec {
         self.hull.validate(&mut c, "hull");
         if let Some(t) = &self.turret {
             t.body().validate(&mut c, "turret");
-            for (i, v) in t.ring.iter().enumerate() {
-                c.finite(&format!("turret.ring[{i}]"), *v);
-            }
+            POSITION.point(&mut c, "turret.ring", &t.ring);
         }
         if let Some(g) = &self.gun {
             g.body().validate(&mut c, "gun");
-            c.positive("gun.barrel_length", g.barrel_length);
+            POSITION.point(&mut c, "gun.trunnion", &g.trunnion);
+            SIZE.positive(&mut c, "gun.barrel_length", g.barrel_length);
             if self.turret.is_none() {
                 c.push("gun", "needs a turret to stand on");
             }
         }
         let s = &self.suspension;
-        c.positive("suspension.track_spacing", s.track_spacing);
-        c.positive("suspension.road_wheel.radius", s.road_wheel.radius);
-        c.positive("suspension.road_wheel.mass", s.road_wheel.mass);
-        c.non_negative("suspension.road_wheel.width", s.road_wheel.width);
+        SIZE.positive(&mut c, "suspension.track_spacing", s.track_spacing);
+        SIZE.positive(&mut c, "suspension.road_wheel.radius", s.road_wheel.radius);
+        MASS.positive(&mut c, "suspension.road_wheel.mass", s.road_wheel.mass);
+        SIZE.non_negative(&mut c, "suspension.road_wheel.width", s.road_wheel.width);
         if s.stations.is_empty() {
             c.push(
                 "suspension.station",
                 "needs at least one road-wheel station",
+            );
+        }
+        if s.stations.len() > bounds::MAX_STATIONS {
+            c.push(
+                "suspension.station",
+                format!(
+                    "has {} stations, more than the bound {} (tracked vehicles have at most 8 a side)",
+                    s.stations.len(),
+                    bounds::MAX_STATIONS
+                ),
             );
         }
         let mut names = std::collections::HashSet::new();
@@ -409,110 +536,51 @@ impl VehicleSpec {
             if !names.insert(st.name.clone()) {
                 c.push(format!("{p}.name"), format!("`{}` is used twice", st.name));
             }
-            c.finite(&format!("{p}.x"), st.x);
-            c.finite(&format!("{p}.z"), st.z);
-            if let Some(y) = st.y {
-                c.finite(&format!("{p}.y"), y);
-            }
-            if let Some(a) = &st.arm {
-                c.positive(&format!("{p}.arm.length"), a.length);
-                c.in_range(&format!("{p}.arm.angle"), a.angle, -1.4, 1.4);
-                c.non_negative(&format!("{p}.arm.mass"), a.mass);
-            }
-            let sp = &st.spring;
-            let given = [
-                sp.wheel_rate.is_some(),
-                sp.torsion_rate.is_some(),
-                sp.torsion_bar.is_some(),
-            ]
-            .iter()
-            .filter(|&&b| b)
-            .count();
-            if given != 1 {
-                c.push(
-                    format!("{p}.spring"),
-                    format!(
-                        "needs exactly one of wheel_rate, torsion_rate, torsion_bar (got {given}): a wheel with no stiffness cannot carry the hull"
-                    ),
-                );
-            }
-            if let Some(k) = sp.wheel_rate {
-                c.positive(&format!("{p}.spring.wheel_rate"), k);
-            }
-            if let Some(k) = sp.torsion_rate {
-                c.positive(&format!("{p}.spring.torsion_rate"), k);
-            }
-            if let Some(v) = sp.rotary_damping {
-                c.non_negative(&format!("{p}.spring.rotary_damping"), v);
-                if st.arm.is_none() {
-                    c.push(format!("{p}.arm"), "is required with spring.rotary_damping");
-                }
-            }
-            if let Some(b) = &sp.torsion_bar {
-                c.positive(&format!("{p}.spring.torsion_bar.d"), b.d);
-                c.positive(&format!("{p}.spring.torsion_bar.G"), b.g);
-                c.positive(&format!("{p}.spring.torsion_bar.L"), b.l);
-            }
-            if (sp.torsion_rate.is_some() || sp.torsion_bar.is_some()) && st.arm.is_none() {
-                c.push(
-                    format!("{p}.arm"),
-                    "is required when the spring is given on the arm (torsion_rate or torsion_bar)",
-                );
-            }
-            if let Some(d) = &st.damper {
-                let forms = [
-                    d.wheel_rate.is_some(),
-                    d.rotary.is_some(),
-                    d.c_prime.is_some() || d.ratio.is_some(),
-                ]
-                .iter()
-                .filter(|&&b| b)
-                .count();
-                if forms != 1 {
-                    c.push(
-                        format!("{p}.damper"),
-                        "needs exactly one of wheel_rate, rotary, or c_prime with ratio",
-                    );
-                }
-                if let Some(v) = d.wheel_rate {
-                    c.non_negative(&format!("{p}.damper.wheel_rate"), v);
-                }
-                if let Some(v) = d.rotary {
-                    c.non_negative(&format!("{p}.damper.rotary"), v);
-                }
-                if d.c_prime.is_some() != d.ratio.is_some() {
-                    c.push(
-                        format!("{p}.damper"),
-                        "c_prime and ratio go together (T_c = i²·c'·α̇)",
-                    );
-                }
-                if let Some(v) = d.c_prime {
-                    c.non_negative(&format!("{p}.damper.c_prime"), v);
-                }
-                if let Some(v) = d.ratio {
-                    c.positive(&format!("{p}.damper.ratio"), v);
-                }
-                if (d.rotary.is_some() || d.c_prime.is_some()) && st.arm.is_none() {
-                    c.push(
-                        format!("{p}.arm"),
-                        "is required when the damper acts on the arm",
-                    );
-                }
-            }
+            st.validate(&mut c, &p);
         }
         let t = &self.track;
-        c.positive("track.width", t.width);
-        c.positive("track.contact_length", t.contact_length);
-        c.positive("track.pitch", t.pitch);
-        c.positive("track.shoe_mass", t.shoe_mass);
-        c.non_negative("track.wheel_contact_length", t.wheel_contact_length);
-        if t.shoes < 3 {
-            c.push("track.shoes", format!("must be >= 3 (got {})", t.shoes));
+        SIZE.positive(&mut c, "track.width", t.width);
+        SIZE.positive(&mut c, "track.contact_length", t.contact_length);
+        SIZE.positive(&mut c, "track.pitch", t.pitch);
+        MASS.positive(&mut c, "track.shoe_mass", t.shoe_mass);
+        SIZE.non_negative(&mut c, "track.wheel_contact_length", t.wheel_contact_length);
+        for (k, n) in [
+            ("track.shoes", Some(t.shoes)),
+            ("track.shoes_right", t.shoes_right),
+        ] {
+            match n {
+                Some(n) if n < 3 => c.push(k, format!("must be >= 3 (got {n})")),
+                Some(n) if n > bounds::MAX_SHOES => c.push(
+                    k,
+                    format!("must be <= {} shoes a side (got {n})", bounds::MAX_SHOES),
+                ),
+                _ => {}
+            }
         }
         let rg = &self.running_gear;
-        c.non_negative("running_gear.sprocket_mass", rg.sprocket_mass);
-        c.non_negative("running_gear.idler_mass", rg.idler_mass);
-        c.non_negative("running_gear.roller_mass", rg.roller_mass);
+        MASS.non_negative(&mut c, "running_gear.sprocket_mass", rg.sprocket_mass);
+        MASS.non_negative(&mut c, "running_gear.idler_mass", rg.idler_mass);
+        MASS.non_negative(&mut c, "running_gear.roller_mass", rg.roller_mass);
+        if rg.rollers > bounds::MAX_ROLLERS {
+            c.push(
+                "running_gear.rollers",
+                format!(
+                    "must be <= {} a side (got {})",
+                    bounds::MAX_ROLLERS,
+                    rg.rollers
+                ),
+            );
+        }
+        if self.points.len() > bounds::MAX_POINTS {
+            c.push(
+                "point",
+                format!(
+                    "has {} points, more than the bound {}",
+                    self.points.len(),
+                    bounds::MAX_POINTS
+                ),
+            );
+        }
         let mut pnames = std::collections::HashSet::new();
         for (i, p) in self.points.iter().enumerate() {
             if !pnames.insert(p.name.clone()) {
@@ -532,15 +600,13 @@ impl VehicleSpec {
                     "must be letters, digits and _ (it becomes a column name)",
                 );
             }
-            for (j, v) in p.at.iter().enumerate() {
-                c.finite(&format!("point[{i}].at[{j}]"), *v);
-            }
+            POSITION.point(&mut c, &format!("point[{i}].at"), &p.at);
         }
         if let Some(m) = self.reference.combat_mass {
-            c.positive("reference.combat_mass", m);
+            MASS.positive(&mut c, "reference.combat_mass", m);
         }
         if let Some(f) = self.reference.bounce_hz {
-            c.positive("reference.bounce_hz", f);
+            FREQUENCY.positive(&mut c, "reference.bounce_hz", f);
         }
         c.violations
     }
@@ -599,6 +665,25 @@ impl VehicleSpec {
             }
         }
         (m, cg, j)
+    }
+
+    /// The turret and gun bodies as the armament model takes them; `None` without both.
+    pub fn armament_geometry(&self) -> Option<tankdyn_armament::Geometry> {
+        let (t, g) = (self.turret.as_ref()?, self.gun.as_ref()?);
+        let (_, cg, _) = self.sprung_body();
+        Some(tankdyn_armament::Geometry {
+            turret_mass: t.mass,
+            turret_cg: t.cg,
+            turret_izz: t.inertia.zz,
+            ring: t.ring,
+            gun_mass: g.mass,
+            gun_cg: g.cg,
+            gun_iyy: g.inertia.yy,
+            gun_izz: g.inertia.zz,
+            trunnion: g.trunnion,
+            barrel_length: g.barrel_length,
+            sprung_cg: cg,
+        })
     }
 
     /// Total mass [kg]: sprung body plus wheels, arms, tracks and other running gear.

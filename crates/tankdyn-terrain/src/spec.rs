@@ -7,6 +7,9 @@ use crate::measured::{self, ColumnNames};
 use crate::{Course, Profile, TerrainError};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+use tankdyn_core::bounds::{
+    ANGLE, COURSE_DISTANCE, ELEVATION, FACTOR, RESOLUTION, ROAD_ROUGHNESS, SIZE, SPATIAL_FREQUENCY,
+};
 use tankdyn_core::{Checker, Violation};
 
 /// Supplies the text of files named in a description; the caller resolves the paths
@@ -369,10 +372,10 @@ impl SurfaceSpec {
                 );
                 keys(&mut c, "", t, &present, &["amplitude", "wavelength"]);
                 if let Some(a) = self.amplitude {
-                    c.non_negative("amplitude", a);
+                    ELEVATION.non_negative(&mut c, "amplitude", a);
                 }
                 if let Some(l) = self.wavelength {
-                    c.positive("wavelength", l);
+                    COURSE_DISTANCE.positive(&mut c, "wavelength", l);
                     if l > 0.0 && resolution > 0.0 && l < 8.0 * resolution {
                         c.push(
                             "wavelength",
@@ -384,10 +387,10 @@ impl SurfaceSpec {
                     }
                 }
                 if let Some(p) = self.phase {
-                    c.finite("phase", p);
+                    ANGLE.signed(&mut c, "phase", p);
                 }
                 if let Some(p) = self.right_phase {
-                    c.finite("right_phase", p);
+                    ANGLE.signed(&mut c, "right_phase", p);
                 }
             }
             SurfaceKind::Iso8608 => {
@@ -422,17 +425,17 @@ impl SurfaceSpec {
                     );
                 }
                 if let Some(g) = self.gd_n0 {
-                    c.positive("gd_n0", g);
+                    ROAD_ROUGHNESS.positive(&mut c, "gd_n0", g);
                 }
                 if let Some(w) = self.waviness {
                     c.in_range("waviness", w, 0.5, 5.0);
                 }
                 let road = self.random_road(length, resolution);
                 if let Some(v) = self.n_min {
-                    c.positive("n_min", v);
+                    SPATIAL_FREQUENCY.positive(&mut c, "n_min", v);
                 }
                 if let Some(v) = self.n_max {
-                    c.positive("n_max", v);
+                    SPATIAL_FREQUENCY.positive(&mut c, "n_max", v);
                 }
                 if road.n_min.is_finite()
                     && road.n_max.is_finite()
@@ -469,10 +472,10 @@ impl SurfaceSpec {
                 match self.coherence.unwrap_or_default() {
                     CoherenceModel::Exponential => {
                         if let Some(v) = self.coherence_decay {
-                            c.non_negative("coherence_decay", v);
+                            FACTOR.non_negative(&mut c, "coherence_decay", v);
                         }
                         if let Some(v) = self.track_spacing {
-                            c.positive("track_spacing", v);
+                            SIZE.positive(&mut c, "track_spacing", v);
                         }
                     }
                     m => {
@@ -508,7 +511,7 @@ impl SurfaceSpec {
                     c.push("file", "must name a CSV file");
                 }
                 if let Some(s) = self.scale {
-                    c.finite("scale", s);
+                    FACTOR.signed(&mut c, "scale", s);
                 }
                 if let Some(cols) = &self.columns
                     && cols.z.is_some()
@@ -597,7 +600,7 @@ impl FeatureSpec {
         unused(&mut c, "", t, &present, used);
         keys(&mut c, "", t, &present, required);
         if let Some(a) = self.at {
-            c.finite("at", a);
+            COURSE_DISTANCE.signed(&mut c, "at", a);
         }
         match self.kind {
             FeatureKind::HalfRound => {
@@ -605,10 +608,10 @@ impl FeatureSpec {
                     c.push("radius", "half_round needs `radius`, `height` or both");
                 }
                 if let Some(r) = self.radius {
-                    c.positive("radius", r);
+                    ELEVATION.positive(&mut c, "radius", r);
                 }
                 if let Some(h) = self.height {
-                    c.positive("height", h);
+                    ELEVATION.positive(&mut c, "height", h);
                 }
                 if let (Some(r), Some(h)) = (self.radius, self.height)
                     && h > r
@@ -618,26 +621,26 @@ impl FeatureSpec {
             }
             FeatureKind::CosineBump => {
                 if let Some(h) = self.height {
-                    c.finite("height", h);
+                    ELEVATION.signed(&mut c, "height", h);
                 }
                 if let Some(l) = self.length {
-                    c.positive("length", l);
+                    COURSE_DISTANCE.positive(&mut c, "length", l);
                 }
             }
             FeatureKind::Trapezoid | FeatureKind::Platform => {
                 if let Some(h) = self.height {
-                    c.finite("height", h);
+                    ELEVATION.signed(&mut c, "height", h);
                 }
                 for (k, v) in [("ramp_up", self.ramp_up), ("ramp_down", self.ramp_down)] {
                     if let Some(v) = v {
-                        c.positive(k, v);
+                        COURSE_DISTANCE.positive(&mut c, k, v);
                     }
                 }
                 if let Some(v) = self.top {
-                    c.non_negative("top", v);
+                    COURSE_DISTANCE.non_negative(&mut c, "top", v);
                 }
                 if let Some(b) = self.blend {
-                    c.non_negative("blend", b);
+                    COURSE_DISTANCE.non_negative(&mut c, "blend", b);
                     for (k, v) in [
                         ("ramp_up", self.ramp_up),
                         ("top", self.top),
@@ -656,10 +659,10 @@ impl FeatureSpec {
             }
             FeatureKind::Step => {
                 if let Some(h) = self.height {
-                    c.finite("height", h);
+                    ELEVATION.signed(&mut c, "height", h);
                 }
                 if let Some(tr) = self.transition {
-                    c.positive("transition", tr);
+                    COURSE_DISTANCE.positive(&mut c, "transition", tr);
                     if tr > 0.0 && resolution > 0.0 && tr < 2.0 * resolution {
                         c.push(
                             "transition",
@@ -704,12 +707,12 @@ impl CourseSpec {
     /// `surface.wavelength`, `feature[2].height`, …).
     pub fn validate(&self) -> Vec<Violation> {
         let mut c = Checker::new();
-        c.positive("resolution", self.resolution);
-        c.positive("length", self.length);
+        RESOLUTION.positive(&mut c, "resolution", self.resolution);
+        COURSE_DISTANCE.positive(&mut c, "length", self.length);
         let grid_ok = c.is_ok();
-        c.non_negative("lead_in", self.lead_in);
-        c.non_negative("fade_in", self.fade_in);
-        c.non_negative("contact_filter", self.contact_filter);
+        COURSE_DISTANCE.non_negative(&mut c, "lead_in", self.lead_in);
+        COURSE_DISTANCE.non_negative(&mut c, "fade_in", self.fade_in);
+        COURSE_DISTANCE.non_negative(&mut c, "contact_filter", self.contact_filter);
         if grid_ok {
             if self.length < 2.0 * self.resolution {
                 c.push(

@@ -73,8 +73,11 @@ fn zero_resolution() {
         .build(&NoFiles)
         .unwrap_err();
     assert!(e.to_string().contains("`resolution` must be > 0"), "{e}");
-    let v = violations("[course]\nresolution = 1e-6\nlength = 1000.0\n");
+    let v = violations("[course]\nresolution = 1e-3\nlength = 1e5\n");
     assert!(has(&v, "resolution", "more than the limit"), "{v:?}");
+    // Below the grid-spacing bound (0.1 mm) the bound speaks first.
+    let v = violations("[course]\nresolution = 1e-6\nlength = 1000.0\n");
+    assert!(has(&v, "resolution", "at least 1e-4 m"), "{v:?}");
 }
 
 #[test]
