@@ -395,6 +395,118 @@ pub fn normalise_path(path: &str) -> String {
     }
 }
 
+/// The dotted key written at byte `offset` of `text`, for a syntax error that has only a
+/// position: the table header above it (arrays of tables numbered, `suspension.station[2]`)
+/// joined with the key on that line, or on the nearest line above it that has one (a value
+/// continued over lines); a header line gives the header. `None` where no key is written
+/// (junk at the top of a file). A heuristic over lines, good for a message only: the file
+/// does not parse, so there is no tree to ask.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let line_start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text[offset..].find('\n').map_or(text.len(), |i| offset + i);
+    let mut headers = Headers::default();
+    let mut table = String::new();
+    let mut last_key: Option<String> = None;
+    for l in text[..line_start].lines() {
+        if let Some(h) = headers.read(l) {
+            table = h;
+            last_key = None;
+        } else if let Some(k) = key_of_line(l) {
+            last_key = Some(k);
+        }
+    }
+    let line = &text[line_start..line_end];
+    if let Some(h) = headers.read(line) {
+        return Some(h);
+    }
+    let key = key_of_line(line).or(last_key)?;
+    Some(join(&table, &key))
+}
+
+/// The table headers of a file read line by line, for [`key_at`].
+#[derive(Default)]
+struct Headers {
+    /// Each array of tables seen: its name as written (`s.arm`) → the path of its current
+    /// element (`s[1].arm[0]`).
+    current: HashMap<String, String>,
+    /// Elements so far of each array of tables, by the path of the array (`s[1].arm`).
+    count: HashMap<String, usize>,
+}
+
+impl Headers {
+    /// The path of the table a header line opens (`[a.b]` after `[[a]]` is `a[i].b`), or
+    /// `None` when the line is not a header (a key, or a continued array such as `[0.0, 1.0],`).
+    fn read(&mut self, line: &str) -> Option<String> {
+        let l = line.trim();
+        let (inner, rest, array) = if let Some(r) = l.strip_prefix("[[") {
+            let (i, rest) = r.split_once("]]")?;
+            (i, rest, true)
+        } else {
+            let (i, rest) = l.strip_prefix('[')?.split_once(']')?;
+            (i, rest, false)
+        };
+        let rest = rest.trim_start();
+        if !(rest.is_empty() || rest.starts_with('#')) || !is_key(inner) {
+            return None;
+        }
+        let name = dotted(inner);
+        // The innermost array of tables this header lies in (not itself, for a new element).
+        let mut path = name.clone();
+        let mut best = 0;
+        for (a, at) in &self.current {
+            let inside = name == *a || name.starts_with(&format!("{a}."));
+            if inside && a.len() > best && !(array && name == *a) {
+                best = a.len();
+                path = format!("{at}{}", &name[a.len()..]);
+            }
+        }
+        if array {
+            let n = self
+                .count
+                .entry(path.clone())
+                .and_modify(|n| *n += 1)
+                .or_insert(0);
+            path = format!("{path}[{n}]");
+            // A new element starts its nested arrays afresh.
+            let under = format!("{name}.");
+            self.current.retain(|a, _| !a.starts_with(&under));
+            self.current.insert(name, path.clone());
+        }
+        Some(path)
+    }
+}
+
+/// Whether `k` is a key as written in TOML: bare parts or quoted ones, joined by dots.
+fn is_key(k: &str) -> bool {
+    let k = dotted(k);
+    !k.is_empty()
+        && k.split('.').all(|p| {
+            !p.is_empty() && p.chars().all(|c| c.is_alphanumeric() || "_- ".contains(c))
+        })
+}
+
+/// The key of a `key = value` line (quotes and spaces around dots removed).
+fn key_of_line(l: &str) -> Option<String> {
+    let l = l.trim_start();
+    if l.starts_with('#') || l.starts_with('[') {
+        return None;
+    }
+    let (k, _) = l.split_once('=')?;
+    is_key(k).then(|| dotted(k))
+}
+
+/// `a . "b" ` → `a.b`.
+fn dotted(k: &str) -> String {
+    k.split('.')
+        .map(|p| p.trim().trim_matches('"').trim_matches('\''))
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
 fn load_file(
     file: &str,
     text: &str,
@@ -407,11 +519,17 @@ fn load_file(
     let parsed = match toml_edit::Document::parse(text) {
         Ok(d) => d,
         Err(e) => {
-            let line = e.span().map(|s| line_of(text, s.start)).unwrap_or(1);
+            let at = e.span().map_or(0, |s| s.start);
+            let line = line_of(text, at);
+            let key = key_at(text, at).map(|k| join(prefix, &k));
+            let message = e.message().trim_end().to_string();
             problems.push(Problem {
                 origin: format!("{file}:{line}"),
-                key: String::new(),
-                rule: format!("is not valid TOML: {}", e.message()),
+                rule: match &key {
+                    Some(_) => format!("is not valid TOML: {message}"),
+                    None => format!("is not valid TOML (the line names no key): {message}"),
+                },
+                key: key.unwrap_or_default(),
             });
             return Map::new();
         }
@@ -712,5 +830,54 @@ fn value_to_json(v: &toml_edit::Value) -> Value {
                 .map(|(k, v)| (k.to_string(), value_to_json(v)))
                 .collect(),
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn syntax_error(text: &str) -> Problem {
+        let r = Document::load("f.toml", text, &crate::builtin::BuiltinResolver);
+        r.unwrap_err().problems.remove(0)
+    }
+
+    #[test]
+    fn syntax_errors_name_the_key() {
+        let p = syntax_error("name = \"x\"\n[hull]\nmass = 1.0\nmass = 2.0\n");
+        eprintln!("{p}");
+        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:4", "hull.mass"));
+        let p = syntax_error("[hull]\ncg = [0.0,\n 99999999999999999999, 1.0]\n");
+        eprintln!("{p}");
+        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:3", "hull.cg"));
+        let p = syntax_error("[[s]]\nx = 1\n[[s]]\nx = 1\n[s.arm]\nlength = 1\nlength = 2\n");
+        eprintln!("{p}");
+        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:7", "s[1].arm.length"));
+        let p = syntax_error("[hull]\nmass = { value = 1, value = 2 }\n");
+        eprintln!("{p}");
+        assert_eq!(p.key, "hull.mass");
+        let p = syntax_error("[hull\nmass = 1\n");
+        eprintln!("{p}");
+        assert_eq!(p.origin, "f.toml:1");
+        let p = syntax_error("@@@\n");
+        eprintln!("{p}");
+        assert!(p.key.is_empty() && p.rule.contains("names no key"), "{p}");
+        let p = syntax_error("[a]\nx = \"unterminated\n");
+        eprintln!("{p}");
+        assert_eq!(p.key, "a.x");
+        // Nested arrays of tables restart with each element of their parent.
+        let p = syntax_error("[[s]]\n[[s.arm]]\n[[s.arm]]\n[[s]]\n[[s.arm]]\nx = 1\nx = 2\n");
+        eprintln!("{p}");
+        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:7", "s[1].arm[0].x"));
+        // Rows of a continued array are not headers.
+        let p = syntax_error("[hull]\ncg = [\n  [0.0, 1.0],\n  [1.0, 2.0],\n]\nm = 1\nm = 2\n");
+        eprintln!("{p}");
+        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:7", "hull.m"));
+        let p = syntax_error("[hull]\ncg = [\n 1.0,\n 1.0.0,\n]\n");
+        eprintln!("{p}");
+        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:4", "hull.cg"));
+        let p = syntax_error("[a]\n[a]\n");
+        eprintln!("{p}");
+        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:2", "a"));
     }
 }
