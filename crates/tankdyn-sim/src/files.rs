@@ -1,9 +1,13 @@
 //! Reading description files from disk (or the embedded built-ins): the one door through
 //! which scenarios, vehicles and the data files they name come in, for every front end.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use tankdyn_spec::{LoadedScenario, LoadedVehicle, Resolver, SpecError, builtin};
+pub use tankdyn_spec::FsResolver;
+use tankdyn_spec::{
+    LoadedScenario, LoadedVehicle, MAX_DATA_BYTES, MAX_FILE_BYTES, SpecError, builtin,
+    read_text_file,
+};
 
 use crate::error::{Result, SimError};
 
@@ -82,63 +86,29 @@ pub const DATA_FILES: &[(&str, &str)] = &[(
 )];
 
 /// Text of a file named inside a scenario: the embedded data file when the scenario is a
-/// built-in one and names one, else the file relative to the scenario file.
+/// built-in one and names one, else the file relative to the scenario file (a regular file of
+/// at most [`MAX_DATA_BYTES`], in UTF-8).
 pub fn scenario_data(scenario_file: &str, name: &str) -> Result<String, String> {
     if scenario_file.starts_with("builtin:") {
         if let Some((_, t)) = DATA_FILES.iter().find(|(n, _)| *n == name) {
             return Ok(t.to_string());
         }
     }
-    let path = FsResolver::path(scenario_file, name);
-    std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+    read_text_file(&FsResolver::path(scenario_file, name), MAX_DATA_BYTES).map_err(|e| e.to_string())
 }
 
 /// The scenario `tankdyn run` runs when none is named.
 pub const DEFAULT_SCENARIO: &str = "t72_class_d_20kmh";
 
-/// Files on disk, relative to the file that names them; names inside a built-in file are
-/// looked up among the built-ins first.
-pub struct FsResolver;
-
-impl FsResolver {
-    fn base(from: &str) -> PathBuf {
-        if from.starts_with("builtin:") {
-            return PathBuf::from(".");
-        }
-        Path::new(from)
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| PathBuf::from("."))
-    }
-
-    /// Path of `name` as seen from the file `from`.
-    pub fn path(from: &str, name: &str) -> PathBuf {
-        let p = Path::new(name);
-        if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            let b = Self::base(from);
-            if b.as_os_str().is_empty() {
-                p.to_path_buf()
-            } else {
-                b.join(p)
-            }
-        }
-    }
-}
-
-impl Resolver for FsResolver {
-    fn read(&self, from: &str, name: &str) -> Result<(String, String), String> {
-        if from.starts_with("builtin:") {
-            if let Some(t) = builtin::text(name) {
-                return Ok((format!("builtin:{name}"), t.to_string()));
-            }
-        }
-        let path = Self::path(from, name);
-        std::fs::read_to_string(&path)
-            .map(|t| (path.display().to_string(), t))
-            .map_err(|e| format!("{}: {e}", path.display()))
-    }
+/// The text of a description file named on the command line, or the message: the file and
+/// the reason (with the line of the first byte that is not UTF-8), then `hint`.
+fn description_text(name: &str, what: &str, hint: &str) -> Result<String> {
+    read_text_file(Path::new(name), MAX_FILE_BYTES).map_err(|e| {
+        SimError::input(match e.line {
+            Some(_) => e.to_string(),
+            None => format!("{}; {hint}", e.describe(what)),
+        })
+    })
 }
 
 fn spec_error(e: SpecError) -> SimError {
@@ -153,12 +123,8 @@ pub fn vehicle(name: &str, sets: &[String]) -> Result<LoadedVehicle> {
             builtin::text(name).unwrap_or_default().to_string(),
         )
     } else {
-        let text = std::fs::read_to_string(name).map_err(|e| {
-            SimError::input(format!(
-                "{name}: cannot read the vehicle file ({e}); built-in vehicles are: {}",
-                builtin::VEHICLES.join(", ")
-            ))
-        })?;
+        let hint = format!("built-in vehicles are: {}", builtin::VEHICLES.join(", "));
+        let text = description_text(name, "vehicle", &hint)?;
         (name.to_string(), text)
     };
     tankdyn_spec::load_vehicle(&file, &text, &FsResolver, sets).map_err(spec_error)
@@ -170,12 +136,11 @@ pub fn scenario(name: Option<&str>, sets: &[String]) -> Result<LoadedScenario> {
     let (file, text) = match SCENARIOS.iter().find(|(n, _)| *n == name) {
         Some((n, t)) => (format!("builtin:{n}.toml"), t.to_string()),
         None => {
-            let text = std::fs::read_to_string(name).map_err(|e| {
-                SimError::input(format!(
-                    "{name}: cannot read the scenario file ({e}); built-in scenarios are: {}",
-                    SCENARIOS.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
-                ))
-            })?;
+            let hint = format!(
+                "built-in scenarios are: {}",
+                SCENARIOS.iter().map(|s| s.0).collect::<Vec<_>>().join(", ")
+            );
+            let text = description_text(name, "scenario", &hint)?;
             (name.to_string(), text)
         }
     };
@@ -189,6 +154,7 @@ pub struct ScenarioFiles {
 
 impl tankdyn_terrain::ProfileSource for ScenarioFiles {
     fn read_text(&self, path: &str) -> std::io::Result<String> {
-        std::fs::read_to_string(FsResolver::path(&self.scenario_file, path))
+        read_text_file(&FsResolver::path(&self.scenario_file, path), MAX_DATA_BYTES)
+            .map_err(|e| std::io::Error::other(e.to_string()))
     }
 }

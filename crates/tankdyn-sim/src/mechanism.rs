@@ -35,18 +35,15 @@ fn mbd_error(file: &Path, e: MbdError) -> SimError {
 
 /// Reads and compiles a mechanism file (tables it names are read beside it).
 pub fn load(path: &Path) -> Result<Model> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        SimError::input(format!(
-            "{}: cannot read the mechanism file: {e}",
-            path.display()
-        ))
-    })?;
+    let text = tankdyn_spec::read_text_file(path, tankdyn_spec::MAX_FILE_BYTES)
+        .map_err(|e| SimError::input(e.describe("mechanism")))?;
     let dir = path
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("."));
     let resolver = move |f: &str| {
-        std::fs::read_to_string(dir.join(f)).map_err(|e| format!("{}: {e}", dir.join(f).display()))
+        tankdyn_spec::read_text_file(&dir.join(f), tankdyn_spec::MAX_DATA_BYTES)
+            .map_err(|e| e.to_string())
     };
     tankdyn_mbd::load_mechanism_with(&text, Some(&resolver)).map_err(|e| mbd_error(path, e))
 }

@@ -14,6 +14,10 @@ use crate::{Problem, Resolver};
 /// not a description written by hand.
 pub const MAX_FILE_BYTES: u64 = 4 << 20;
 
+/// Largest data file read (a measured profile, a speed or drive table) [bytes]: a measured
+/// profile at the terrain's limit of 2·10⁷ nodes is about 0.5 GB of CSV.
+pub const MAX_DATA_BYTES: u64 = 1 << 30;
+
 /// Why a file could not be read: the file (and the line, for text that is not UTF-8) and the
 /// reason.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -21,6 +25,24 @@ pub struct ReadError {
     pub file: String,
     pub line: Option<usize>,
     pub reason: String,
+}
+
+impl ReadError {
+    /// The message for a file named on the command line: `v.toml: cannot read the vehicle file
+    /// (No such file or directory (os error 2))`, or the file, line and reason for text that is
+    /// not UTF-8.
+    pub fn describe(&self, what: &str) -> String {
+        match self.line {
+            Some(_) => self.to_string(),
+            None => format!(
+                "{}: cannot read the {what} file ({})",
+                self.file,
+                self.reason
+                    .strip_prefix("cannot read it: ")
+                    .unwrap_or(&self.reason)
+            ),
+        }
+    }
 }
 
 impl std::fmt::Display for ReadError {
@@ -46,7 +68,7 @@ impl From<ReadError> for Problem {
 }
 
 /// The text of a description file (or a data file named by one): a regular file of at most
-/// `max_bytes`, in UTF-8.
+/// `max_bytes` ([`MAX_FILE_BYTES`], [`MAX_DATA_BYTES`]), in UTF-8.
 pub fn read_text_file(path: &Path, max_bytes: u64) -> Result<String, ReadError> {
     let err = |line: Option<usize>, reason: String| ReadError {
         file: path.display().to_string(),
@@ -68,7 +90,7 @@ pub fn read_text_file(path: &Path, max_bytes: u64) -> Result<String, ReadError> 
         err(
             None,
             format!(
-                "is {n} bytes, more than the {} MiB a description file may have",
+                "is {n} bytes, more than the {} MiB a file of its kind may have",
                 max_bytes >> 20
             ),
         )
