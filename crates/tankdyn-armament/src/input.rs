@@ -1,5 +1,6 @@
-//! The inputs of the armament (S0.3, S0.12): hull motion, the hull-yaw generator and the
-//! gunner's reference.
+//! The inputs of the armament (S0.3, S0.12): hull motion, the hull-yaw generator, the
+//! gunner's reference, and the inputs a caller sets between output intervals ([`Input`]:
+//! the gunner's rates and, under external control, the drive commands).
 //!
 //! Hull frame H: ISO 8855 (X forward, Y left, Z up). Small hull angles: pitch θ_H about +Y
 //! (positive nose *down*), roll γ_H about +X (positive left side up), yaw ψ_H about +Z
@@ -7,8 +8,92 @@
 
 use rand_core::Rng;
 use rand_pcg::Pcg64;
+use tankdyn_core::Channel;
 
-use crate::spec::{HullYawSpec, ReferenceSpec};
+use crate::model::ArmamentModel;
+use crate::spec::{GunDriveKind, HullYawSpec, ReferenceSpec};
+
+/// An input of the armament that a caller sets between output intervals; the value is held
+/// (zero-order hold) until set again. Declared with units by [`inputs`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Input {
+    /// The gunner's elevation rate [rad/s], positive up, added to the scenario's reference.
+    ReferenceElevationRate,
+    /// The gunner's azimuth rate [rad/s], positive left, added to the scenario's reference.
+    ReferenceAzimuthRate,
+    /// Elevation drive command under external control: servo-valve spool (fraction of full
+    /// opening, limited to ±1) [-], or the torque of a torque drive (limited) [N·m].
+    GunCommand,
+    /// Azimuth motor torque command at the motor shaft under external control (limited to the
+    /// motor's torque limit) [N·m].
+    TurretCommand,
+}
+
+impl Input {
+    pub const ALL: [Input; 4] = [
+        Input::ReferenceElevationRate,
+        Input::ReferenceAzimuthRate,
+        Input::GunCommand,
+        Input::TurretCommand,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Input::ReferenceElevationRate => "reference_elevation_rate",
+            Input::ReferenceAzimuthRate => "reference_azimuth_rate",
+            Input::GunCommand => "gun_valve_command",
+            Input::TurretCommand => "turret_motor_command",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|i| i.name() == name)
+    }
+}
+
+/// The declared inputs of an armament model, in the order of [`Input::ALL`]: name, unit and
+/// description (the gun command's unit follows the elevation drive: `-` for the spool of a
+/// hydraulic drive, `N*m` for a torque drive).
+pub fn inputs(model: &ArmamentModel) -> Vec<Channel> {
+    let torque = model.spec.gun.drive.kind == GunDriveKind::Torque;
+    Input::ALL
+        .iter()
+        .map(|&i| match i {
+            Input::ReferenceElevationRate => Channel::new(
+                i.name(),
+                "rad/s",
+                "gunner's elevation rate demand in space, positive up, added to the scenario's \
+                 reference and integrated exactly; held until set again",
+            ),
+            Input::ReferenceAzimuthRate => Channel::new(
+                i.name(),
+                "rad/s",
+                "gunner's azimuth rate demand in space, positive left, added to the scenario's \
+                 reference and integrated exactly; held until set again",
+            ),
+            Input::GunCommand if torque => Channel::new(
+                i.name(),
+                "N*m",
+                "elevation torque-drive command, positive up, limited to the drive's limit; \
+                 only under armament.control = \"external\"; held until set again",
+            ),
+            Input::GunCommand => Channel::new(
+                i.name(),
+                "-",
+                "elevation servo-valve spool command (fraction of full opening, positive \
+                 extends the cylinder), limited to ±1; only under armament.control = \
+                 \"external\"; held until set again",
+            ),
+            Input::TurretCommand => Channel::new(
+                i.name(),
+                "N*m",
+                "azimuth motor torque command at the motor shaft, positive turns the turret \
+                 left, limited to the motor's torque limit; only under armament.control = \
+                 \"external\"; held until set again",
+            ),
+        })
+        .collect()
+}
 
 /// The hull motion at one instant: what any hull model (ride model now, multibody later)
 /// hands to the armament. Translations are of the sprung-mass CG.
@@ -31,6 +116,30 @@ pub struct HullSample {
 }
 
 impl HullSample {
+    /// The fields with their names, in declaration order.
+    pub fn named(&self) -> [(&'static str, f64); 10] {
+        [
+            ("z_acc", self.z_acc),
+            ("pitch", self.pitch),
+            ("pitch_rate", self.pitch_rate),
+            ("pitch_acc", self.pitch_acc),
+            ("roll", self.roll),
+            ("roll_rate", self.roll_rate),
+            ("roll_acc", self.roll_acc),
+            ("yaw", self.yaw),
+            ("yaw_rate", self.yaw_rate),
+            ("yaw_acc", self.yaw_acc),
+        ]
+    }
+
+    /// An error naming the first non-finite field, at time `t` [s].
+    pub fn check_finite(&self, t: f64) -> Result<(), crate::ArmamentError> {
+        match self.named().into_iter().find(|(_, v)| !v.is_finite()) {
+            Some((quantity, _)) => Err(crate::ArmamentError::HullNotFinite { time: t, quantity }),
+            None => Ok(()),
+        }
+    }
+
     /// Linear interpolation a + (b − a)·w.
     pub fn lerp(a: &Self, b: &Self, w: f64) -> Self {
         let l = |x: f64, y: f64| x + (y - x) * w;
@@ -306,15 +415,51 @@ pub struct ReferenceSample {
     pub elevation_rate: f64,
 }
 
-/// Hold the bearing set at t = 0 (`azimuth0`, `elevation0` in space), plus slews and tracking.
+/// Reference rates set from outside ([`Input::ReferenceElevationRate`] and
+/// [`Input::ReferenceAzimuthRate`]): held since `since`, with the angles they added up to then.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HeldRates {
+    /// Time of the last change [s].
+    pub since: f64,
+    /// Reference angles added by the held rates up to `since` [rad].
+    pub azimuth: f64,
+    pub elevation: f64,
+    /// The rates held since then [rad/s].
+    pub azimuth_rate: f64,
+    pub elevation_rate: f64,
+}
+
+/// Hold the bearing set at t = 0 (`azimuth0`, `elevation0` in space), plus slews and tracking,
+/// plus the rates held from outside.
 #[derive(Debug, Clone, Default)]
 pub struct GunnerReference {
     pub azimuth0: f64,
     pub elevation0: f64,
     pub spec: ReferenceSpec,
+    /// `None` until a rate is set from outside.
+    pub held: Option<HeldRates>,
 }
 
 impl GunnerReference {
+    /// From time `t` [s] on, holds the given rates [rad/s] (`None`: that axis keeps its rate).
+    pub fn hold_rates(&mut self, t: f64, azimuth_rate: Option<f64>, elevation_rate: Option<f64>) {
+        let mut h = self.held.unwrap_or(HeldRates {
+            since: t,
+            ..Default::default()
+        });
+        let dt = t - h.since;
+        h.azimuth += h.azimuth_rate * dt;
+        h.elevation += h.elevation_rate * dt;
+        h.since = t;
+        if let Some(r) = azimuth_rate {
+            h.azimuth_rate = r;
+        }
+        if let Some(r) = elevation_rate {
+            h.elevation_rate = r;
+        }
+        self.held = Some(h);
+    }
+
     pub fn at(&self, t: f64) -> ReferenceSample {
         let mut r = ReferenceSample {
             azimuth: self.azimuth0,
@@ -339,6 +484,13 @@ impl GunnerReference {
             r.azimuth_rate += k.azimuth_amplitude * w * c;
             r.elevation += k.elevation_amplitude * s;
             r.elevation_rate += k.elevation_amplitude * w * c;
+        }
+        if let Some(h) = &self.held {
+            let dt = t - h.since;
+            r.azimuth += h.azimuth + h.azimuth_rate * dt;
+            r.azimuth_rate += h.azimuth_rate;
+            r.elevation += h.elevation + h.elevation_rate * dt;
+            r.elevation_rate += h.elevation_rate;
         }
         r
     }

@@ -5,10 +5,15 @@
 //!   serde specs with `validate()`.
 //! * [`ArmamentModel::new`] validates once against the vehicle's turret and gun bodies
 //!   ([`Geometry`]) and derives J_T, J_G, K_ax, K_NW, T_NW, K_ay, K_az, the barrel modes.
-//! * [`ArmamentSim`] is one run: `start`, `advance(t, hull_a, hull_b)`, `outputs`.
-//! * [`ArmamentRecorder`] wraps any [`tankdyn_core::Recorder`]: it takes the hull model's
-//!   samples, advances the armament, appends its channels ([`CHANNELS`]) and forwards them,
-//!   and keeps the [`StabilisationSummary`].
+//! * [`ArmamentSim`] is one run (owns its model; a clone is a snapshot): `start`,
+//!   `advance(t, hull_a, hull_b)`, `outputs`, `set_input`.
+//! * [`ArmamentStepper`] follows a hull model one output interval at a time:
+//!   `advance(t, &hull, out)` after each hull step, the declared [`inputs`] set between steps
+//!   (the gunner's rates; under `control = "external"` the drive commands), and the
+//!   [`StabilisationSummary`].
+//! * [`ArmamentRecorder`] wraps any [`tankdyn_core::Recorder`] around a stepper: it takes the
+//!   hull model's samples, advances the armament, appends its channels ([`CHANNELS`]) and
+//!   forwards them.
 //!
 //! Frames: ISO 8855 hull frame (X forward, Y left, Z up); hull pitch positive nose down,
 //! roll positive left side up, yaw and turret azimuth positive left, gun elevation positive
@@ -22,14 +27,16 @@ mod model;
 mod sim;
 pub mod spec;
 
-pub use input::{GunnerReference, HullMotion, HullSample, HullYaw, ReferenceSample};
+pub use input::{
+    GunnerReference, HeldRates, HullMotion, HullSample, HullYaw, Input, ReferenceSample, inputs,
+};
 pub use linear::{RatioPoint, check_stability, eigenvalues, stabilisation_ratio};
 pub use model::{ArmamentModel, Geometry};
 pub use sim::{
-    ArmamentRecorder, ArmamentSim, Aux, CHANNELS, Control, ErrorStats, Friction,
-    StabilisationSummary, channels,
+    ArmamentRecorder, ArmamentSim, ArmamentStepper, Aux, CHANNELS, Control, ErrorStats, Friction,
+    HullChannels, StabilisationSummary, channels, coupled_channels,
 };
-pub use spec::{ArmamentRunSpec, ArmamentSpec, parse};
+pub use spec::{ArmamentRunSpec, ArmamentSpec, ControlMode, parse};
 
 use tankdyn_core::Violation;
 
@@ -45,8 +52,14 @@ pub enum ArmamentError {
     Unstable { real: f64, frequency: f64 },
     #[error("the hull model gives no channel `{0}`, which the armament needs")]
     MissingChannel(String),
-    #[error("the armament solution became non-finite at t = {time} s")]
-    NonFinite { time: f64 },
+    #[error("the armament solution became non-finite at t = {time} s in state `{quantity}`")]
+    NonFinite { time: f64, quantity: &'static str },
+    #[error("the hull motion handed to the armament is not finite at t = {time} s: `{quantity}`")]
+    HullNotFinite { time: f64, quantity: &'static str },
+    #[error("input `{name}` {rule}")]
+    Input { name: String, rule: String },
+    #[error("the armament's output buffer holds {got} values for {want} channels")]
+    Buffer { got: usize, want: usize },
 }
 
 fn join(v: &[Violation]) -> String {

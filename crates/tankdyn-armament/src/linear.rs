@@ -1,6 +1,8 @@
 //! Linearisation of the closed loop at start-up (stability check of the gains) and the
 //! stabilisation ratio versus frequency from stepped sines of hull pitch (S0.13).
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, Schur};
 use tankdyn_core::Violation;
 
@@ -17,7 +19,7 @@ pub fn jacobian(model: &ArmamentModel, ctl: &Control) -> DMatrix<f64> {
         stabiliser: ctl.stabiliser,
         ..ArmamentRunSpec::default()
     };
-    let mut sim = ArmamentSim::new(model, &run);
+    let mut sim = ArmamentSim::new(Arc::new(model.clone()), &run);
     sim.control = *ctl;
     let h = HullSample::default();
     sim.start(0.0, &h);
@@ -165,6 +167,7 @@ pub fn stabilisation_ratio(
     let mut out = Vec::new();
     let mut run = run.clone();
     run.hull_yaw = Default::default();
+    let model = Arc::new(model.clone());
     for &f in &ratio.frequencies {
         let w = std::f64::consts::TAU * f;
         let period = 1.0 / f;
@@ -172,7 +175,7 @@ pub fn stabilisation_ratio(
         let total = ratio.periods as f64 * period;
         let n = (total / dt).round() as usize;
         let start = n - (n / ratio.periods) * (ratio.periods / 2);
-        let mut sim = ArmamentSim::new(model, &run);
+        let mut sim = ArmamentSim::new(Arc::clone(&model), &run);
         let hull = |t: f64| {
             let (s, c) = (w * t).sin_cos();
             HullSample {

@@ -22,21 +22,26 @@
 //!   step and held during it (no steep tanh, no chatter).
 //! * Stabiliser (S0.7) per axis: rate demand ω_d = sat(K_a·(ref − ∫gyro) + ref_rate), command
 //!   u = sat(K_p·(ω_d − gyro) + I + u_ff), İ = K_i·(ω_d − gyro) except while saturated in the
-//!   same direction (anti-windup); u_ff the hull-rate feed-forward (S0.11).
+//!   same direction (anti-windup); u_ff the hull-rate feed-forward (S0.11). Under external
+//!   control (`control = "external"`) the loops are off and u is the caller's command, held
+//!   between sets and limited like the built-in one (spool ±1, motor torque limit).
 //!
 //! Integration: classical Runge–Kutta 4 with a fixed step ≤ `max_step`, the discrete modes
 //! (friction, gyro noise) held over a step, the hull motion interpolated linearly between
 //! the samples the hull model delivers.
 
 use std::ops::ControlFlow;
+use std::sync::Arc;
 
 use rand_pcg::Pcg64;
 use tankdyn_core::{Channel, Recorder};
 
 use crate::ArmamentError;
-use crate::input::{GunnerReference, HullSample, HullYaw, ReferenceSample, gaussian_pair, rng_for};
+use crate::input::{
+    GunnerReference, HullSample, HullYaw, Input, ReferenceSample, gaussian_pair, rng_for,
+};
 use crate::model::ArmamentModel;
-use crate::spec::{ArmamentRunSpec, GunDriveKind, GyroSpec};
+use crate::spec::{ArmamentRunSpec, ControlMode, GunDriveKind, GyroSpec};
 
 pub(crate) const N: usize = 32;
 pub(crate) type State = [f64; N];
@@ -62,6 +67,29 @@ const DISS_G: usize = 19; // energy dissipated in the gun axis [J]
 const BV: usize = 20; // barrel modes, vertical: q, q̇ per mode
 const BH: usize = 26; // horizontal
 
+/// The name of state component `i` (for diagnoses).
+fn state_name(i: usize) -> &'static str {
+    match i {
+        ALPHA => "turret azimuth α",
+        ALPHA_D => "turret azimuth rate α̇",
+        QM => "azimuth drive angle",
+        QM_D => "azimuth drive rate",
+        TM => "azimuth motor torque",
+        EPS => "gun elevation ε",
+        EPS_D => "gun elevation rate ε̇",
+        PA => "gun cylinder pressure A",
+        PB => "gun cylinder pressure B",
+        XV => "gun valve spool (or drive torque)",
+        G0..EST_EL => "gyro filter",
+        EST_EL => "elevation estimate ∫gun gyro",
+        EST_AZ => "azimuth estimate ∫turret gyro",
+        I_EL => "elevation rate-loop integral",
+        I_AZ => "azimuth rate-loop integral",
+        DISS_T | DISS_G => "dissipated energy",
+        _ => "barrel bending mode",
+    }
+}
+
 /// Friction mode of a joint.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Friction {
@@ -78,6 +106,12 @@ pub struct Control {
     pub feedforward_azimuth: bool,
     pub lock_turret: bool,
     pub lock_gun: bool,
+    /// The drive commands come from outside (`control = "external"`, stabiliser on): the
+    /// built-in loops are off and `command` drives the axes.
+    pub external: bool,
+    /// Under external control: [elevation drive command (spool fraction, or N·m for a torque
+    /// drive), azimuth motor torque at the motor shaft [N·m]], held between sets.
+    pub command: [f64; 2],
 }
 
 impl Control {
@@ -89,7 +123,14 @@ impl Control {
             feedforward_azimuth: run.feedforward.unwrap_or(s.azimuth.feedforward),
             lock_turret: run.locked || model.spec.turret.locked,
             lock_gun: run.locked || model.spec.gun.locked,
+            external: run.stabiliser && run.control == ControlMode::External,
+            command: [0.0; 2],
         }
+    }
+
+    /// The built-in stabiliser's loops run (stabiliser on, not under external control).
+    pub fn builtin_loops(&self) -> bool {
+        self.stabiliser && !self.external
     }
 }
 
@@ -114,8 +155,11 @@ pub struct Aux {
     pub m_sg: f64,
     pub m_ng: f64,
     pub spool: f64,
+    /// Gyro readings (filtered, with bias and the noise of the evaluation) [rad/s].
     pub gyro_gun: f64,
     pub gyro_turret: f64,
+    pub gyro_hull_pitch: f64,
+    pub gyro_hull_yaw: f64,
     /// Barrel: muzzle extra angle and displacement, vertical and horizontal [rad], [m].
     pub muzzle_angle_v: f64,
     pub muzzle_disp_v: f64,
@@ -221,6 +265,8 @@ impl ArmamentModel {
         }
         a.gyro_gun = y_gun;
         a.gyro_turret = y_tur;
+        a.gyro_hull_pitch = y_hp;
+        a.gyro_hull_yaw = y_hy;
         dx[EST_EL] = y_gun;
         dx[EST_AZ] = y_tur;
 
@@ -234,7 +280,9 @@ impl ArmamentModel {
         } else {
             td.torque_limit
         };
-        let t_cmd = if ctl.stabiliser {
+        let t_cmd = if ctl.external {
+            sat(ctl.command[1], t_lim)
+        } else if ctl.stabiliser {
             let e = r.azimuth - x[EST_AZ];
             let lim = if mode.linear {
                 f64::INFINITY
@@ -368,7 +416,16 @@ impl ArmamentModel {
             _ => (0.0, 0.0),
         };
         // Command of the elevation drive.
-        let u_el = if ctl.stabiliser {
+        let u_el = if ctl.external {
+            let u_lim = match sp.gun.drive.kind {
+                GunDriveKind::Hydraulic => 1.0,
+                GunDriveKind::Torque => sp.gun.drive.torque.as_ref().expect("validated").limit,
+            };
+            sat(
+                ctl.command[0],
+                if mode.linear { f64::INFINITY } else { u_lim },
+            )
+        } else if ctl.stabiliser {
             let e = r.elevation - x[EST_EL];
             let lim = if mode.linear {
                 f64::INFINITY
@@ -522,9 +579,12 @@ impl ArmamentModel {
     }
 }
 
-/// One armament run: state, friction modes, generators and the time reached.
-pub struct ArmamentSim<'m> {
-    pub model: &'m ArmamentModel,
+/// One armament run: state, friction modes, generators and the time reached. Owns (shares) its
+/// model, so it is `Send + 'static`; a clone is a snapshot (restoring it replays the run bit
+/// for bit).
+#[derive(Clone)]
+pub struct ArmamentSim {
+    pub model: Arc<ArmamentModel>,
     pub control: Control,
     pub reference: GunnerReference,
     pub yaw: HullYaw,
@@ -545,16 +605,16 @@ fn has_friction(f: &crate::spec::FrictionSpec) -> bool {
     f.coulomb > 0.0 || f.breakaway > 0.0
 }
 
-impl<'m> ArmamentSim<'m> {
-    pub fn new(model: &'m ArmamentModel, run: &ArmamentRunSpec) -> Self {
+impl ArmamentSim {
+    pub fn new(model: Arc<ArmamentModel>, run: &ArmamentRunSpec) -> Self {
         let s = &model.spec.sensors;
         Self {
-            model,
-            control: Control::new(model, run),
+            control: Control::new(&model, run),
             reference: GunnerReference {
                 azimuth0: 0.0,
                 elevation0: 0.0,
                 spec: run.reference.clone(),
+                held: None,
             },
             yaw: HullYaw::new(&run.hull_yaw),
             x: [0.0; N],
@@ -572,6 +632,48 @@ impl<'m> ArmamentSim<'m> {
             started: false,
             steps: 0,
             run: run.clone(),
+            model,
+        }
+    }
+
+    /// Sets one of the declared inputs ([`crate::inputs`]), held from the current time until
+    /// set again: a reference rate adds to the scenario's reference (integrated exactly); a
+    /// drive command needs `control = "external"` and is limited like the built-in command.
+    pub fn set_input(&mut self, input: Input, value: f64) -> Result<(), ArmamentError> {
+        if !value.is_finite() {
+            return Err(ArmamentError::Input {
+                name: input.name().to_string(),
+                rule: format!("must be finite (got {value})"),
+            });
+        }
+        match input {
+            Input::ReferenceElevationRate => self.reference.hold_rates(self.t, None, Some(value)),
+            Input::ReferenceAzimuthRate => self.reference.hold_rates(self.t, Some(value), None),
+            Input::GunCommand | Input::TurretCommand => {
+                if !self.control.external {
+                    return Err(ArmamentError::Input {
+                        name: input.name().to_string(),
+                        rule: "is computed by the built-in stabiliser here: set the scenario's \
+                               armament.control = \"external\" (with the stabiliser on) to \
+                               drive it from outside"
+                            .to_string(),
+                    });
+                }
+                let k = if input == Input::GunCommand { 0 } else { 1 };
+                self.control.command[k] = value;
+            }
+        }
+        Ok(())
+    }
+
+    /// The value an input holds now.
+    pub fn input(&self, input: Input) -> f64 {
+        let held = self.reference.held.unwrap_or_default();
+        match input {
+            Input::ReferenceElevationRate => held.elevation_rate,
+            Input::ReferenceAzimuthRate => held.azimuth_rate,
+            Input::GunCommand => self.control.command[0],
+            Input::TurretCommand => self.control.command[1],
         }
     }
 
@@ -609,7 +711,7 @@ impl<'m> ArmamentSim<'m> {
     /// bearing set is held, the gun is in static equilibrium (chamber pressures carry M_st, a
     /// torque drive's integrator holds it), both joints stuck.
     pub fn start(&mut self, t0: f64, hull: &HullSample) {
-        let m = self.model;
+        let m = &*self.model;
         let sp = &m.spec;
         self.t = t0;
         self.x = [0.0; N];
@@ -621,6 +723,12 @@ impl<'m> ArmamentSim<'m> {
         let gun_abs = sp.elevation0 - p_t;
         self.reference.azimuth0 = hull.yaw + sp.azimuth0;
         self.reference.elevation0 = gun_abs;
+        if let Some(held) = &mut self.reference.held {
+            // Rates set before the start act from it.
+            held.since = t0;
+            held.azimuth = 0.0;
+            held.elevation = 0.0;
+        }
         self.x[EST_AZ] = hull.yaw + sp.azimuth0;
         self.x[EST_EL] = gun_abs;
         let mst = m.gun_static_moment(gun_abs);
@@ -634,8 +742,12 @@ impl<'m> ArmamentSim<'m> {
                 self.x[PB] = mid - 0.5 * dp;
             }
             GunDriveKind::Torque => {
-                if self.control.stabiliser {
+                if self.control.builtin_loops() {
                     self.x[I_EL] = -mst;
+                    self.x[XV] = -mst;
+                } else if self.control.external {
+                    // The drive's lagged torque holds the gun at start; the command is the
+                    // caller's from then on.
                     self.x[XV] = -mst;
                 }
             }
@@ -687,13 +799,17 @@ impl<'m> ArmamentSim<'m> {
         }
         self.t = t1;
         if !self.x.iter().sum::<f64>().is_finite() {
-            return Err(ArmamentError::NonFinite { time: t1 });
+            let bad = self.x.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Err(ArmamentError::NonFinite {
+                time: t1,
+                quantity: state_name(bad),
+            });
         }
         Ok(())
     }
 
     fn step(&mut self, t: f64, h: f64, ha: &HullSample, hb: &HullSample, hc: &HullSample) {
-        let m = self.model;
+        let m = &*self.model;
         if self.noise_sigma.iter().any(|&s| s > 0.0) {
             let scale = 1.0 / (2.0 * h).sqrt();
             let (a, b) = gaussian_pair(&mut self.rng);
@@ -774,9 +890,26 @@ impl<'m> ArmamentSim<'m> {
     }
 
     /// The outputs at the current time for hull state `h` (with yaw), in the order of
-    /// [`channels`].
+    /// [`channels`], appended to `out`.
     pub fn outputs(&self, h: &HullSample, out: &mut Vec<f64>) {
-        let m = self.model;
+        out.extend_from_slice(&self.output_values(h));
+    }
+
+    /// The outputs at the current time for hull state `h` (with yaw), in the order of
+    /// [`channels`], written into `out` (its length must be [`CHANNELS`]`.len()`).
+    pub fn outputs_into(&self, h: &HullSample, out: &mut [f64]) -> Result<(), ArmamentError> {
+        if out.len() != CHANNELS.len() {
+            return Err(ArmamentError::Buffer {
+                got: out.len(),
+                want: CHANNELS.len(),
+            });
+        }
+        out.copy_from_slice(&self.output_values(h));
+        Ok(())
+    }
+
+    fn output_values(&self, h: &HullSample) -> [f64; CHANNELS.len()] {
+        let m = &*self.model;
         let r = self.reference.at(self.t);
         let mut dx = [0.0; N];
         let a = m.eval(
@@ -792,7 +925,17 @@ impl<'m> ArmamentSim<'m> {
         let turret_abs = h.yaw + x[ALPHA];
         let el_err = a.gun_abs - r.elevation;
         let az_err = turret_abs - r.azimuth;
-        out.extend_from_slice(&[
+        // The output evaluation runs without noise; an ideal (unfiltered) gyro reads the noise
+        // sample of the last step on top (a filtered one carries it in its state).
+        let sens = &m.spec.sensors;
+        let read = |y: f64, g: &GyroSpec, k: usize| {
+            if g.bandwidth.is_none() {
+                y + self.noise[k]
+            } else {
+                y
+            }
+        };
+        [
             h.yaw,
             h.yaw_rate,
             x[ALPHA],
@@ -830,13 +973,21 @@ impl<'m> ArmamentSim<'m> {
             },
             a.p_t * 1e3,
             h.yaw * 1e3,
-        ]);
+            r.azimuth_rate,
+            r.elevation_rate,
+            read(a.gyro_gun, &sens.gun_gyro, 0),
+            x[EST_EL],
+            read(a.gyro_turret, &sens.turret_gyro, 1),
+            x[EST_AZ],
+            read(a.gyro_hull_pitch, &sens.hull_pitch_gyro, 2),
+            read(a.gyro_hull_yaw, &sens.hull_yaw_gyro, 3),
+        ]
     }
 
     /// Energy of the passive turret and gun axes relative to the hull at rest [J]: kinetic
     /// energy of turret, drive and gun plus the strain energy of the drive train.
     pub fn passive_energy(&self) -> f64 {
-        let m = self.model;
+        let m = &*self.model;
         let x = &self.x;
         let td = &m.spec.turret.drive;
         let delta = x[QM] - x[ALPHA];
@@ -865,7 +1016,7 @@ impl<'m> ArmamentSim<'m> {
 }
 
 /// The output channels the armament appends, in order.
-pub const CHANNELS: [(&str, &str, &str); 29] = [
+pub const CHANNELS: [(&str, &str, &str); 37] = [
     (
         "hull_yaw",
         "rad",
@@ -979,6 +1130,46 @@ pub const CHANNELS: [(&str, &str, &str); 29] = [
         "p_T in mrad (the disturbance the gun error is compared with)",
     ),
     ("hull_yaw_mrad", "mrad", "ψ_H in mrad"),
+    (
+        "reference_azimuth_rate",
+        "rad/s",
+        "gunner's reference azimuth rate in space (scenario reference plus the held input), positive left",
+    ),
+    (
+        "reference_elevation_rate",
+        "rad/s",
+        "gunner's reference elevation rate in space (scenario reference plus the held input), positive up",
+    ),
+    (
+        "gun_gyro",
+        "rad/s",
+        "gun rate-gyro reading: absolute elevation rate about the trunnion axis after the gyro's filter, with bias and noise (the elevation rate loop's feedback), positive up",
+    ),
+    (
+        "gun_gyro_angle",
+        "rad",
+        "∫ gun_gyro dt from the bearing set at start-up: the stabiliser's elevation estimate (the angle loop's feedback)",
+    ),
+    (
+        "turret_gyro",
+        "rad/s",
+        "turret rate-gyro reading: absolute yaw rate after the gyro's filter, with bias and noise (the azimuth rate loop's feedback), positive left",
+    ),
+    (
+        "turret_gyro_angle",
+        "rad",
+        "∫ turret_gyro dt from the bearing set at start-up: the stabiliser's azimuth estimate (the angle loop's feedback)",
+    ),
+    (
+        "hull_pitch_gyro",
+        "rad/s",
+        "hull pitch-rate gyro reading in the gun's plane (the elevation feed-forward's sensor, S0.11), positive muzzle down",
+    ),
+    (
+        "hull_yaw_gyro",
+        "rad/s",
+        "hull yaw-rate gyro reading (the azimuth feed-forward's sensor, S0.11), positive left",
+    ),
 ];
 
 /// The channel list.
@@ -1026,6 +1217,8 @@ impl ErrorStats {
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct StabilisationSummary {
     pub stabiliser: bool,
+    /// Who computed the drive commands: the built-in stabiliser or the caller.
+    pub control: ControlMode,
     pub feedforward_elevation: bool,
     pub feedforward_azimuth: bool,
     pub threshold_mrad: f64,
@@ -1043,18 +1236,113 @@ pub struct StabilisationSummary {
     pub internal_steps: u64,
 }
 
-/// Wraps the downstream recorder: receives every hull sample, advances the armament to its
-/// time, appends the armament channels and forwards the extended sample (one-way coupling).
-pub struct ArmamentRecorder<'a, R: Recorder + ?Sized> {
-    sim: ArmamentSim<'a>,
-    inner: &'a mut R,
-    idx: [Option<usize>; 10],
+/// The armament driven by a hull model's output samples, one output interval per call
+/// (one-way coupling: the hull model steps first, then the armament follows it to the same
+/// time). Owns everything; a clone is a snapshot.
+///
+/// Per call, [`ArmamentStepper::advance`] adds the generated hull yaw, starts the armament at
+/// the first sample (bearing held, gun in static equilibrium) or integrates it from the
+/// previous sample with the hull motion interpolated linearly, writes the armament's output
+/// channels ([`CHANNELS`]) and updates the [`StabilisationSummary`].
+#[derive(Clone)]
+pub struct ArmamentStepper {
+    sim: ArmamentSim,
+    /// The previous sample's hull motion, with yaw.
     prev: HullSample,
-    buf: Vec<f64>,
-    pub summary: StabilisationSummary,
-    /// The first problem (missing hull channel, divergence); the run stops on it.
-    pub error: Option<ArmamentError>,
-    first: bool,
+    summary: StabilisationSummary,
+}
+
+impl ArmamentStepper {
+    /// Validates the run settings and, when the built-in stabiliser closes the loops, checks
+    /// them for instability (linearised at start-up).
+    pub fn new(model: Arc<ArmamentModel>, run: &ArmamentRunSpec) -> Result<Self, ArmamentError> {
+        let v = run.validate();
+        if !v.is_empty() {
+            return Err(ArmamentError::Invalid(v));
+        }
+        let sim = ArmamentSim::new(model, run);
+        let ctl = sim.control;
+        if ctl.builtin_loops() {
+            crate::linear::check_stability(&sim.model, &ctl)?;
+        }
+        let summary = StabilisationSummary {
+            stabiliser: ctl.stabiliser,
+            control: run.control,
+            feedforward_elevation: ctl.feedforward_elevation && ctl.builtin_loops(),
+            feedforward_azimuth: ctl.feedforward_azimuth && ctl.builtin_loops(),
+            threshold_mrad: run.error_threshold_mrad,
+            settle: run.settle,
+            ..Default::default()
+        };
+        Ok(Self {
+            sim,
+            prev: HullSample::default(),
+            summary,
+        })
+    }
+
+    /// Follows the hull to time `t` [s]: `hull` is the hull model's sample at t (its own yaw,
+    /// if any, without the generated one). Writes the armament's outputs at t into `out`
+    /// (length [`CHANNELS`]`.len()`).
+    pub fn advance(
+        &mut self,
+        t: f64,
+        hull: &HullSample,
+        out: &mut [f64],
+    ) -> Result<(), ArmamentError> {
+        hull.check_finite(t)?;
+        let h = self.sim.with_yaw(t, hull);
+        if !self.sim.started {
+            self.sim.start(t, &h);
+        } else {
+            self.sim.advance(t, &self.prev, &h)?;
+        }
+        self.prev = h;
+        self.sim.outputs_into(&h, out)?;
+        if t >= self.summary.settle {
+            let th = self.summary.threshold_mrad;
+            let s = &mut self.summary;
+            s.gun_elev_error_mrad.push(out[11], th);
+            s.gun_azim_error_mrad.push(out[12], th);
+            s.muzzle_elev_error_mrad.push(out[13], th);
+            s.muzzle_azim_error_mrad.push(out[14], th);
+            s.hull_pitch_at_gun_mrad.push(out[27], th);
+            s.hull_yaw_mrad.push(out[28], th);
+            s.elevation_ratio = s.hull_pitch_at_gun_mrad.rms / s.gun_elev_error_mrad.rms;
+            s.azimuth_ratio = s.hull_yaw_mrad.rms / s.gun_azim_error_mrad.rms;
+        }
+        self.summary.internal_steps = self.sim.steps;
+        Ok(())
+    }
+
+    /// Sets an input (see [`ArmamentSim::set_input`]); it acts from the current time on.
+    pub fn set_input(&mut self, input: Input, value: f64) -> Result<(), ArmamentError> {
+        self.sim.set_input(input, value)
+    }
+
+    /// The declared inputs of this run's model.
+    pub fn inputs(&self) -> Vec<Channel> {
+        crate::input::inputs(&self.sim.model)
+    }
+
+    /// The time reached [s] (that of the last sample followed).
+    pub fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    pub fn summary(&self) -> &StabilisationSummary {
+        &self.summary
+    }
+
+    pub fn sim(&self) -> &ArmamentSim {
+        &self.sim
+    }
+}
+
+/// Where the hull quantities the armament needs sit in a hull model's sample.
+#[derive(Debug, Clone, Copy)]
+pub struct HullChannels {
+    idx: [Option<usize>; 10],
 }
 
 const HULL_NAMES: [&str; 10] = [
@@ -1070,47 +1358,23 @@ const HULL_NAMES: [&str; 10] = [
     "hull_yaw_acc",
 ];
 
-impl<'a, R: Recorder + ?Sized> ArmamentRecorder<'a, R> {
-    /// Checks the closed loop for instability (linearised at start-up, stabiliser on) and wraps
-    /// `inner`.
-    pub fn new(
-        model: &'a ArmamentModel,
-        run: &ArmamentRunSpec,
-        inner: &'a mut R,
-    ) -> Result<Self, ArmamentError> {
-        let v = run.validate();
-        if !v.is_empty() {
-            return Err(ArmamentError::Invalid(v));
+impl HullChannels {
+    /// Finds the hull channels by name: bounce acceleration, pitch and roll with their rates
+    /// and accelerations must be there; yaw is optional (0 when absent).
+    pub fn find(channels: &[Channel]) -> Result<Self, ArmamentError> {
+        let mut idx = [None; 10];
+        for (k, n) in HULL_NAMES.iter().enumerate() {
+            idx[k] = channels.iter().position(|c| c.name == *n);
         }
-        let sim = ArmamentSim::new(model, run);
-        if sim.control.stabiliser {
-            crate::linear::check_stability(model, &sim.control)?;
+        match (0..7).find(|&k| idx[k].is_none()) {
+            Some(k) => Err(ArmamentError::MissingChannel(HULL_NAMES[k].to_string())),
+            None => Ok(Self { idx }),
         }
-        let summary = StabilisationSummary {
-            stabiliser: sim.control.stabiliser,
-            feedforward_elevation: sim.control.feedforward_elevation && sim.control.stabiliser,
-            feedforward_azimuth: sim.control.feedforward_azimuth && sim.control.stabiliser,
-            threshold_mrad: run.error_threshold_mrad,
-            settle: run.settle,
-            ..Default::default()
-        };
-        Ok(Self {
-            sim,
-            inner,
-            idx: [None; 10],
-            prev: HullSample::default(),
-            buf: Vec::new(),
-            summary,
-            error: None,
-            first: true,
-        })
     }
 
-    pub fn sim(&self) -> &ArmamentSim<'a> {
-        &self.sim
-    }
-
-    fn hull(&self, values: &[f64]) -> HullSample {
+    /// The hull motion in one sample of the hull model.
+    #[inline]
+    pub fn sample(&self, values: &[f64]) -> HullSample {
         let g = |k: usize| self.idx[k].map(|j| values[j]).unwrap_or(0.0);
         HullSample {
             z_acc: g(0),
@@ -1127,59 +1391,81 @@ impl<'a, R: Recorder + ?Sized> ArmamentRecorder<'a, R> {
     }
 }
 
+/// The channels of a coupled run: the hull model's, then the armament's ([`CHANNELS`]); an
+/// armament channel whose name the hull model already uses gets the suffix `_armament`.
+pub fn coupled_channels(hull: &[Channel]) -> Vec<Channel> {
+    let mut all = hull.to_vec();
+    for mut c in channels() {
+        if hull.iter().any(|d| d.name == c.name) {
+            c.name = format!("{}_armament", c.name);
+        }
+        all.push(c);
+    }
+    all
+}
+
+/// Wraps the downstream recorder: receives every hull sample, advances the armament to its
+/// time ([`ArmamentStepper`]), appends the armament channels and forwards the extended sample.
+pub struct ArmamentRecorder<'a, R: Recorder + ?Sized> {
+    stepper: ArmamentStepper,
+    inner: &'a mut R,
+    hull: Option<HullChannels>,
+    buf: Vec<f64>,
+    /// The first problem (missing hull channel, divergence); the run stops on it.
+    pub error: Option<ArmamentError>,
+}
+
+impl<'a, R: Recorder + ?Sized> ArmamentRecorder<'a, R> {
+    /// See [`ArmamentStepper::new`]; wraps `inner`.
+    pub fn new(
+        model: Arc<ArmamentModel>,
+        run: &ArmamentRunSpec,
+        inner: &'a mut R,
+    ) -> Result<Self, ArmamentError> {
+        Ok(Self {
+            stepper: ArmamentStepper::new(model, run)?,
+            inner,
+            hull: None,
+            buf: Vec::new(),
+            error: None,
+        })
+    }
+
+    pub fn stepper(&self) -> &ArmamentStepper {
+        &self.stepper
+    }
+
+    pub fn summary(&self) -> &StabilisationSummary {
+        self.stepper.summary()
+    }
+}
+
 impl<R: Recorder + ?Sized> Recorder for ArmamentRecorder<'_, R> {
     fn begin(&mut self, channels: &[Channel]) {
-        for (k, n) in HULL_NAMES.iter().enumerate() {
-            self.idx[k] = channels.iter().position(|c| c.name == *n);
+        match HullChannels::find(channels) {
+            Ok(h) => self.hull = Some(h),
+            Err(e) => self.error = Some(e),
         }
-        if let Some(k) = (0..7).find(|&k| self.idx[k].is_none()) {
-            self.error = Some(ArmamentError::MissingChannel(HULL_NAMES[k].to_string()));
-        }
-        let mut all = channels.to_vec();
-        // The hull model's own yaw channels (if any) are kept; ours are named the same, so a
-        // hull model with yaw feeds the generator's sum and our copies are suffixed.
-        for mut c in self::channels() {
-            if channels.iter().any(|d| d.name == c.name) {
-                c.name = format!("{}_armament", c.name);
-            }
-            all.push(c);
-        }
+        let all = coupled_channels(channels);
         self.buf = Vec::with_capacity(all.len());
         self.inner.begin(&all);
     }
 
     fn record(&mut self, t: f64, values: &[f64]) -> ControlFlow<()> {
-        if self.error.is_some() {
+        let Some(hull) = (match self.error {
+            Some(_) => None,
+            None => self.hull,
+        }) else {
             return ControlFlow::Break(());
-        }
-        let raw = self.hull(values);
-        let h = self.sim.with_yaw(t, &raw);
-        if self.first {
-            self.sim.start(t, &h);
-            self.first = false;
-        } else if let Err(e) = self.sim.advance(t, &self.prev, &h) {
+        };
+        let raw = hull.sample(values);
+        self.buf.clear();
+        self.buf.extend_from_slice(values);
+        self.buf.resize(values.len() + CHANNELS.len(), 0.0);
+        if let Err(e) = self.stepper.advance(t, &raw, &mut self.buf[values.len()..]) {
             self.error = Some(e);
             return ControlFlow::Break(());
         }
-        self.prev = h;
-        self.buf.clear();
-        self.buf.extend_from_slice(values);
-        let n0 = self.buf.len();
-        self.sim.outputs(&h, &mut self.buf);
-        if t >= self.summary.settle {
-            let th = self.summary.threshold_mrad;
-            let o = &self.buf[n0..];
-            let s = &mut self.summary;
-            s.gun_elev_error_mrad.push(o[11], th);
-            s.gun_azim_error_mrad.push(o[12], th);
-            s.muzzle_elev_error_mrad.push(o[13], th);
-            s.muzzle_azim_error_mrad.push(o[14], th);
-            s.hull_pitch_at_gun_mrad.push(o[27], th);
-            s.hull_yaw_mrad.push(o[28], th);
-            s.elevation_ratio = s.hull_pitch_at_gun_mrad.rms / s.gun_elev_error_mrad.rms;
-            s.azimuth_ratio = s.hull_yaw_mrad.rms / s.gun_azim_error_mrad.rms;
-        }
-        self.summary.internal_steps = self.sim.steps;
         self.inner.record(t, &self.buf)
     }
 }

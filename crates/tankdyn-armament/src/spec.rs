@@ -423,6 +423,18 @@ fn default_periods() -> usize {
     8
 }
 
+/// Who computes the drive commands while the stabiliser works (scenario `armament.control`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ControlMode {
+    /// The built-in two-axis stabiliser (S0.7).
+    #[default]
+    Builtin,
+    /// The caller, between output intervals: the built-in loops are off and the drives follow
+    /// the inputs `gun_valve_command` and `turret_motor_command` (held between sets).
+    External,
+}
+
 /// The scenario's `[armament]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -433,6 +445,9 @@ pub struct ArmamentRunSpec {
     /// Stabiliser on; off: the drives get no command (valve closed, motor unpowered).
     #[serde(default = "yes")]
     pub stabiliser: bool,
+    /// `"builtin"` (default) or `"external"`: the stabiliser's control law from outside.
+    #[serde(default)]
+    pub control: ControlMode,
     /// Overrides the vehicle's feed-forward switch of both axes.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub feedforward: Option<bool>,
@@ -458,6 +473,7 @@ impl Default for ArmamentRunSpec {
         Self {
             enabled: true,
             stabiliser: true,
+            control: ControlMode::Builtin,
             feedforward: None,
             locked: false,
             error_threshold_mrad: 1.0,
@@ -712,6 +728,13 @@ impl ArmamentRunSpec {
     /// Every broken rule; paths relative to the scenario's `[armament]` table.
     pub fn validate(&self) -> Vec<Violation> {
         let mut c = Checker::new();
+        if self.control == ControlMode::External && !self.stabiliser {
+            c.push(
+                "control",
+                "\"external\" needs stabiliser = true (with the stabiliser off the drives are \
+                 unpowered and no command acts)",
+            );
+        }
         ERROR_THRESHOLD.positive(&mut c, "error_threshold_mrad", self.error_threshold_mrad);
         TIME.non_negative(&mut c, "settle", self.settle);
         for (i, s) in self.reference.slew.iter().enumerate() {

@@ -3,6 +3,9 @@
 //! energy balance of the passive system, and the validation of bad parameters.
 
 use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
+
+mod common;
 
 use tankdyn_armament::{
     ArmamentError, ArmamentModel, ArmamentRunSpec, ArmamentSim, ArmamentSpec, Control, Geometry,
@@ -117,7 +120,7 @@ fn locked_drives_without_stabiliser_follow_the_hull_exactly() {
         },
         ..Default::default()
     };
-    let mut sim = ArmamentSim::new(&m, &run_spec);
+    let mut sim = ArmamentSim::new(Arc::new(m.clone()), &run_spec);
     let rows = run(&mut sim, 5.0, hull);
     let (s, c) = f64::sin_cos(alpha0);
     let mut max_e: f64 = 0.0;
@@ -170,7 +173,7 @@ fn ideal_linear_loop_matches_its_transfer_function() {
     for freq in [0.5, 2.0, 5.0] {
         let w = TAU * freq;
         let amp = 0.01;
-        let mut sim = ArmamentSim::new(&m, &ArmamentRunSpec::default());
+        let mut sim = ArmamentSim::new(Arc::new(m.clone()), &ArmamentRunSpec::default());
         // Long enough for the slowest closed-loop pole (Re ≈ −1.1 1/s) to die out.
         let periods = f64::max(30.0, (25.0 * freq).round());
         let rows = run(&mut sim, periods / freq, |t| HullSample {
@@ -232,7 +235,7 @@ fn turret_does_not_move_below_breakaway_and_slides_above() {
             stabiliser: false,
             ..Default::default()
         };
-        let mut sim = ArmamentSim::new(&m, &run_spec);
+        let mut sim = ArmamentSim::new(Arc::new(m.clone()), &run_spec);
         // The roll is applied from rest (a ramp over 0.5 s, then held).
         let rows = run(&mut sim, 3.0, |t| {
             let r = roll * (t / 0.5).min(1.0);
@@ -283,7 +286,7 @@ fn gravity_non_balance_moment_matches_hand_computation() {
                 locked: true,
                 ..Default::default()
             };
-            let mut sim = ArmamentSim::new(&mm, &run_spec);
+            let mut sim = ArmamentSim::new(Arc::new(mm.clone()), &run_spec);
             let h = HullSample {
                 pitch: theta,
                 roll: gamma,
@@ -335,7 +338,7 @@ fn barrel_modes_match_the_euler_bernoulli_cantilever() {
         locked: true,
         ..Default::default()
     };
-    let mut sim = ArmamentSim::new(&only1, &run_spec);
+    let mut sim = ArmamentSim::new(Arc::new(only1.clone()), &run_spec);
     let rows = run(&mut sim, 3.0, |t| HullSample {
         z_acc: if t < 0.01 { 5.0 } else { 0.0 },
         ..Default::default()
@@ -377,7 +380,7 @@ fn passive_system_energy_balance() {
         stabiliser: false,
         ..Default::default()
     };
-    let mut sim = ArmamentSim::new(&m, &run_spec);
+    let mut sim = ArmamentSim::new(Arc::new(m.clone()), &run_spec);
     let h = HullSample::default();
     sim.start(0.0, &h);
     sim.set_relative_rates(0.2, 0.1);
@@ -451,7 +454,7 @@ fn bad_parameters_are_reported_with_their_keys() {
 fn same_seed_same_bits() {
     let m = model(|_| {});
     let go = || {
-        let mut sim = ArmamentSim::new(&m, &ArmamentRunSpec::default());
+        let mut sim = ArmamentSim::new(Arc::new(m.clone()), &ArmamentRunSpec::default());
         let rows = run(&mut sim, 1.0, hull);
         rows.last().unwrap().2.clone()
     };
@@ -464,7 +467,7 @@ fn stabiliser_beats_the_hull_and_feedforward_helps() {
     // hull pitch RMS, stabiliser off / on / with feed-forward.
     let m = model(|_| {});
     let rms_of = |run_spec: ArmamentRunSpec| {
-        let mut sim = ArmamentSim::new(&m, &run_spec);
+        let mut sim = ArmamentSim::new(Arc::new(m.clone()), &run_spec);
         let rows = run(&mut sim, 6.0, hull);
         let tail = &rows[1000..];
         let r = |j: usize| {
@@ -586,7 +589,7 @@ fn hydraulic_oil_column_mode_matches_its_hand_stiffness() {
         stabiliser: false,
         ..Default::default()
     };
-    let mut sim = ArmamentSim::new(&m, &run_spec);
+    let mut sim = ArmamentSim::new(Arc::new(m.clone()), &run_spec);
     let h = HullSample::default();
     sim.start(0.0, &h);
     sim.set_relative_rates(0.0, 0.01);
@@ -650,7 +653,7 @@ fn hydraulic_valve_flow_limits_the_slew_rate() {
         },
         ..Default::default()
     };
-    let mut sim = ArmamentSim::new(&m, &run_spec);
+    let mut sim = ArmamentSim::new(Arc::new(m.clone()), &run_spec);
     let rows = run(&mut sim, 1.0, |_| HullSample::default());
     let mut checked = 0;
     for w in rows.windows(2) {
@@ -724,7 +727,7 @@ fn turret_non_balance_coefficients_k_ax_and_t_nw_match_the_hand_computation() {
         ..Default::default()
     };
     let moment = |hs: HullSample| {
-        let mut sim = ArmamentSim::new(&m, &run_spec);
+        let mut sim = ArmamentSim::new(Arc::new(m.clone()), &run_spec);
         sim.start(0.0, &hs);
         let mut o = Vec::new();
         sim.outputs(&hs, &mut o);
@@ -771,7 +774,7 @@ fn balanced_gun_omits_the_non_balance_moments_that_the_unbalanced_gun_feels() {
         ..Default::default()
     };
     let outputs = |m: &ArmamentModel, hs: HullSample| {
-        let mut sim = ArmamentSim::new(m, &at_rest);
+        let mut sim = ArmamentSim::new(Arc::new(m.clone()), &at_rest);
         sim.start(0.0, &hs);
         let mut o = Vec::new();
         sim.outputs(&hs, &mut o);
@@ -808,7 +811,7 @@ fn balanced_gun_omits_the_non_balance_moments_that_the_unbalanced_gun_feels() {
         ..Default::default()
     };
     let err = |m: &ArmamentModel| {
-        let mut sim = ArmamentSim::new(m, &ArmamentRunSpec::default());
+        let mut sim = ArmamentSim::new(Arc::new(m.clone()), &ArmamentRunSpec::default());
         let rows = run(&mut sim, 3.0, bounce);
         let tail = &rows[1000..];
         (tail
@@ -969,7 +972,7 @@ fn armament_recorder_leaves_the_ride_run_unchanged() {
     let arm = model(|_| {});
     let mut inner = MemoryRecorder::default();
     let mut wrap =
-        tankdyn_armament::ArmamentRecorder::new(&arm, &ArmamentRunSpec::default(), &mut inner)
+        tankdyn_armament::ArmamentRecorder::new(Arc::new(arm), &ArmamentRunSpec::default(), &mut inner)
             .unwrap();
     simulate(&ride, &mut Road(xs), &opts, &mut wrap as &mut dyn Recorder).unwrap();
     assert!(wrap.error.is_none(), "{:?}", wrap.error);

@@ -1,15 +1,23 @@
 //! The road under each wheel from a course and a speed schedule.
 
-use tankdyn_terrain::{Course, SpeedCursor, SpeedSchedule};
+use std::sync::Arc;
 
-use crate::{RideParams, WheelInput};
+use tankdyn_terrain::{Course, SpeedSchedule};
+
+use crate::{InputMemory, RideParams, WheelInput};
 
 /// Wheel i runs on its side's profile at course position s_i(t) = start + s(t) + x_i, so a
 /// rear wheel meets a bump (x_front − x_i)/v later than the front wheel (wheelbase filtering);
 /// ż_i = dz/ds(s_i)·v(t).
-pub struct CourseInput<'a> {
-    course: &'a Course,
-    cursor: SpeedCursor<'a>,
+///
+/// Owns (shares) the course and the speed schedule, so a run that holds it is `Send + 'static`;
+/// what it remembers between calls is a [`CourseMemory`].
+#[derive(Debug, Clone)]
+pub struct CourseInput {
+    course: Arc<Course>,
+    speed: Arc<SpeedSchedule>,
+    /// Segment of the speed table found at the last evaluation (the search starts there).
+    cursor: usize,
     start: f64,
     /// (x_i, runs on the left track).
     wheels: Vec<(f64, bool)>,
@@ -24,21 +32,35 @@ pub struct CourseInput<'a> {
     x_range: (f64, f64),
     /// Course interval where both profiles are on their grids.
     inside: (f64, f64),
+    /// (t [s], s(t) [m], v(t) [m/s]) of the last evaluation.
     last: (f64, f64, f64),
 }
 
-impl<'a> CourseInput<'a> {
+/// What a [`CourseInput`] remembers between calls: the speed-table segment and the last
+/// evaluation. Part of a ride-model snapshot.
+#[derive(Debug, Clone, Copy)]
+pub struct CourseMemory {
+    cursor: usize,
+    last: (f64, f64, f64),
+}
+
+impl CourseInput {
     /// `start`: course position of the sprung-mass CG at t = 0 [m].
     pub fn new(
-        course: &'a Course,
-        speed: &'a SpeedSchedule,
+        course: Arc<Course>,
+        speed: Arc<SpeedSchedule>,
         params: &RideParams,
         start: f64,
     ) -> Self {
-        let split = Self::pair_up(course, params);
+        let split = Self::pair_up(&course, params);
+        let inside = (
+            course.left.s0().max(course.right.s0()),
+            course.left.s_end().min(course.right.s_end()),
+        );
         Self {
             course,
-            cursor: speed.cursor(),
+            speed,
+            cursor: 0,
             start,
             wheels: params.wheels.iter().map(|w| (w.x, w.y >= 0.0)).collect(),
             left_wheels: split.0,
@@ -50,10 +72,7 @@ impl<'a> CourseInput<'a> {
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), w| {
                     (a.min(w.x), b.max(w.x))
                 }),
-            inside: (
-                course.left.s0().max(course.right.s0()),
-                course.left.s_end().min(course.right.s_end()),
-            ),
+            inside,
             last: (f64::NAN, 0.0, 0.0),
         }
     }
@@ -105,12 +124,39 @@ impl<'a> CourseInput<'a> {
             .map(|w| w.x)
             .fold(f64::NEG_INFINITY, f64::max)
     }
+
+    pub fn course(&self) -> &Arc<Course> {
+        &self.course
+    }
+
+    pub fn speed(&self) -> &Arc<SpeedSchedule> {
+        &self.speed
+    }
+
+    /// Course position of the sprung-mass CG at t = 0 [m].
+    pub fn start(&self) -> f64 {
+        self.start
+    }
 }
 
-impl WheelInput for CourseInput<'_> {
+impl InputMemory for CourseInput {
+    type Memory = CourseMemory;
+    fn memory(&self) -> CourseMemory {
+        CourseMemory {
+            cursor: self.cursor,
+            last: self.last,
+        }
+    }
+    fn set_memory(&mut self, m: &CourseMemory) {
+        self.cursor = m.cursor;
+        self.last = m.last;
+    }
+}
+
+impl WheelInput for CourseInput {
     #[inline(always)]
     fn eval(&mut self, t: f64, z: &mut [f64], zdot: &mut [f64]) {
-        let (s, v, _) = self.cursor.state(t);
+        let (s, v, _) = self.speed.state_from(&mut self.cursor, t);
         self.last = (t, s, v);
         let base = self.start + s;
         // One check for all wheels, then branch-free look-ups, one track at a time.
@@ -155,7 +201,7 @@ impl WheelInput for CourseInput<'_> {
         if self.last.0 == t {
             (self.last.2, self.start + self.last.1)
         } else {
-            let (s, v, _) = self.cursor.state(t);
+            let (s, v, _) = self.speed.state_from(&mut self.cursor, t);
             (v, self.start + s)
         }
     }

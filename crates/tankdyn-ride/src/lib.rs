@@ -5,18 +5,22 @@
 //! * [`RideParams`] — what a vehicle reduces to (mass, inertia with the product term, wheels).
 //! * [`RideModel`] — the compiled matrices M, C, K (derived from the energies (7)–(9)), static
 //!   equilibrium, [`Mode`]s and frequency response.
-//! * [`simulate`] — exact-discretisation time integration driven by a [`WheelInput`].
+//! * [`RideSim`] — the exact-discretisation time integration as a stepper that owns its model,
+//!   road input ([`CourseInput`]) and state: one output interval per call, [`RideState`]
+//!   snapshots, a run-time guard on the state ([`STATE_BOUNDS`]).
+//! * [`simulate`] — a whole run driven by a [`WheelInput`], streamed to a recorder.
 
 mod course;
 mod model;
 mod params;
 mod sim;
 
-pub use course::CourseInput;
+pub use course::{CourseInput, CourseMemory};
 pub use model::{Mode, Motion, RideModel, RoadInput};
 pub use params::{RideInertia, RideParams, RideWheel};
 pub use sim::{
-    Discretisation, HULL_CHANNELS, HullPoint, RunReport, SimOptions, WheelInput, channels, simulate,
+    Discretisation, HULL_CHANNELS, HullPoint, InputMemory, RideSim, RideState, RunReport,
+    STATE_BOUNDS, SimOptions, WheelInput, channels, simulate,
 };
 
 use tankdyn_core::Violation;
@@ -31,6 +35,16 @@ pub enum RideError {
     Options(String),
     #[error("the solution became non-finite at t = {time} s in channel `{quantity}`")]
     NonFinite { time: f64, quantity: String },
+    #[error(
+        "the hull state left its bound at t = {time} s: `{quantity}` = {value:e} {unit}, beyond ±{bound:e} {unit} (the run diverged or its input is unphysical)"
+    )]
+    OutOfBounds {
+        time: f64,
+        quantity: String,
+        value: f64,
+        bound: f64,
+        unit: String,
+    },
 }
 
 fn join(v: &[Violation]) -> String {

@@ -6,7 +6,7 @@ use crate::error::{InputError, Result, SimError};
 /// The armament of a run: the compiled model and the scenario's settings, when the vehicle
 /// has an `[armament]` section and the scenario does not disable it.
 pub struct ArmamentSetup {
-    pub model: tankdyn_armament::ArmamentModel,
+    pub model: std::sync::Arc<tankdyn_armament::ArmamentModel>,
     pub run: tankdyn_armament::ArmamentRunSpec,
 }
 
@@ -86,10 +86,13 @@ pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<Armame
         ),
         other => SimError::input(other.to_string()),
     })?;
-    if run.stabiliser {
-        let ctl = tankdyn_armament::Control::new(&model, &run);
+    let ctl = tankdyn_armament::Control::new(&model, &run);
+    if ctl.builtin_loops() {
         tankdyn_armament::check_stability(&model, &ctl)
             .map_err(|e| SimError::at(vdoc, "armament.stabiliser", e))?;
     }
-    Ok(Some(ArmamentSetup { model, run }))
+    Ok(Some(ArmamentSetup {
+        model: std::sync::Arc::new(model),
+        run,
+    }))
 }

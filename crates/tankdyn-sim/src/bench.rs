@@ -3,6 +3,7 @@
 //! `docs/benchmarks.md` can be reproduced. Each returns its figures as JSON and as text.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 use std::fmt::Write as _;
@@ -103,7 +104,7 @@ pub fn ride(a: &RideArgs) -> Result<(serde_json::Value, String)> {
     let mut rec = MemoryRecorder::with_capacity(samples);
     for _ in 0..a.repeat {
         rec = MemoryRecorder::with_capacity(samples);
-        let mut road = CourseInput::new(&course, &speed, &ride, start);
+        let mut road = CourseInput::new(Arc::clone(course), Arc::clone(speed), ride, start);
         let t0 = Instant::now();
         tankdyn_ride::simulate(&model, &mut road, &opts, &mut rec)?;
         times.push(t0.elapsed().as_secs_f64());
@@ -210,21 +211,21 @@ pub fn armament(a: &ArmamentArgs) -> Result<(serde_json::Value, String)> {
     let mut summary = None;
     for _ in 0..a.repeat {
         let mut rec = MemoryRecorder::with_capacity(samples);
-        let mut road = CourseInput::new(&course, &speed, &ride, start);
+        let mut road = CourseInput::new(Arc::clone(course), Arc::clone(speed), ride, start);
         let t0 = Instant::now();
         tankdyn_ride::simulate(&model, &mut road, &opts, &mut rec)?;
         t_ride.push(t0.elapsed().as_secs_f64());
         let mut rec = MemoryRecorder::with_capacity(samples);
-        let mut road = CourseInput::new(&course, &speed, &ride, start);
+        let mut road = CourseInput::new(Arc::clone(course), Arc::clone(speed), ride, start);
         let t0 = Instant::now();
-        let mut wrap = ArmamentRecorder::new(&arm.model, &arm.run, &mut rec)
+        let mut wrap = ArmamentRecorder::new(Arc::clone(&arm.model), &arm.run, &mut rec)
             .map_err(|e| input(e.to_string()))?;
         tankdyn_ride::simulate(&model, &mut road, &opts, &mut wrap)?;
         t_both.push(t0.elapsed().as_secs_f64());
         if let Some(e) = wrap.error.take() {
             return Err(SimError::run(format!("armament: {e}")));
         }
-        summary = Some(wrap.summary.clone());
+        summary = Some(wrap.summary().clone());
     }
     let (w_ride, w_both) = (median(&mut t_ride), median(&mut t_both));
     let summary = summary.unwrap_or_default();
@@ -253,11 +254,11 @@ pub fn armament(a: &ArmamentArgs) -> Result<(serde_json::Value, String)> {
             }
             let m = ArmamentModel::new(s, arm.model.geometry).map_err(|e| input(e.to_string()))?;
             let mut rec = MemoryRecorder::with_capacity((dur * spec.output_rate) as usize + 1);
-            let mut road = CourseInput::new(&course, &speed, &ride, start);
+            let mut road = CourseInput::new(Arc::clone(course), Arc::clone(speed), ride, start);
             let mut wrap =
-                ArmamentRecorder::new(&m, &arm.run, &mut rec).map_err(|e| input(e.to_string()))?;
+                ArmamentRecorder::new(Arc::new(m), &arm.run, &mut rec).map_err(|e| input(e.to_string()))?;
             tankdyn_ride::simulate(&model, &mut road, &copts, &mut wrap)?;
-            let sum = wrap.summary.clone();
+            let sum = wrap.summary().clone();
             let cols = [
                 "gun_elev_error_mrad",
                 "gun_azim_error_mrad",

@@ -1,6 +1,8 @@
 //! From a loaded scenario to everything a ride-model run needs (model, course, speed,
 //! options) and the armament it carries.
 
+use std::sync::Arc;
+
 use serde_json::json;
 use tankdyn_core::Recorder;
 use tankdyn_ride::{CourseInput, HullPoint, RideModel, RideParams, SimOptions};
@@ -14,16 +16,21 @@ use crate::files::ScenarioFiles;
 pub struct RideSetup {
     pub ride: RideParams,
     pub model: RideModel,
-    pub course: Course,
-    pub speed: SpeedSchedule,
+    pub course: Arc<Course>,
+    pub speed: Arc<SpeedSchedule>,
     /// Course position of the sprung CG at t = 0 [m].
     pub start: f64,
     pub opts: SimOptions,
 }
 
 impl RideSetup {
-    pub fn input(&self) -> CourseInput<'_> {
-        CourseInput::new(&self.course, &self.speed, &self.ride, self.start)
+    pub fn input(&self) -> CourseInput {
+        CourseInput::new(
+            Arc::clone(&self.course),
+            Arc::clone(&self.speed),
+            &self.ride,
+            self.start,
+        )
     }
 }
 
@@ -76,8 +83,8 @@ pub fn ride_setup(sc: &LoadedScenario) -> Result<RideSetup> {
     Ok(RideSetup {
         ride,
         model,
-        course,
-        speed,
+        course: Arc::new(course),
+        speed: Arc::new(speed),
         start,
         opts,
     })
@@ -330,11 +337,11 @@ pub fn simulate<R: Recorder>(
             None,
         ),
         Some(arm) => {
-            let mut arec = tankdyn_armament::ArmamentRecorder::new(&arm.model, &arm.run, rec)
+            let mut arec = tankdyn_armament::ArmamentRecorder::new(Arc::clone(&arm.model), &arm.run, rec)
                 .map_err(|e| SimError::input(e.to_string()))?;
             let r = tankdyn_ride::simulate(&setup.model, &mut road, &setup.opts, &mut arec);
             let failure = arec.error.take();
-            let summary = Some(arec.summary.clone());
+            let summary = Some(arec.summary().clone());
             let r = match (r, failure) {
                 (Ok(_), Some(e)) => Err(tankdyn_ride::RideError::Options(format!("armament: {e}"))),
                 (r, _) => r,

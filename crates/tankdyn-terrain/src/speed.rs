@@ -152,6 +152,27 @@ impl SpeedSchedule {
         }
     }
 
+    /// (s [m], v [m/s], a [m/s²]) at t [s], the table search starting at segment `*hint` and
+    /// leaving the segment of t there: O(1) per call at increasing times, for callers that keep
+    /// the position themselves (an owning road input); identical to [`SpeedSchedule::state`].
+    #[inline]
+    pub fn state_from(&self, hint: &mut usize, t: f64) -> (f64, f64, f64) {
+        match self {
+            SpeedSchedule::Constant(v) => (v * t, *v, 0.0),
+            SpeedSchedule::Table(tb) => {
+                let n = tb.t.len();
+                if *hint >= n || t < tb.t[*hint] {
+                    *hint = tb.locate(t);
+                } else {
+                    while *hint + 1 < n && t >= tb.t[*hint + 1] {
+                        *hint += 1;
+                    }
+                }
+                tb.state_in(*hint, t)
+            }
+        }
+    }
+
     /// A cursor for evaluation at increasing times: O(1) per call, no allocation
     /// (a step back in time is allowed and costs a binary search).
     pub fn cursor(&self) -> SpeedCursor<'_> {
@@ -196,20 +217,7 @@ impl SpeedCursor<'_> {
     /// (s [m], v [m/s], a [m/s²]) at t [s]; identical to [`SpeedSchedule::state`].
     #[inline]
     pub fn state(&mut self, t: f64) -> (f64, f64, f64) {
-        match self.schedule {
-            SpeedSchedule::Constant(v) => (v * t, *v, 0.0),
-            SpeedSchedule::Table(tb) => {
-                let n = tb.t.len();
-                if t < tb.t[self.i] {
-                    self.i = tb.locate(t);
-                } else {
-                    while self.i + 1 < n && t >= tb.t[self.i + 1] {
-                        self.i += 1;
-                    }
-                }
-                tb.state_in(self.i, t)
-            }
-        }
+        self.schedule.state_from(&mut self.i, t)
     }
 
     /// Travelled distance s(t) [m].
