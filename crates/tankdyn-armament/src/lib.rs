@@ -11,9 +11,8 @@
 //!   `advance(t, &hull, out)` after each hull step, the declared [`inputs`] set between steps
 //!   (the gunner's rates; under `control = "external"` the drive commands), and the
 //!   [`StabilisationSummary`].
-//! * [`ArmamentRecorder`] wraps any [`tankdyn_core::Recorder`] around a stepper: it takes the
-//!   hull model's samples, advances the armament, appends its channels ([`CHANNELS`]) and
-//!   forwards them.
+//!   The coupling with the ride model (the hull steps, the armament follows on its sample,
+//!   the armament's channels ([`CHANNELS`]) appended) is `tankdyn_sim::stepper::RideStepper`.
 //!
 //! Frames: ISO 8855 hull frame (X forward, Y left, Z up); hull pitch positive nose down,
 //! roll positive left side up, yaw and turret azimuth positive left, gun elevation positive
@@ -33,7 +32,7 @@ pub use input::{
 pub use linear::{RatioPoint, check_stability, eigenvalues, stabilisation_ratio};
 pub use model::{ArmamentModel, Geometry};
 pub use sim::{
-    ArmamentRecorder, ArmamentSim, ArmamentStepper, Aux, CHANNELS, Control, ErrorStats, Friction,
+    ArmamentSim, ArmamentStepper, Aux, CHANNELS, Control, ErrorStats, Friction,
     HullChannels, StabilisationSummary, channels, coupled_channels,
 };
 pub use spec::{ArmamentRunSpec, ArmamentSpec, ControlMode, parse};

@@ -30,11 +30,10 @@
 //! (friction, gyro noise) held over a step, the hull motion interpolated linearly between
 //! the samples the hull model delivers.
 
-use std::ops::ControlFlow;
 use std::sync::Arc;
 
 use rand_pcg::Pcg64;
-use tankdyn_core::{Channel, Recorder};
+use tankdyn_core::Channel;
 
 use crate::ArmamentError;
 use crate::input::{
@@ -1402,70 +1401,4 @@ pub fn coupled_channels(hull: &[Channel]) -> Vec<Channel> {
         all.push(c);
     }
     all
-}
-
-/// Wraps the downstream recorder: receives every hull sample, advances the armament to its
-/// time ([`ArmamentStepper`]), appends the armament channels and forwards the extended sample.
-pub struct ArmamentRecorder<'a, R: Recorder + ?Sized> {
-    stepper: ArmamentStepper,
-    inner: &'a mut R,
-    hull: Option<HullChannels>,
-    buf: Vec<f64>,
-    /// The first problem (missing hull channel, divergence); the run stops on it.
-    pub error: Option<ArmamentError>,
-}
-
-impl<'a, R: Recorder + ?Sized> ArmamentRecorder<'a, R> {
-    /// See [`ArmamentStepper::new`]; wraps `inner`.
-    pub fn new(
-        model: Arc<ArmamentModel>,
-        run: &ArmamentRunSpec,
-        inner: &'a mut R,
-    ) -> Result<Self, ArmamentError> {
-        Ok(Self {
-            stepper: ArmamentStepper::new(model, run)?,
-            inner,
-            hull: None,
-            buf: Vec::new(),
-            error: None,
-        })
-    }
-
-    pub fn stepper(&self) -> &ArmamentStepper {
-        &self.stepper
-    }
-
-    pub fn summary(&self) -> &StabilisationSummary {
-        self.stepper.summary()
-    }
-}
-
-impl<R: Recorder + ?Sized> Recorder for ArmamentRecorder<'_, R> {
-    fn begin(&mut self, channels: &[Channel]) {
-        match HullChannels::find(channels) {
-            Ok(h) => self.hull = Some(h),
-            Err(e) => self.error = Some(e),
-        }
-        let all = coupled_channels(channels);
-        self.buf = Vec::with_capacity(all.len());
-        self.inner.begin(&all);
-    }
-
-    fn record(&mut self, t: f64, values: &[f64]) -> ControlFlow<()> {
-        let Some(hull) = (match self.error {
-            Some(_) => None,
-            None => self.hull,
-        }) else {
-            return ControlFlow::Break(());
-        };
-        let raw = hull.sample(values);
-        self.buf.clear();
-        self.buf.extend_from_slice(values);
-        self.buf.resize(values.len() + CHANNELS.len(), 0.0);
-        if let Err(e) = self.stepper.advance(t, &raw, &mut self.buf[values.len()..]) {
-            self.error = Some(e);
-            return ControlFlow::Break(());
-        }
-        self.inner.record(t, &self.buf)
-    }
 }

@@ -5,8 +5,6 @@
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
-mod common;
-
 use tankdyn_armament::{
     ArmamentError, ArmamentModel, ArmamentRunSpec, ArmamentSim, ArmamentSpec, Control, Geometry,
     HullSample, barrel, spec::HullYawSpec, spec::SineSpec,
@@ -931,69 +929,6 @@ fn random_yaw_has_the_specified_spectrum_and_correlations() {
     let (got_r, got_p) = (corr(&y, &roll), corr(&y, &pitch));
     eprintln!("corr(ψ, γ) {got_r:.5} (spec {want_r:.5}), corr(ψ, θ) {got_p:.5} (spec {want_p:.5})");
     assert!((got_r - want_r).abs() < 1e-3 && (got_p - want_p).abs() < 1e-3);
-}
-
-/// The armament is driven one-way by the hull: the T-72's ride run over a sine road is the
-/// same, bit for bit in every ride channel, with and without the armament recorder in the
-/// chain (what `--set armament.enabled=false` relies on), and the armament really ran.
-#[test]
-fn armament_recorder_leaves_the_ride_run_unchanged() {
-    use tankdyn_core::{MemoryRecorder, Recorder};
-    use tankdyn_ride::{RideModel, SimOptions, WheelInput, simulate};
-    struct Road(Vec<f64>);
-    impl WheelInput for Road {
-        fn eval(&mut self, t: f64, z: &mut [f64], zd: &mut [f64]) {
-            // 3 m waves at 5 m/s, each wheel behind the front one by its wheelbase offset
-            let k = TAU / 3.0;
-            for (i, x) in self.0.iter().enumerate() {
-                let s = 5.0 * t + x;
-                z[i] = 0.02 * (k * s).sin();
-                zd[i] = 0.02 * k * 5.0 * (k * s).cos();
-            }
-        }
-    }
-    let v = tankdyn_spec::load_vehicle(
-        "builtin:t72.toml",
-        tankdyn_spec::builtin::text("t72").unwrap(),
-        &tankdyn_spec::builtin::BuiltinResolver,
-        &[],
-    )
-    .unwrap();
-    let (params, _) = v.spec.ride3();
-    let xs: Vec<f64> = params.wheels.iter().map(|w| w.x).collect();
-    let ride = RideModel::new(params).unwrap();
-    let opts = SimOptions {
-        duration: 3.0,
-        output_dt: 1e-3,
-        ..Default::default()
-    };
-    let mut alone = MemoryRecorder::default();
-    simulate(&ride, &mut Road(xs.clone()), &opts, &mut alone).unwrap();
-    let arm = model(|_| {});
-    let mut inner = MemoryRecorder::default();
-    let mut wrap =
-        tankdyn_armament::ArmamentRecorder::new(Arc::new(arm), &ArmamentRunSpec::default(), &mut inner)
-            .unwrap();
-    simulate(&ride, &mut Road(xs), &opts, &mut wrap as &mut dyn Recorder).unwrap();
-    assert!(wrap.error.is_none(), "{:?}", wrap.error);
-    assert_eq!(alone.time, inner.time);
-    for c in &alone.channels {
-        let a = alone.column(&c.name).unwrap();
-        let b = inner.column(&c.name).unwrap();
-        assert!(
-            a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
-            "ride channel {} changed by the armament",
-            c.name
-        );
-    }
-    let e = inner
-        .column("gun_elev_error_mrad")
-        .expect("armament channels appended");
-    assert!(e.iter().any(|x| x.abs() > 1e-3), "the armament ran");
-    assert_eq!(
-        inner.channels.len(),
-        alone.channels.len() + tankdyn_armament::CHANNELS.len()
-    );
 }
 
 /// Runs `f` on its own thread and fails the test when it takes longer than `secs` (a hang).

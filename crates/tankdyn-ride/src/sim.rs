@@ -502,6 +502,13 @@ impl<I: WheelInput> RideSim<I> {
         self.counters.k
     }
 
+    /// Output intervals of the whole run, ⌊duration / output_dt⌋ (the last sample is at or
+    /// just before `SimOptions::duration`).
+    pub fn run_intervals(&self) -> u64 {
+        let o = &self.fixed.opts;
+        (o.duration / o.output_dt + 1e-9).floor() as u64
+    }
+
     pub fn options(&self) -> &SimOptions {
         &self.fixed.opts
     }
@@ -747,7 +754,7 @@ pub fn simulate<I: WheelInput + ?Sized, R: Recorder + ?Sized>(
     rec: &mut R,
 ) -> Result<RunReport, RideError> {
     let mut sim = RideSim::new(Arc::new(model.clone()), input, opts)?;
-    let n_out = (opts.duration / opts.output_dt + 1e-9).floor() as u64;
+    let n_out = sim.run_intervals();
     rec.begin(sim.channels());
     let flow = sim.drive(true, n_out, rec)?;
     let mut report = sim.report();

@@ -188,7 +188,7 @@ pub fn ride(a: &RideArgs) -> Result<(serde_json::Value, String)> {
 /// the stabilisation errors with the armament's internal step (gyro noise off there, so that
 /// every step size sees the same inputs).
 pub fn armament(a: &ArmamentArgs) -> Result<(serde_json::Value, String)> {
-    use tankdyn_armament::{ArmamentModel, ArmamentRecorder};
+    use tankdyn_armament::ArmamentModel;
     if a.repeat == 0 {
         return Err(input("--repeat: must be >= 1"));
     }
@@ -216,16 +216,11 @@ pub fn armament(a: &ArmamentArgs) -> Result<(serde_json::Value, String)> {
         tankdyn_ride::simulate(&model, &mut road, &opts, &mut rec)?;
         t_ride.push(t0.elapsed().as_secs_f64());
         let mut rec = MemoryRecorder::with_capacity(samples);
-        let mut road = CourseInput::new(Arc::clone(course), Arc::clone(speed), ride, start);
         let t0 = Instant::now();
-        let mut wrap = ArmamentRecorder::new(Arc::clone(&arm.model), &arm.run, &mut rec)
-            .map_err(|e| input(e.to_string()))?;
-        tankdyn_ride::simulate(&model, &mut road, &opts, &mut wrap)?;
+        let (r, sum) = crate::ride::simulate(&bench, Some(&arm), &mut rec);
         t_both.push(t0.elapsed().as_secs_f64());
-        if let Some(e) = wrap.error.take() {
-            return Err(SimError::run(format!("armament: {e}")));
-        }
-        summary = Some(wrap.summary().clone());
+        r?;
+        summary = sum;
     }
     let (w_ride, w_both) = (median(&mut t_ride), median(&mut t_both));
     let summary = summary.unwrap_or_default();
@@ -234,10 +229,8 @@ pub fn armament(a: &ArmamentArgs) -> Result<(serde_json::Value, String)> {
     let mut study = Vec::new();
     if a.convergence_duration > 0.0 {
         let dur = a.convergence_duration.min(spec.duration);
-        let copts = SimOptions {
-            duration: dur,
-            ..opts.clone()
-        };
+        let mut short = bench.clone();
+        short.opts.duration = dur;
         let steps = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5];
         let mut series: Vec<(f64, Vec<Vec<f64>>, tankdyn_armament::StabilisationSummary)> =
             Vec::new();
@@ -253,12 +246,14 @@ pub fn armament(a: &ArmamentArgs) -> Result<(serde_json::Value, String)> {
                 g.noise_density = 0.0;
             }
             let m = ArmamentModel::new(s, arm.model.geometry).map_err(|e| input(e.to_string()))?;
+            let carried = crate::armament::ArmamentSetup {
+                model: Arc::new(m),
+                run: arm.run.clone(),
+            };
             let mut rec = MemoryRecorder::with_capacity((dur * spec.output_rate) as usize + 1);
-            let mut road = CourseInput::new(Arc::clone(course), Arc::clone(speed), ride, start);
-            let mut wrap =
-                ArmamentRecorder::new(Arc::new(m), &arm.run, &mut rec).map_err(|e| input(e.to_string()))?;
-            tankdyn_ride::simulate(&model, &mut road, &copts, &mut wrap)?;
-            let sum = wrap.summary().clone();
+            let (r, sum) = crate::ride::simulate(&short, Some(&carried), &mut rec);
+            r?;
+            let sum = sum.unwrap_or_default();
             let cols = [
                 "gun_elev_error_mrad",
                 "gun_azim_error_mrad",

@@ -34,6 +34,7 @@ pub mod multibody;
 pub mod progress;
 pub mod results;
 pub mod ride;
+pub mod stepper;
 pub mod summary;
 pub mod table;
 pub mod sweep;

@@ -1,6 +1,7 @@
 //! From a loaded scenario to everything a ride-model run needs (model, course, speed,
 //! options) and the armament it carries.
 
+use std::ops::ControlFlow;
 use std::sync::Arc;
 
 use serde_json::json;
@@ -11,11 +12,13 @@ use tankdyn_terrain::{Course, SpeedSchedule};
 
 use crate::error::{Result, SimError};
 use crate::files::ScenarioFiles;
+use crate::stepper::{RideStepper, StepError};
 
-/// A ride-model run, ready to go.
+/// A ride-model run, ready to go (cheap to clone: the model, course and speed are shared).
+#[derive(Clone)]
 pub struct RideSetup {
     pub ride: RideParams,
-    pub model: RideModel,
+    pub model: Arc<RideModel>,
     pub course: Arc<Course>,
     pub speed: Arc<SpeedSchedule>,
     /// Course position of the sprung CG at t = 0 [m].
@@ -82,7 +85,7 @@ pub fn ride_setup(sc: &LoadedScenario) -> Result<RideSetup> {
     };
     Ok(RideSetup {
         ride,
-        model,
+        model: Arc::new(model),
         course: Arc::new(course),
         speed: Arc::new(speed),
         start,
@@ -188,7 +191,7 @@ pub fn execute(
         last_t: 0.0,
     };
     let t0 = std::time::Instant::now();
-    let (result, arm_summary) = simulate(&setup, armament.as_ref(), &mut rec)?;
+    let (result, arm_summary) = simulate(&setup, armament.as_ref(), &mut rec);
     let wall = t0.elapsed().as_secs_f64();
     rec.progress.finish();
     let stopped = rec.stopped.then_some(rec.last_t);
@@ -226,7 +229,7 @@ pub fn execute(
     let sag = model.static_sag(tankdyn_core::STANDARD_GRAVITY);
     let mut error: Option<SimError> = match &result {
         Ok(_) => None,
-        Err(e) => Some(SimError::run(e.to_string())),
+        Err(e) => Some(SimError::from(e)),
     };
     if let (Some(t), None) = (stopped, &error) {
         error = Some(SimError::Interrupted { time: t });
@@ -320,35 +323,33 @@ impl<R: Recorder> Recorder for Monitor<'_, R> {
     }
 }
 
-/// Runs the ride model (and the armament on its samples, when there is one) into `rec`:
-/// the run's report and the stabilisation summary.
-pub fn simulate<R: Recorder>(
+/// Runs the ride model (and the armament on its samples, when there is one) into `rec`: a
+/// [`RideStepper`] driven to the end of the scenario's duration (`begin`, the sample at t = 0,
+/// then one per output interval until the end or until `rec` asks to stop). Gives the ride
+/// model's report (`stopped_by_recorder` set) or the error that ended the run, and the
+/// stabilisation summary (so far, when the run failed).
+pub fn simulate<R: Recorder + ?Sized>(
     setup: &RideSetup,
     armament: Option<&crate::armament::ArmamentSetup>,
     rec: &mut R,
-) -> Result<(
-    std::result::Result<tankdyn_ride::RunReport, tankdyn_ride::RideError>,
+) -> (
+    std::result::Result<tankdyn_ride::RunReport, StepError>,
     Option<tankdyn_armament::StabilisationSummary>,
-)> {
-    let mut road = setup.input();
-    Ok(match armament {
-        None => (
-            tankdyn_ride::simulate(&setup.model, &mut road, &setup.opts, rec),
-            None,
-        ),
-        Some(arm) => {
-            let mut arec = tankdyn_armament::ArmamentRecorder::new(Arc::clone(&arm.model), &arm.run, rec)
-                .map_err(|e| SimError::input(e.to_string()))?;
-            let r = tankdyn_ride::simulate(&setup.model, &mut road, &setup.opts, &mut arec);
-            let failure = arec.error.take();
-            let summary = Some(arec.summary().clone());
-            let r = match (r, failure) {
-                (Ok(_), Some(e)) => Err(tankdyn_ride::RideError::Options(format!("armament: {e}"))),
-                (r, _) => r,
-            };
-            (r, summary)
-        }
-    })
+) {
+    let mut s = match RideStepper::new(setup, armament) {
+        Ok(s) => s,
+        Err(e) => return (Err(e), None),
+    };
+    rec.begin(s.channels());
+    let flow = match rec.record(s.time(), s.sample()) {
+        ControlFlow::Break(()) => Ok(ControlFlow::Break(())),
+        ControlFlow::Continue(()) => s.run(s.run_intervals(), rec),
+    };
+    let result = flow.map(|f| tankdyn_ride::RunReport {
+        stopped_by_recorder: f.is_break(),
+        ..s.report()
+    });
+    (result, s.armament_summary().cloned())
 }
 
 /// A ride run kept in memory (statistics only, no files): for studies.
@@ -375,10 +376,10 @@ pub fn run_in_memory(sc: &LoadedScenario, stop: &crate::progress::Stop) -> Resul
         stopped: false,
         last_t: 0.0,
     };
-    let (result, arm) = simulate(&setup, armament.as_ref(), &mut rec)?;
+    let (result, arm) = simulate(&setup, armament.as_ref(), &mut rec);
     let stopped = rec.stopped.then_some(rec.last_t);
     let error = match (result, stopped) {
-        (Err(e), _) => Some(SimError::run(e.to_string())),
+        (Err(e), _) => Some(SimError::from(e)),
         (Ok(_), Some(t)) => Some(SimError::Interrupted { time: t }),
         (Ok(_), None) => None,
     };

@@ -1,96 +1,49 @@
-//! The armament as a stepper behind the ride model: snapshot and restore, the declared inputs
-//! (the gunner's rates, the drive commands under external control), and the built-in
-//! stabiliser's law written outside the model reproducing the built-in errors.
+//! The armament riding on the ride model, driven from outside between steps of the
+//! `RideStepper`: the declared inputs (the gunner's rates, the drive commands under external
+//! control) and their snapshot, and the built-in stabiliser's law written outside the model
+//! reproducing the built-in errors.
 
 mod common;
 
-use common::{Coupled, Scenario};
+use common::{Ride, bits, index, steps};
 use tankdyn_armament::{
     ArmamentError, ArmamentRunSpec, ArmamentStepper, ControlMode, Input, spec::SlewSpec,
 };
-
-fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
-
-/// 100 steps, their samples in one vector.
-fn hundred(c: &mut Coupled) -> Vec<f64> {
-    let mut all = Vec::new();
-    for _ in 0..100 {
-        c.step().unwrap();
-        all.extend_from_slice(&c.sample);
-    }
-    all
-}
-
-#[test]
-fn snapshot_100_steps_restore_gives_the_same_100_steps() {
-    let sc = Scenario::load("t72_stab_class_d_on", &["duration=5"]);
-    // Ride alone and ride with the armament.
-    for with_armament in [false, true] {
-        let mut sc2 = Scenario::load("t72_stab_class_d_on", &["duration=5"]);
-        if !with_armament {
-            sc2.armament = None;
-        }
-        let mut c = Coupled::new(&sc2, None);
-        for _ in 0..1500 {
-            c.step().unwrap();
-        }
-        let snap = c.snapshot();
-        let first = hundred(&mut c);
-        // On past the snapshot, then back.
-        for _ in 0..700 {
-            c.step().unwrap();
-        }
-        c.restore(&snap);
-        let again = hundred(&mut c);
-        assert_eq!(bits(&first), bits(&again), "armament: {with_armament}");
-        // A fresh run put to the snapshot continues the same way.
-        let mut fresh = Coupled::new(&sc2, None);
-        fresh.restore(&snap);
-        assert_eq!(bits(&first), bits(&hundred(&mut fresh)));
-    }
-    drop(sc);
-}
+use tankdyn_sim::stepper::{RideStepper, StepError};
 
 #[test]
 fn snapshot_covers_the_held_inputs() {
-    let sc = Scenario::load("t72_stab_class_d_on", &["duration=5"]);
-    let mut ext = sc.armament.as_ref().unwrap().1.clone();
+    let sc = Ride::load("t72_stab_class_d_on", &["duration=5"]);
+    let mut ext = sc.arm().run.clone();
     ext.control = ControlMode::External;
-    let mut c = Coupled::new(&sc, Some(&ext));
-    let arm = |c: &mut Coupled| c.arm.as_mut().unwrap().set_input(Input::GunCommand, 0.02);
-    arm(&mut c).unwrap();
-    let set = |c: &mut Coupled, i: Input, v: f64| c.arm.as_mut().unwrap().set_input(i, v).unwrap();
+    let mut c = sc.stepper_with(&ext);
+    let set = |c: &mut RideStepper, i: Input, v: f64| c.set_input(i.name(), v).unwrap();
+    set(&mut c, Input::GunCommand, 0.02);
     set(&mut c, Input::ReferenceElevationRate, 0.01);
-    for _ in 0..300 {
-        c.step().unwrap();
-    }
+    steps(&mut c, 300);
     let snap = c.snapshot();
-    let first = hundred(&mut c);
+    let first = steps(&mut c, 100);
     // Change every input after the snapshot: the restore must bring the held values back.
     set(&mut c, Input::GunCommand, -0.3);
     set(&mut c, Input::TurretCommand, 40.0);
     set(&mut c, Input::ReferenceElevationRate, -0.05);
     set(&mut c, Input::ReferenceAzimuthRate, 0.02);
-    for _ in 0..50 {
-        c.step().unwrap();
-    }
-    c.restore(&snap);
-    let sim = c.arm.as_ref().unwrap().sim();
-    assert_eq!(sim.input(Input::GunCommand), 0.02);
-    assert_eq!(sim.input(Input::TurretCommand), 0.0);
-    assert_eq!(sim.input(Input::ReferenceElevationRate), 0.01);
-    assert_eq!(sim.input(Input::ReferenceAzimuthRate), 0.0);
-    assert_eq!(bits(&first), bits(&hundred(&mut c)));
+    steps(&mut c, 50);
+    c.restore(&snap).unwrap();
+    let held = |i: Input| c.input(i.name()).unwrap();
+    assert_eq!(held(Input::GunCommand), 0.02);
+    assert_eq!(held(Input::TurretCommand), 0.0);
+    assert_eq!(held(Input::ReferenceElevationRate), 0.01);
+    assert_eq!(held(Input::ReferenceAzimuthRate), 0.0);
+    assert_eq!(bits(&first), bits(&steps(&mut c, 100)));
 }
 
 #[test]
 fn a_reference_rate_input_equals_the_same_slew_in_the_scenario() {
     // Elevate at 20 mrad/s from 1 s to 2 s and traverse at −30 mrad/s from 1.5 s to 2.5 s,
     // once as slews of the scenario, once as rates set between steps.
-    let sc = Scenario::load("t72_stab_class_d_on", &["duration=4"]);
-    let base = sc.armament.as_ref().unwrap().1.clone();
+    let sc = Ride::load("t72_stab_class_d_on", &["duration=4"]);
+    let base = sc.arm().run.clone();
     let mut slewed = base.clone();
     slewed.reference.slew = vec![
         SlewSpec {
@@ -106,43 +59,46 @@ fn a_reference_rate_input_equals_the_same_slew_in_the_scenario() {
             elevation_rate: 0.0,
         },
     ];
-    let mut a = Coupled::new(&sc, Some(&slewed));
-    let mut b = Coupled::new(&sc, Some(&base));
-    let (re, ra) = (a.index("reference_elevation"), a.index("reference_azimuth"));
-    let (ee, ea) = (
-        a.index("gun_elev_error_mrad"),
-        a.index("gun_azim_error_mrad"),
+    let mut a = sc.stepper_with(&slewed);
+    let mut b = sc.stepper_with(&base);
+    let (re, ra) = (
+        index(&a, "reference_elevation"),
+        index(&a, "reference_azimuth"),
     );
-    let (e_start, a_start) = (a.sample[re], a.sample[ra]);
+    let (ee, ea) = (
+        index(&a, "gun_elev_error_mrad"),
+        index(&a, "gun_azim_error_mrad"),
+    );
+    let (e_start, a_start) = (a.sample()[re], a.sample()[ra]);
     let mut worst = [0.0f64; 2];
     for k in 1..=4000u32 {
         let t = a.step().unwrap();
         b.step().unwrap();
         // Rates set after the sample at t act from t on, as a slew starting at t does.
-        let arm = b.arm.as_mut().unwrap();
         match k {
-            1000 => arm.set_input(Input::ReferenceElevationRate, 0.02).unwrap(),
-            1500 => arm.set_input(Input::ReferenceAzimuthRate, -0.03).unwrap(),
-            2000 => arm.set_input(Input::ReferenceElevationRate, 0.0).unwrap(),
-            2500 => arm.set_input(Input::ReferenceAzimuthRate, 0.0).unwrap(),
+            1000 => b.set_input("reference_elevation_rate", 0.02).unwrap(),
+            1500 => b.set_input("reference_azimuth_rate", -0.03).unwrap(),
+            2000 => b.set_input("reference_elevation_rate", 0.0).unwrap(),
+            2500 => b.set_input("reference_azimuth_rate", 0.0).unwrap(),
             _ => {}
         }
+        let (a, b) = (a.sample(), b.sample());
         // The reference angles at the samples agree to round-off (the held rates add up
         // their angle at every set, a slew from its start).
         assert!(
-            (a.sample[re] - b.sample[re]).abs() < 1e-16,
+            (a[re] - b[re]).abs() < 1e-16,
             "elevation reference at {t} s"
         );
         assert!(
-            (a.sample[ra] - b.sample[ra]).abs() < 1e-16,
+            (a[ra] - b[ra]).abs() < 1e-16,
             "azimuth reference at {t} s"
         );
-        worst[0] = worst[0].max((a.sample[ee] - b.sample[ee]).abs());
-        worst[1] = worst[1].max((a.sample[ea] - b.sample[ea]).abs());
+        worst[0] = worst[0].max((a[ee] - b[ee]).abs());
+        worst[1] = worst[1].max((a[ea] - b[ea]).abs());
     }
     // The reference moved by 20 mrad up and 30 mrad right.
-    assert!((b.sample[re] - e_start - 0.02).abs() < 1e-12);
-    assert!((b.sample[ra] - a_start + 0.03).abs() < 1e-12);
+    assert!((b.sample()[re] - e_start - 0.02).abs() < 1e-12);
+    assert!((b.sample()[ra] - a_start + 0.03).abs() < 1e-12);
     // The errors differ only through the rate at the switching instants themselves (a slew's
     // rate starts just after its start time, a held rate at it): far below the 0.5 mrad RMS.
     assert!(
@@ -153,8 +109,8 @@ fn a_reference_rate_input_equals_the_same_slew_in_the_scenario() {
 
 #[test]
 fn commands_are_refused_under_the_builtin_law_and_must_be_finite() {
-    let sc = Scenario::load("t72_stab_class_d_on", &["duration=1"]);
-    let (m, run) = sc.armament.clone().unwrap();
+    let sc = Ride::load("t72_stab_class_d_on", &["duration=1"]);
+    let (m, run) = (sc.arm().model.clone(), sc.arm().run.clone());
     let mut s = ArmamentStepper::new(m.clone(), &run).unwrap();
     match s.set_input(Input::GunCommand, 0.1) {
         Err(e @ ArmamentError::Input { .. }) => {
@@ -206,6 +162,28 @@ fn commands_are_refused_under_the_builtin_law_and_must_be_finite() {
     for i in Input::ALL {
         assert_eq!(Input::from_name(i.name()), Some(i));
     }
+    // Through the coupled run: the same inputs, a refused command, an unknown name; the hull
+    // alone has none.
+    let mut c = sc.stepper();
+    assert_eq!(c.inputs(), decl);
+    assert!(matches!(
+        c.set_input("gun_valve_command", 0.1),
+        Err(StepError::Armament(ArmamentError::Input { .. }))
+    ));
+    match c.set_input("gun_rate", 0.1) {
+        Err(e @ StepError::UnknownInput { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("`gun_rate`") && msg.contains("reference_elevation_rate"),
+                "{msg}"
+            );
+        }
+        other => panic!("expected an unknown-input error, got {other:?}"),
+    }
+    assert!(matches!(
+        sc.hull_alone().set_input("reference_elevation_rate", 0.0),
+        Err(StepError::UnknownInput { .. })
+    ));
 }
 
 /// One axis of the built-in stabiliser (S0.7) written outside the model, fed only by output
@@ -248,19 +226,17 @@ fn the_builtin_law_written_outside_reproduces_the_builtin_errors() {
     // The S0.13 run (60 s, class D, 20 km/h, stabiliser on, no feed-forward), once with the
     // built-in stabiliser and once with it switched off and the same law, with the same gains,
     // closed between the steps through the inputs.
-    let sc = Scenario::load("t72_stab_class_d_on", &[]);
-    let (m, run) = sc.armament.clone().unwrap();
+    let sc = Ride::load("t72_stab_class_d_on", &[]);
+    let (m, run) = (sc.arm().model.clone(), sc.arm().run.clone());
     assert!(!m.spec.stabiliser.elevation.feedforward && run.feedforward != Some(true));
-    let mut builtin = Coupled::new(&sc, None);
-    let n = (sc.opts.duration / sc.opts.output_dt).round() as usize;
-    for _ in 0..n {
-        builtin.step().unwrap();
-    }
-    let b = builtin.arm.as_ref().unwrap().summary().clone();
+    let mut builtin = sc.stepper();
+    let n = builtin.run_intervals() as usize;
+    steps(&mut builtin, n);
+    let b = builtin.armament_summary().unwrap().clone();
 
     let mut ext_run = run.clone();
     ext_run.control = ControlMode::External;
-    let mut c = Coupled::new(&sc, Some(&ext_run));
+    let mut c = sc.stepper_with(&ext_run);
     let (el, az) = (&m.spec.stabiliser.elevation, &m.spec.stabiliser.azimuth);
     let mut pi_el = Pi {
         angle_gain: el.angle_gain,
@@ -278,7 +254,7 @@ fn the_builtin_law_written_outside_reproduces_the_builtin_errors() {
         u_lim: m.spec.turret.drive.torque_limit,
         integral: 0.0,
     };
-    let ch = |name: &str| c.index(name);
+    let ch = |name: &str| index(&c, name);
     let (r_el, rr_el, a_el, g_el) = (
         ch("reference_elevation"),
         ch("reference_elevation_rate"),
@@ -291,20 +267,19 @@ fn the_builtin_law_written_outside_reproduces_the_builtin_errors() {
         ch("turret_gyro_angle"),
         ch("turret_gyro"),
     );
-    let dt = sc.opts.output_dt;
+    let dt = c.output_interval();
     for _ in 0..=n {
-        let s = &c.sample;
+        let s = c.sample();
         let u_el = pi_el.command(s[r_el], s[rr_el], s[a_el], s[g_el], dt);
         let u_az = pi_az.command(s[r_az], s[rr_az], s[a_az], s[g_az], dt);
-        let arm = c.arm.as_mut().unwrap();
-        arm.set_input(Input::GunCommand, u_el).unwrap();
-        arm.set_input(Input::TurretCommand, u_az).unwrap();
-        if c.ride.intervals() as usize == n {
+        c.set_input(Input::GunCommand.name(), u_el).unwrap();
+        c.set_input(Input::TurretCommand.name(), u_az).unwrap();
+        if c.intervals() as usize == n {
             break;
         }
         c.step().unwrap();
     }
-    let e = c.arm.as_ref().unwrap().summary().clone();
+    let e = c.armament_summary().unwrap().clone();
     assert_eq!(e.control, ControlMode::External);
     assert_eq!(e.gun_elev_error_mrad.samples, b.gun_elev_error_mrad.samples);
     let rel_el = e.gun_elev_error_mrad.rms / b.gun_elev_error_mrad.rms - 1.0;
@@ -332,18 +307,18 @@ fn the_builtin_law_written_outside_reproduces_the_builtin_errors() {
     );
     // Without any control the gun error is an order of magnitude larger (the test would pass
     // trivially if the commands did nothing).
-    let mut idle = Coupled::new(&sc, Some(&ext_run));
+    let mut idle = sc.stepper_with(&ext_run);
     for _ in 0..n {
         idle.step().unwrap();
     }
-    let i = idle.arm.as_ref().unwrap().summary();
+    let i = idle.armament_summary().unwrap();
     assert!(i.gun_elev_error_mrad.rms > 5.0 * b.gun_elev_error_mrad.rms);
 }
 
 #[test]
 fn a_hull_motion_that_is_not_finite_is_named() {
-    let sc = Scenario::load("t72_stab_class_d_on", &["duration=1"]);
-    let (m, run) = sc.armament.clone().unwrap();
+    let sc = Ride::load("t72_stab_class_d_on", &["duration=1"]);
+    let (m, run) = (sc.arm().model.clone(), sc.arm().run.clone());
     let mut s = ArmamentStepper::new(m, &run).unwrap();
     let mut out = vec![0.0; tankdyn_armament::CHANNELS.len()];
     let calm = tankdyn_armament::HullSample::default();

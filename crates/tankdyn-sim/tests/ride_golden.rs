@@ -1,21 +1,22 @@
 //! The shipped ride-model scenarios give the same samples as before the ride model and the
 //! armament became steppers, and the two ways of running them agree bit for bit:
 //!
-//! * `simulate` with the `ArmamentRecorder` (what `tankdyn run` does), and
-//! * `RideSim` stepped one output interval at a time with an `ArmamentStepper` following it.
+//! * `tankdyn_sim::ride::simulate` into a recorder (what `tankdyn run` does), and
+//! * the `RideStepper` stepped one output interval at a time.
 //!
 //! The fingerprints (FNV-1a over the bits of the time and of every hull and armament value of
 //! every sample, the 53 channels that existed before the gyro channels were appended) were
-//! computed with this test's setup on the code before the change (commit 238b0bc, the same
-//! test with the borrowing constructors of that version) and checked there against
-//! `tankdyn run`: the printed RMS errors equal the ones in its `summary.json` to the last
-//! digit, and the first 54 CSV columns written after the change equal those written before
-//! (sha256) for all ten scenarios.
+//! computed on the code before the change (commit 238b0bc, with that version's borrowing
+//! constructors and the same scenario set-up) and checked there against `tankdyn run`: the
+//! printed RMS errors equal the ones in its `summary.json` to the last digit, and the first 54
+//! CSV columns written after the change equal those written before (sha256) for all ten
+//! scenarios.
 
 mod common;
 
-use common::{Coupled, Fnv, RIDE_SCENARIOS, Scenario};
+use common::{Fnv, RIDE_SCENARIOS, Ride, bits, index};
 use tankdyn_core::MemoryRecorder;
+use tankdyn_sim::ride::simulate;
 
 /// (scenario, fingerprint of the samples, RMS gun elevation error [mrad] of the summary).
 const BEFORE: [(&str, u64, f64); 10] = [
@@ -55,26 +56,25 @@ const BEFORE: [(&str, u64, f64); 10] = [
 const RATIO_BEFORE: u64 = 0x8cb6daebc4871ef7;
 
 #[test]
-fn shipped_scenarios_give_the_samples_of_before_both_ways() {
+fn shipped_scenarios_give_the_samples_of_before() {
     assert_eq!(BEFORE.map(|b| b.0), RIDE_SCENARIOS);
     for (name, before, rms_before) in BEFORE {
-        let sc = Scenario::load(name, &[]);
-        let (m, run) = sc.armament.clone().expect("the T-72 runs its armament");
+        let sc = Ride::load(name, &[]);
 
-        // simulate + ArmamentRecorder.
+        // simulate, into memory.
         let mut rec = MemoryRecorder::default();
-        let mut wrap = tankdyn_armament::ArmamentRecorder::new(m.clone(), &run, &mut rec).unwrap();
-        let report =
-            tankdyn_ride::simulate(&sc.model, &mut sc.input(), &sc.opts, &mut wrap).unwrap();
-        assert!(wrap.error.is_none());
+        let (report, summary) = simulate(&sc.setup, sc.armament.as_ref(), &mut rec);
+        let report = report.unwrap();
         assert!(!report.stopped_by_recorder);
-        let rms = wrap.summary().gun_elev_error_mrad.rms;
+        let rms = summary.expect("the T-72 runs its armament").gun_elev_error_mrad.rms;
         let w = rec.channels.len();
 
-        // The steppers, one interval at a time.
-        let mut c = Coupled::new(&sc, None);
-        assert_eq!(c.channels, rec.channels);
-        let keep = c.original_width();
+        // The stepper, one interval at a time.
+        let mut c = sc.stepper();
+        assert_eq!(c.channels(), rec.channels);
+        // The hull channels and the armament channels that existed before the gyro channels
+        // were added (the width the fingerprints cover).
+        let keep = w - 8;
         assert_eq!(keep, 53);
         let mut f = Fnv::default();
         for (k, t) in rec.time.iter().enumerate() {
@@ -83,18 +83,19 @@ fn shipped_scenarios_give_the_samples_of_before_both_ways() {
                 assert_eq!(ts.to_bits(), t.to_bits(), "{name}: time of sample {k}");
             }
             let row = &rec.data[k * w..(k + 1) * w];
-            assert!(
-                row.iter()
-                    .zip(&c.sample)
-                    .all(|(a, b)| a.to_bits() == b.to_bits()),
-                "{name}: sample {k} differs between the recorder and the steppers"
+            assert_eq!(
+                bits(row),
+                bits(c.sample()),
+                "{name}: sample {k} differs between simulate and the stepper"
             );
             f.push(*t);
             for v in &row[..keep] {
                 f.push(*v);
             }
         }
-        let stepper_summary = c.arm.as_ref().unwrap().summary();
+        assert_eq!(c.intervals(), c.run_intervals());
+        assert_eq!(report.samples, c.report().samples);
+        let stepper_summary = c.armament_summary().unwrap();
         assert_eq!(
             stepper_summary.gun_elev_error_mrad.rms.to_bits(),
             rms.to_bits()
@@ -105,8 +106,9 @@ fn shipped_scenarios_give_the_samples_of_before_both_ways() {
         );
         assert_eq!(rms, rms_before, "{name}: RMS gun elevation error");
 
+        let (m, run) = (&sc.arm().model, &sc.arm().run);
         if let Some(r) = &run.ratio {
-            let pts = tankdyn_armament::stabilisation_ratio(&m, &run, r).unwrap();
+            let pts = tankdyn_armament::stabilisation_ratio(m, run, r).unwrap();
             let mut f = Fnv::default();
             for p in &pts {
                 for v in [
@@ -122,4 +124,29 @@ fn shipped_scenarios_give_the_samples_of_before_both_ways() {
             assert_eq!(f.0, RATIO_BEFORE, "{name}: stabilisation ratio");
         }
     }
+}
+
+/// The armament is driven one-way by the hull: the ride channels of the T-72 on the class D
+/// road are the same, bit for bit, with and without the armament (what
+/// `--set armament.enabled=false` relies on), and the armament really ran.
+#[test]
+fn the_armament_does_not_change_the_hull() {
+    let sc = Ride::load("t72_stab_class_d_on", &["duration=3"]);
+    let (mut alone, mut both) = (sc.hull_alone(), sc.stepper());
+    let n = alone.channels().len();
+    assert_eq!(&both.channels()[..n], alone.channels());
+    assert_eq!(
+        both.channels().len(),
+        n + tankdyn_armament::CHANNELS.len()
+    );
+    let e = index(&both, "gun_elev_error_mrad");
+    let mut moved = false;
+    for _ in 0..alone.run_intervals() {
+        alone.step().unwrap();
+        both.step().unwrap();
+        assert_eq!(bits(alone.sample()), bits(&both.sample()[..n]));
+        moved |= both.sample()[e].abs() > 1e-3;
+    }
+    assert!(moved, "the armament ran");
+    assert!(alone.armament_summary().is_none() && alone.inputs().is_empty());
 }
