@@ -7,7 +7,8 @@
 //! S1.5 law (wheels on guide faces, sprocket teeth on pins, shoes on the terrain with
 //! regularised Coulomb friction). See `docs/tracked.md`.
 //!
-//! Flow: [`build`] → [`TrackedModel::settle`] → [`TrackedModel::run`].
+//! Flow: [`build`] → [`TrackedModel::settle`] → [`TrackedModel::run`] (or a caller's own loop
+//! of [`TrackedModel::step`], with [`TrackedModel::snapshot`] / [`TrackedModel::restore`]).
 
 pub mod build;
 pub mod contact;
@@ -23,4 +24,4 @@ pub use build::{
 pub use contact::Side;
 pub use modes::{HullDof, HullMode, HullModeReport, hull_modes};
 pub use params::{Tensioner, TrackedParams};
-pub use run::{Outputs, RunReport, SettleReport};
+pub use run::{Outputs, RunReport, SettleReport, TrackedState};

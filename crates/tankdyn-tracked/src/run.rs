@@ -65,6 +65,23 @@ pub struct RunReport {
     pub cost_per_second: f64,
     /// Mean number of active contact forces per sample.
     pub mean_active_contacts: f64,
+    /// The recorder asked to stop: the run ended there, before `duration`.
+    pub stopped_by_recorder: bool,
+}
+
+/// A snapshot of a tracked-vehicle run ([`TrackedModel::snapshot`]).
+#[derive(Debug, Clone)]
+pub struct TrackedState {
+    data: tankdyn_mbd::Data,
+    driver_integral: f64,
+    settled: bool,
+}
+
+impl TrackedState {
+    /// The engine's state in the snapshot (time, bodies, contact history).
+    pub fn data(&self) -> &tankdyn_mbd::Data {
+        &self.data
+    }
 }
 
 /// One progress report.
@@ -323,7 +340,9 @@ impl TrackedModel {
         c
     }
 
-    fn sample(&self, out: &mut Vec<f64>) -> usize {
+    /// The sample of [`Self::channels`] now, into `out` (cleared first); returns the number
+    /// of active contact forces.
+    pub fn output(&self, out: &mut Vec<f64>) -> usize {
         let o = self.outputs();
         out.clear();
         out.extend_from_slice(&[
@@ -344,7 +363,8 @@ impl TrackedModel {
         o.active_contacts
     }
 
-    fn check_thrown(&self) -> Result<(), RunError> {
+    /// A shoe further than half the track width off its track plane: a thrown track.
+    pub fn check_thrown(&self) -> Result<(), RunError> {
         let h = self.hull;
         let r = self.data.rotation(h);
         let xh = self.data.position(h);
@@ -419,27 +439,58 @@ impl TrackedModel {
         }
     }
 
+    /// Steps until `t_end` (or until `on_step` asks to stop): the step counts (steps, Newton
+    /// iterations, rejected steps, factorisations) and whether it was stopped.
     fn advance_to(
         &mut self,
         t_end: f64,
-        mut on_step: impl FnMut(&mut Self) -> Result<(), RunError>,
-    ) -> Result<(usize, usize, usize, usize), RunError> {
+        mut on_step: impl FnMut(&mut Self) -> Result<ControlFlow<()>, RunError>,
+    ) -> Result<((usize, usize, usize, usize), bool), RunError> {
         let h = self.params.step;
         let (mut steps, mut it, mut rej, mut fac) = (0, 0, 0, 0);
         while self.data.time < t_end - 0.5 * h {
-            self.drive_controller();
-            match tankdyn_mbd::step(&self.model, &mut self.data, Some(h)) {
-                Ok(st) => {
-                    steps += 1;
-                    it += st.iterations;
-                    rej += st.rejected;
-                    fac += st.factorizations;
-                }
-                Err(e) => return Err(self.diagnose(e)),
+            let st = self.step()?;
+            steps += 1;
+            it += st.iterations;
+            rej += st.rejected;
+            fac += st.factorizations;
+            if on_step(self)?.is_break() {
+                return Ok(((steps, it, rej, fac), true));
             }
-            on_step(self)?;
         }
-        Ok((steps, it, rej, fac))
+        Ok(((steps, it, rej, fac), false))
+    }
+
+    /// One integration step of `params.step` [s]: the speed controller of a speed-driven
+    /// vehicle sets the drive torque from the state now, then the engine steps (its state
+    /// guard and the contacts' history commit included). A failure names the contact and the
+    /// pin under the largest load. For callers that run their own loop; [`Self::run`] is
+    /// this step in a loop with outputs.
+    pub fn step(&mut self) -> Result<tankdyn_mbd::StepStats, RunError> {
+        self.drive_controller();
+        match tankdyn_mbd::step(&self.model, &mut self.data, Some(self.params.step)) {
+            Ok(st) => Ok(st),
+            Err(e) => Err(self.diagnose(e)),
+        }
+    }
+
+    /// The run state now: the engine's state (bodies, solver memory, contact history such as
+    /// the ground-friction anchors), the speed controller's integral and whether the vehicle
+    /// has settled. Restoring it replays the following steps bit for bit. Allocates.
+    pub fn snapshot(&self) -> TrackedState {
+        TrackedState {
+            data: self.data.clone(),
+            driver_integral: self.driver_integral,
+            settled: self.settled,
+        }
+    }
+
+    /// Puts the run back to `state`, taken from this model or another built from the same
+    /// vehicle, course and options. Does not allocate.
+    pub fn restore(&mut self, state: &TrackedState) {
+        self.data.clone_from(&state.data);
+        self.driver_integral = state.driver_integral;
+        self.settled = state.settled;
     }
 
     fn drive_controller(&mut self) {
@@ -475,7 +526,7 @@ impl TrackedModel {
             if tm.data.time > t_end - 0.1 {
                 vmax = vmax.max(tm.data.velocity(tm.hull).norm());
             }
-            Ok(())
+            Ok(ControlFlow::Continue(()))
         })?;
         let static_residual = if polish {
             let r = tankdyn_mbd::static_equilibrium(&self.model, &mut self.data, 1e-3, 40)?;
@@ -507,23 +558,20 @@ impl TrackedModel {
         let t0 = self.data.time;
         let t_end = t0 + duration;
         let mut buf = Vec::with_capacity(ch.len());
-        let mut active_sum = self.sample(&mut buf) as f64;
+        let mut active_sum = self.output(&mut buf) as f64;
         let mut samples = 1usize;
-        let _ = recorder.record(0.0, &buf);
+        let first = recorder.record(0.0, &buf);
         let mut next_out = t0 + opts.output_interval;
         let mut last_progress = 0.0;
-        let mut stopped = false;
-        let (steps, it, rej, fac) = self.advance_to(t_end, |tm| {
-            if stopped {
-                return Ok(());
-            }
+        let end = if first.is_break() { t0 } else { t_end };
+        let ((steps, it, rej, fac), stopped) = self.advance_to(end, |tm| {
             if tm.data.time >= next_out - 1e-9 {
                 next_out += opts.output_interval;
                 tm.check_thrown()?;
-                active_sum += tm.sample(&mut buf) as f64;
+                active_sum += tm.output(&mut buf) as f64;
                 samples += 1;
-                if let ControlFlow::Break(()) = recorder.record(tm.data.time - t0, &buf) {
-                    stopped = true;
+                if recorder.record(tm.data.time - t0, &buf).is_break() {
+                    return Ok(ControlFlow::Break(()));
                 }
             }
             let wall = start.elapsed().as_secs_f64();
@@ -539,9 +587,15 @@ impl TrackedModel {
                     });
                 }
             }
-            Ok(())
+            Ok(ControlFlow::Continue(()))
         })?;
+        let stopped = stopped || first.is_break();
         let wall = start.elapsed().as_secs_f64();
+        let simulated = if stopped {
+            self.data.time - t0
+        } else {
+            duration
+        };
         Ok(RunReport {
             duration,
             steps,
@@ -549,8 +603,9 @@ impl TrackedModel {
             rejected_steps: rej,
             factorizations: fac,
             wall_seconds: wall,
-            cost_per_second: wall / duration.max(1e-12),
+            cost_per_second: wall / simulated.max(1e-12),
             mean_active_contacts: active_sum / samples as f64,
+            stopped_by_recorder: stopped,
         })
     }
 }
