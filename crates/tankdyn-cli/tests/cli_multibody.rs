@@ -53,7 +53,20 @@ fn csv_header_and_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 fn short_multibody_run_writes_channels_and_a_sane_summary() {
     let d = tmp("mb", "short");
     let file = write(&d, "short.toml", SHORT);
-    let o = tankdyn(&d, &["run", &file, "--out", "res", "--quiet"]);
+    // one of the vehicle file's multibody parameters changed from the command line (the
+    // T-72's bushing rotational damping, 50 N·m·s/rad in t72_multibody.toml)
+    let o = tankdyn(
+        &d,
+        &[
+            "run",
+            &file,
+            "--out",
+            "res",
+            "--quiet",
+            "--set",
+            "vehicle.multibody.bushing.rot_damping=60",
+        ],
+    );
     assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("model multibody: "), "{out}");
@@ -87,6 +100,14 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
 
     let s = summary(&d.join("res"));
     assert_eq!(s["status"], "completed");
+    // summary.json records the multibody table as run and the provenance of the file's
+    // values; the value set on the command line has none (it is the run's, not the file's)
+    let mb = &s["vehicle"]["multibody"];
+    assert_eq!(mb["bushing"]["rot_damping"], 60.0, "{mb}");
+    assert_eq!(mb["bushing"]["stiffness"], 5.0e7, "{mb}");
+    let prov = &s["vehicle"]["multibody_provenance"];
+    assert_eq!(prov["multibody.bushing.stiffness"]["status"], "EST", "{prov}");
+    assert!(prov.get("multibody.bushing.rot_damping").is_none(), "{prov}");
     // At least the topology of docs/tracked.md: 2 × 98 shoes, 2 × 6 arms and wheels,
     // sprockets, idlers and cranks, rollers, hull, turret, gun (235 bodies); 12 contact
     // elements per shoe (6 wheels, 3 rollers, idler, sprocket, ground).

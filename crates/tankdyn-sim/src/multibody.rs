@@ -203,10 +203,13 @@ pub fn setup(sc: &LoadedScenario) -> Result<MbSetup> {
         .speed
         .build(&files)
         .map_err(|e| located(sc, "speed", e))?;
+    // the vehicle file's [multibody] table (with the run's --set overrides), the scenario's
+    // step and tolerance
     let params = TrackedParams {
         step: mb.step,
         tolerance: mb.tolerance,
-        ..TrackedParams::default()
+        ..TrackedParams::from_vehicle(vehicle)
+            .map_err(|e| SimError::input(format!("{}: {e}", sc.vehicle.doc.file)))?
     };
     let r_p = params.pitch_radius(vehicle.track.pitch);
     let d = &mb.drive;
@@ -608,7 +611,7 @@ pub fn execute(
                 vehicle.name
             )),
             _ => SimError::input(format!(
-                "{}: vehicle `{}` gives no multibody model: {e} (the running-gear positions the vehicle file does not give — sprocket, idler, crank, rollers — are the T-72 defaults of tankdyn-tracked's TrackedParams, docs/tracked.md)",
+                "{}: vehicle `{}` gives no multibody model: {e} (its [multibody] table: docs/vehicle-format.md)",
                 sc.vehicle.doc.file, vehicle.name
             )),
         }
@@ -640,6 +643,16 @@ pub fn execute(
             name: vehicle.name.clone(),
             file: sc.vehicle.doc.file.clone(),
             ride3: None,
+            multibody: serde_json::to_value(&vehicle.multibody).ok(),
+            multibody_provenance: serde_json::to_value(
+                sc.vehicle
+                    .doc
+                    .provenance
+                    .iter()
+                    .filter(|(k, _)| k.starts_with("multibody."))
+                    .collect::<std::collections::BTreeMap<_, _>>(),
+            )
+            .ok(),
         },
     );
     write_json(&out.join("summary.json"), &summary)?;

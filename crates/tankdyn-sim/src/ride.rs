@@ -175,6 +175,8 @@ pub fn execute(
             name: vehicle.name.clone(),
             file: sc.vehicle.doc.file.clone(),
             ride3: serde_json::to_value(ride).ok(),
+            multibody: None,
+            multibody_provenance: None,
         },
     );
     crate::results::prepare_folder(out, false)?;

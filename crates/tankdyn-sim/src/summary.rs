@@ -75,6 +75,12 @@ pub struct VehicleInfo {
     /// The ride model the vehicle reduces to (ride runs).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub ride3: Option<serde_json::Value>,
+    /// The vehicle file's `[multibody]` table as run (after `--set`) and the provenance of
+    /// its values, keyed `multibody.…` (multibody runs).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub multibody: Option<serde_json::Value>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub multibody_provenance: Option<serde_json::Value>,
 }
 
 /// `summary.json`.

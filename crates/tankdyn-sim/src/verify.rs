@@ -552,7 +552,8 @@ pub fn eigen_figures(
         vehicle,
         &course,
         BuildOptions {
-            params: TrackedParams::default(),
+            params: TrackedParams::from_vehicle(vehicle)
+                .map_err(|e| SimError::input(e.to_string()))?,
             start_x: 20.0,
             settle_time: settle,
             drive: if engine_driven {

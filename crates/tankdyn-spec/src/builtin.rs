@@ -21,6 +21,10 @@ pub const FILES: &[(&str, &str)] = &[
         "t72_armament.toml",
         include_str!("../../../vehicles/t72_armament.toml"),
     ),
+    (
+        "t72_multibody.toml",
+        include_str!("../../../vehicles/t72_multibody.toml"),
+    ),
     ("marder.toml", include_str!("../../../vehicles/marder.toml")),
     (
         "marder_station.toml",

@@ -9,11 +9,13 @@
 
 pub mod builtin;
 pub mod files;
+mod multibody_vehicle;
 mod scenario;
 mod source;
 mod vehicle;
 
 pub use files::{FsResolver, MAX_DATA_BYTES, MAX_FILE_BYTES, ReadError, read_text_file};
+pub use multibody_vehicle::*;
 pub use scenario::*;
 pub use source::{
     Document, MAX_INCLUDE_DEPTH, MAX_INCLUDED_BYTES, MAX_INCLUDED_FILES, Origin, Resolver,

@@ -474,6 +474,10 @@ pub struct VehicleSpec {
     /// Sections read by other models (armament, multibody) — kept as written.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub armament: Option<serde_json::Value>,
+    /// The multibody model's running gear, shoes, bushings and contact laws
+    /// (`multibody_vehicle.rs`); required by the multibody model only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub multibody: Option<crate::VehicleMultibodySpec>,
 }
 
 /// One wheel after expanding `side = "both"`.
@@ -608,6 +612,7 @@ impl VehicleSpec {
         if let Some(f) = self.reference.bounce_hz {
             FREQUENCY.positive(&mut c, "reference.bounce_hz", f);
         }
+        self.validate_multibody(&mut c);
         c.violations
     }
 

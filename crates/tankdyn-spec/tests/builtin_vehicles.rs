@@ -36,47 +36,98 @@ fn every_builtin_vehicle_loads() {
     }
 }
 
-/// Every number in a shipped vehicle file has a provenance entry.
+/// The paths of the numbers in `doc` that carry no provenance, except those under `exempt`
+/// (exact paths or prefixes ending in `.`; `[i]` indices are matched as written).
+fn numbers_without_provenance(doc: &tankdyn_spec::Document, exempt: &[&str]) -> Vec<String> {
+    fn walk(
+        v: &serde_json::Value,
+        path: &str,
+        prov: &std::collections::BTreeMap<String, tankdyn_core::Provenance>,
+        exempt: &[&str],
+        missing: &mut Vec<String>,
+    ) {
+        if prov.contains_key(path) {
+            return;
+        }
+        match v {
+            serde_json::Value::Number(_) => {
+                let generic = strip_indices(path);
+                if !exempt
+                    .iter()
+                    .any(|e| *e == generic || (e.ends_with('.') && generic.starts_with(e)))
+                {
+                    missing.push(path.to_string())
+                }
+            }
+            serde_json::Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    walk(x, &format!("{path}[{i}]"), prov, exempt, missing);
+                }
+            }
+            serde_json::Value::Object(o) => {
+                for (k, x) in o {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    walk(x, &p, prov, exempt, missing);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut missing = Vec::new();
+    walk(&doc.tree, "", &doc.provenance, exempt, &mut missing);
+    missing
+}
+
+/// `a[2].b[0]` → `a.b`: exemptions name keys, not list entries.
+fn strip_indices(path: &str) -> String {
+    let mut out = String::with_capacity(path.len());
+    let mut depth = 0;
+    for ch in path.chars() {
+        match ch {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            _ if depth == 0 => out.push(ch),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Every number in a shipped vehicle file (with its includes: stations, turret, armament,
+/// multibody running gear) has a provenance entry.
 #[test]
 fn every_number_has_provenance() {
     for name in builtin::VEHICLES {
         let v = load(name);
-        let mut missing = Vec::new();
-        fn walk(
-            v: &serde_json::Value,
-            path: &str,
-            prov: &std::collections::BTreeMap<String, tankdyn_core::Provenance>,
-            missing: &mut Vec<String>,
-        ) {
-            if prov.contains_key(path) {
-                return;
-            }
-            match v {
-                serde_json::Value::Number(_) => missing.push(path.to_string()),
-                serde_json::Value::Array(a) => {
-                    for (i, x) in a.iter().enumerate() {
-                        walk(x, &format!("{path}[{i}]"), prov, missing);
-                    }
-                }
-                serde_json::Value::Object(o) => {
-                    for (k, x) in o {
-                        let p = if path.is_empty() {
-                            k.clone()
-                        } else {
-                            format!("{path}.{k}")
-                        };
-                        walk(x, &p, prov, missing);
-                    }
-                }
-                _ => {}
-            }
-        }
-        walk(&v.doc.tree, "", &v.doc.provenance, &mut missing);
+        let missing = numbers_without_provenance(&v.doc, &[]);
         assert!(
             missing.is_empty(),
             "{name}: numbers without provenance: {missing:?}"
         );
     }
+}
+
+/// The check finds a number written without provenance: a `--set` replaces a value and its
+/// provenance (as a plain number in the file would be), here one of the multibody table's.
+#[test]
+fn a_number_without_provenance_is_found() {
+    let v = load_vehicle(
+        "builtin:t72.toml",
+        builtin::text("t72").unwrap(),
+        &BuiltinResolver,
+        &["multibody.rollers.radius=0.13".to_string()],
+    )
+    .unwrap();
+    assert_eq!(
+        numbers_without_provenance(&v.doc, &[]),
+        vec!["multibody.rollers.radius".to_string()]
+    );
+    assert!(v.doc.provenance.contains_key("multibody.rollers.z"));
+    assert_eq!(v.spec.multibody.unwrap().rollers.unwrap().radius, 0.13);
 }
 
 #[test]

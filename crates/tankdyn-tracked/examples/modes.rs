@@ -32,10 +32,29 @@ fn main() {
             .and_then(|i| a.get(i + 1))
             .map(|s| s.parse().unwrap())
     };
-    // --spring: Chrono's Marder tensioner spring instead of the locked adjuster; --preload is
-    // its force (spring) or the static span tension (adjuster), --tensioner-k its stiffness
+    // --spring: the built-in Marder's tensioner spring (Chrono's, marder.toml) with a force
+    // of 10 % of the T-72's weight instead of the locked adjuster; --preload is its force
+    // (spring) or the static span tension (adjuster), --tensioner-k its stiffness
     if a.iter().any(|x| x == "--spring") {
-        params.tensioner = Tensioner::marder_spring();
+        let marder = load_vehicle(
+            "builtin:marder.toml",
+            builtin::text("marder").unwrap(),
+            &BuiltinResolver,
+            &[],
+        )
+        .unwrap()
+        .spec;
+        if let Tensioner::Spring {
+            stiffness, damping, ..
+        } = TrackedParams::from_vehicle(&marder).unwrap().tensioner
+        {
+            params.tensioner = Tensioner::Spring {
+                force: None,
+                weight_fraction: 0.1,
+                stiffness,
+                damping,
+            };
+        }
     }
     match &mut params.tensioner {
         Tensioner::Spring {

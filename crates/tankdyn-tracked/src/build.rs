@@ -281,6 +281,12 @@ pub fn build(
     options: BuildOptions,
 ) -> Result<TrackedModel, BuildError> {
     let prm = options.params.clone();
+    if prm.vehicle != vehicle.name {
+        return Err(BuildError::Input(format!(
+            "the multibody parameters are those of vehicle `{}`, not `{}`: read them from its file with TrackedParams::from_vehicle",
+            prm.vehicle, vehicle.name
+        )));
+    }
     let g = STANDARD_GRAVITY;
     let course = Arc::new(course.clone());
     let pitch = vehicle.track.pitch;
@@ -290,15 +296,36 @@ pub fn build(
     let wheels = vehicle.wheels();
     let (_, loads) = vehicle.ride3();
     let rg = &vehicle.running_gear;
-    let or = |v: f64, d: f64| if v > 0.0 { v } else { d };
-    let m_sprocket = or(rg.sprocket_mass, 200.0);
-    let m_idler_total = or(rg.idler_mass, 150.0);
-    let m_roller = or(rg.roller_mass, 30.0);
-    let n_rollers = if rg.rollers > 0 {
-        (rg.rollers as usize).min(prm.roller_x.len())
-    } else {
-        0
-    };
+    let n_rollers = rg.rollers as usize;
+    // the vehicle file gives every mass: a massless sprocket, idler or roller is not a body
+    for (key, m, needed) in [
+        ("running_gear.sprocket_mass", rg.sprocket_mass, true),
+        ("running_gear.idler_mass", rg.idler_mass, true),
+        ("running_gear.roller_mass", rg.roller_mass, n_rollers > 0),
+    ] {
+        if needed && !(m > 0.0) {
+            return Err(BuildError::Input(format!(
+                "vehicle `{}`: key `{key}` must be > 0 for the multibody model (got {m})",
+                vehicle.name
+            )));
+        }
+    }
+    if !(prm.crank_mass > 0.0 && prm.crank_mass < rg.idler_mass) {
+        return Err(BuildError::Input(format!(
+            "vehicle `{}`: the idler's crank mass {} kg must lie between 0 and running_gear.idler_mass = {} kg",
+            vehicle.name, prm.crank_mass, rg.idler_mass
+        )));
+    }
+    let (m_sprocket, m_idler_total, m_roller) = (rg.sprocket_mass, rg.idler_mass, rg.roller_mass);
+
+    for x in [Some(&prm.roller_x), prm.roller_x_right.as_ref()] {
+        if let Some(x) = x.filter(|x| x.len() != n_rollers) {
+            return Err(BuildError::Input(format!(
+                "{} roller positions for running_gear.rollers = {n_rollers}",
+                x.len()
+            )));
+        }
+    }
 
     // Hull origin in the world: the ground face of the bottom run on the ground.
     let z_low = wheels
@@ -374,7 +401,7 @@ pub fn build(
             let (j, pr) = inertia(&t.inertia);
             // the elevation cylinder and piston are bodies of their own: their mass comes
             // out of the turret's (the file's turret mass includes the elevation drive)
-            let m_cyl = if vehicle.gun.is_some() && hydraulic_cylinder(vehicle).is_some() {
+            let m_cyl = if vehicle.gun.is_some() && vehicle.elevation_cylinder().is_some() {
                 prm.cylinder_mass + prm.piston_mass
             } else {
                 0.0
@@ -415,7 +442,7 @@ pub fn build(
                 [0.0, 1.0, 0.0],
             ));
             let unbalance = gun.mass * g * (gun.cg[0] - gun.trunnion[0]);
-            if let Some(h) = hydraulic_cylinder(vehicle) {
+            if let Some(h) = vehicle.elevation_cylinder() {
                 // J12–J16: cylinder pivoted on the turret, piston pivoted on the gun, a
                 // prismatic joint between them, the locked oil column as a spring-damper
                 // along the cylinder axis (both chambers closed: k = A²β(1/V_a + 1/V_b)),
@@ -567,31 +594,50 @@ pub fn build(
         side_wheels.sort_by(|a, b| b.1.centre[0].total_cmp(&a.1.centre[0]));
         let nw = side_wheels.len();
         let r_p = prm.pitch_radius(pitch);
-        // circles counter-clockwise in (x, z): sprocket (rear), road wheels rear → front,
-        // idler, rollers front → rear
+        // circles counter-clockwise in (x, z) (the bottom run towards +x), starting at the
+        // sprocket so that pin 0 lies on it (the teeth's phase is taken from pin 0): a rear
+        // sprocket (T-72) is followed by the road wheels rear → front, the idler and the
+        // rollers front → rear; a front sprocket (Marder, M113) by the rollers front → rear,
+        // the idler and the road wheels rear → front
+        let side_roller_x = match side {
+            Side::Right => prm.roller_x_right.as_ref().unwrap_or(&prm.roller_x),
+            Side::Left => &prm.roller_x,
+        };
+        let mut roller_xs: Vec<f64> = side_roller_x.clone();
+        roller_xs.sort_by(|a, b| b.total_cmp(a));
+        let roller_circles: Vec<Circle> = roller_xs
+            .iter()
+            .map(|&x| Circle {
+                c: [x, prm.roller_z],
+                r: pin_path_radius(prm.roller_radius, gofs, pitch),
+            })
+            .collect();
+        let wheel_circles: Vec<Circle> = side_wheels
+            .iter()
+            .rev()
+            .map(|(_, w)| Circle {
+                c: [w.centre[0], w.centre[2]],
+                r: r_wheel_path,
+            })
+            .collect();
+        let idler_circle = Circle {
+            c: prm.idler_centre,
+            r: pin_path_radius(prm.idler_radius, gofs, pitch),
+        };
+        let front_sprocket = prm.sprocket_centre[0] > prm.idler_centre[0];
         let mut circles = vec![Circle {
             c: prm.sprocket_centre,
             r: r_p,
         }];
-        for (_, w) in side_wheels.iter().rev() {
-            circles.push(Circle {
-                c: [w.centre[0], w.centre[2]],
-                r: r_wheel_path,
-            });
-        }
+        let (first, second) = if front_sprocket {
+            (&roller_circles, &wheel_circles)
+        } else {
+            (&wheel_circles, &roller_circles)
+        };
+        circles.extend_from_slice(first);
         let idler_index = circles.len();
-        circles.push(Circle {
-            c: prm.idler_centre,
-            r: pin_path_radius(prm.idler_radius, gofs, pitch),
-        });
-        let mut roller_xs: Vec<f64> = prm.roller_x[..n_rollers].to_vec();
-        roller_xs.sort_by(|a, b| b.total_cmp(a));
-        for &x in &roller_xs {
-            circles.push(Circle {
-                c: [x, prm.roller_z],
-                r: pin_path_radius(prm.roller_radius, gofs, pitch),
-            });
-        }
+        circles.push(idler_circle);
+        circles.extend_from_slice(second);
         let n_shoes = match side {
             Side::Left => vehicle.track.shoes,
             Side::Right => vehicle.track.shoes_right.unwrap_or(vehicle.track.shoes),
@@ -606,15 +652,16 @@ pub fn build(
         let mut static_loads = Vec::new();
         for (k, (wi, w)) in side_wheels.iter().enumerate() {
             let st = &vehicle.suspension.stations[w.station];
-            let arm = st.arm.unwrap_or(tankdyn_spec::ArmSpec {
-                length: 0.4,
-                angle: 0.35,
-                mass: 60.0,
-            });
+            let arm = st.arm.filter(|a| a.mass > 0.0).ok_or_else(|| {
+                BuildError::Input(format!(
+                    "vehicle `{}`: key `suspension.station[{}].arm` needs a length, an angle and a mass > 0 for the multibody model's road arm",
+                    vehicle.name, w.station
+                ))
+            })?;
             let (r, beta) = (arm.length, arm.angle);
             let wc = V3::new(w.centre[0], y, w.centre[2]);
             let pivot = wc + V3::new(r * beta.cos(), 0.0, r * beta.sin());
-            let m_arm = if arm.mass > 0.0 { arm.mass } else { 60.0 };
+            let m_arm = arm.mass;
             let arm_name = format!("{pf}_arm{}", k + 1);
             let wheel_name = format!("{pf}_wheel{}", k + 1);
             let ia = m_arm * r * r / 12.0;
@@ -757,14 +804,22 @@ pub fn build(
         let (lc, gam) = (prm.crank_length, prm.crank_angle);
         let rvec = V3::new(lc * gam.cos(), 0.0, lc * gam.sin());
         let pivot = ic - rvec;
-        let m_crank = 0.2 * m_idler_total;
+        let m_crank = prm.crank_mass;
         let m_idler = m_idler_total - m_crank;
+        // the crank as a rod of length l_c in the x–z plane at angle γ (m l_c²/12 about y,
+        // its sin²γ and cos²γ parts about x and z; products left out) plus 0.3 kg·m² about
+        // each axis for its hubs: a physical body (I_yy ≤ I_xx + I_zz) for any crank
+        let i_rod = m_crank * lc * lc / 12.0;
         let crank = add_body(
             &mut s,
             BodySpec::new(
                 &cr_name,
                 m_crank,
-                [0.3, 0.3 + m_crank * lc * lc / 12.0, 0.3],
+                [
+                    0.3 + i_rod * gam.sin().powi(2),
+                    0.3 + i_rod,
+                    0.3 + i_rod * gam.cos().powi(2),
+                ],
             )
             .at(arr(origin + pivot + 0.5 * rvec)),
         );
@@ -799,30 +854,45 @@ pub fn build(
         let ux = u1[0] + u2[0];
         let uz = u1[1] + u2[1];
         let arm_factor = rvec.z * ux - rvec.x * uz;
+        // the tensioner's torque acts about +y on the crank: it tensions the track only if
+        // the span tension's moment about the pivot opposes it (m < 0)
+        if !(arm_factor < -1e-6) {
+            return Err(BuildError::Input(format!(
+                "vehicle `{}`: key `multibody.idler.crank_angle`: a crank from the pivot towards {:.3} rad does not let the tensioner tension the track (moment factor m = {arm_factor:.4} m, needs m < 0): point the crank so that a turn about +y moves the idler outwards",
+                vehicle.name, prm.crank_angle
+            )));
+        }
         // tensioner torque about the crank pivot: T = preload − k·α, α the crank rotation
         let (t_pre, k_rot, c_rot, expected_tension) = match prm.tensioner {
             Tensioner::Spring {
                 force,
+                weight_fraction,
                 stiffness,
                 damping,
             } => {
-                let t_pre = force.unwrap_or(0.1 * weight_estimate) * lc;
-                (
-                    t_pre,
-                    stiffness * lc * lc,
-                    damping * lc * lc,
-                    -t_pre / arm_factor,
-                )
+                // the file's force is the spring's with the track settled: the reference
+                // angle takes up the stretch of the n bushings in series under the span
+                // tension T = F·l_c/|m| (α* = T·n/(k_b·|m|), as for the adjuster below), so
+                // that the spring still pushes with F once the track has stretched (Chrono's
+                // ideal pin joints do not stretch; a 2·10⁶ N/m spring loses its 24.5 kN over
+                // 12 mm, less than the 29 mm that 77 bushings of 3.5·10⁷ N/m give at 13 kN)
+                let t_force = force.unwrap_or(weight_fraction * weight_estimate) * lc;
+                let tension = t_force / arm_factor.abs();
+                let k_rot = stiffness * lc * lc;
+                let alpha = tension * n_shoes as f64 / prm.bushing_stiffness / arm_factor.abs();
+                (t_force + k_rot * alpha, k_rot, damping * lc * lc, tension)
             }
             Tensioner::Locked {
                 pretension,
+                weight_fraction,
                 stiffness,
                 damping,
             } => {
                 // the adjusting: a loop of n bushings in series stretches by T·n/k_b; the
                 // crank turns by α* = T·n/k_b/|m| to take it up (dL/dα = |m|), and its
                 // torque there must balance T·|m|: preload = T·|m| + k·α*
-                let t0 = pretension.unwrap_or(0.1 * weight_estimate * lc / arm_factor.abs());
+                let t0 =
+                    pretension.unwrap_or(weight_fraction * weight_estimate * lc / arm_factor.abs());
                 let k_rot = stiffness * lc * lc;
                 let alpha = t0 * n_shoes as f64 / prm.bushing_stiffness / arm_factor.abs();
                 let t_pre = t0 * arm_factor.abs() + k_rot * alpha;
@@ -867,7 +937,7 @@ pub fn build(
 
         // ---- rollers
         let mut rollers = Vec::new();
-        for (k, &x) in prm.roller_x[..n_rollers].iter().enumerate() {
+        for (k, &x) in side_roller_x.iter().enumerate() {
             let name = format!("{pf}_roller{}", k + 1);
             let c = V3::new(x, y, prm.roller_z);
             let ir = 0.5 * m_roller * prm.roller_radius.powi(2);
@@ -1125,58 +1195,6 @@ pub fn build(
         track_width: vehicle.track.width,
         elevation,
     })
-}
-
-/// The elevation cylinder of the vehicle file's armament (`[armament.gun.drive.hydraulic]`,
-/// `[armament.gun.trunnion]`): mounts relative to the trunnion in the gun plane [forward, up]
-/// [m], piston area [m²], chamber volume [m³], bulk modulus [Pa]; trunnion friction [N·m],
-/// viscous [N·m·s/rad].
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct HydraulicCylinder {
-    turret_anchor: [f64; 2],
-    gun_anchor: [f64; 2],
-    piston_area: f64,
-    chamber_volume: f64,
-    bulk_modulus: f64,
-    trunnion_coulomb: f64,
-    trunnion_viscous: f64,
-}
-
-impl HydraulicCylinder {
-    /// Axial stiffness of the locked oil column, both chambers closed: A²β(1/V + 1/V) [N/m].
-    fn stiffness(&self) -> f64 {
-        2.0 * self.piston_area.powi(2) * self.bulk_modulus / self.chamber_volume
-    }
-    /// Lever dL/dε of the cylinder length about the trunnion at zero elevation [m].
-    fn lever(&self) -> f64 {
-        let [u, w] = self.gun_anchor;
-        let v = [u - self.turret_anchor[0], w - self.turret_anchor[1]];
-        (v[0] * -w + v[1] * u) / v[0].hypot(v[1])
-    }
-}
-
-fn hydraulic_cylinder(vehicle: &VehicleSpec) -> Option<HydraulicCylinder> {
-    let a = vehicle.armament.as_ref()?;
-    let num = |p: &str| a.pointer(p).and_then(|x| x.as_f64());
-    let pair = |p: &str| -> Option<[f64; 2]> {
-        let v = a.pointer(p)?.as_array()?;
-        Some([v.first()?.as_f64()?, v.get(1)?.as_f64()?])
-    };
-    let h = "/gun/drive/hydraulic";
-    let c = HydraulicCylinder {
-        turret_anchor: pair(&format!("{h}/turret_anchor"))?,
-        gun_anchor: pair(&format!("{h}/gun_anchor"))?,
-        piston_area: num(&format!("{h}/piston_area"))?,
-        chamber_volume: num(&format!("{h}/chamber_volume"))?,
-        bulk_modulus: num(&format!("{h}/bulk_modulus"))?,
-        trunnion_coulomb: num("/gun/trunnion/coulomb").unwrap_or(0.0),
-        trunnion_viscous: num("/gun/trunnion/viscous").unwrap_or(0.0),
-    };
-    (c.piston_area > 0.0
-        && c.chamber_volume > 0.0
-        && c.bulk_modulus > 0.0
-        && c.lever().abs() > 1e-3)
-        .then_some(c)
 }
 
 /// The locked elevation cylinder as built: oil-column stiffness [N/m], lever dL/dε [m], the

@@ -1,176 +1,146 @@
-//! Parameters of the multibody tracked vehicle that the vehicle file does not give, with
-//! their defaults and provenance. All EST unless stated: no public T-72 drawing gives them;
-//! they are chosen to be consistent with the vehicle file (wheel radius, pitch, shoe count)
-//! and, where Chrono's Marder/M113 models give a figure (../shared/reference/DATA.md §2), on
-//! that scale. Positions are in the hull frame (ISO 8855, origin mid-wheelbase at the
-//! wheel-centre height), x and z only (each side's track lies in the plane y = ±spacing/2).
+//! The parameters of the multibody tracked vehicle, read from the vehicle file's
+//! `[multibody]` table (`tankdyn_spec::VehicleMultibodySpec`, where each value carries its
+//! provenance) by [`TrackedParams::from_vehicle`] — the one door from a vehicle file to the
+//! builder. Only the integration step and Newton tolerance (the scenario's
+//! `[multibody] step, tolerance`) and the solver knobs the file leaves out have code defaults.
+//! Positions are in the hull frame (ISO 8855, origin chosen by the vehicle file), x and z only
+//! (each side's track lies in the plane y = ±spacing/2).
 
+use crate::build::BuildError;
 use tankdyn_mbd::{ContactJacobian, PenaltyLaw};
+use tankdyn_spec::{
+    ContactJacobianKind, ContactLawSpec, ConvergenceKind, LinearSolverKind, TensionerKind,
+    VehicleSpec,
+};
 
 /// The track tensioner at the idler crank. Forces and stiffnesses are given at the idler axle,
 /// tangent to the crank circle (the builder multiplies by the crank length for the torsion
-/// element at the crank pivot).
+/// element at the crank pivot). The builder applies the preload in the sense that tensions the
+/// track, whichever way the crank points.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Tensioner {
-    /// A locked mechanical adjuster (default). The T-72's idler crank is set by a screw/worm
-    /// adjuster and is rigid once set — no tensioner spring (the idler is not
-    /// spring-loaded); the static track tension is what the adjusting leaves. Modelled as a
-    /// stiff torsion element whose preload is the adjusting: the builder sets the crank's
-    /// reference angle so that the span tension at the idler would be `pretension` for a track
-    /// whose only compliance is its pin bushings in series (n_shoes/k_bushing); sag, contact
-    /// and wheel deflections change the settled value a little (reported by the rig test).
+    /// A locked mechanical adjuster (the T-72's idler crank, set by a screw/worm adjuster and
+    /// rigid once set). Modelled as a stiff torsion element whose preload is the adjusting:
+    /// the builder sets the crank's reference angle so that the span tension at the idler
+    /// would be `pretension` for a track whose only compliance is its pin bushings in series
+    /// (n_shoes/k_bushing); sag, contact and wheel deflections change the settled value a
+    /// little (reported by the rig test).
     Locked {
-        /// Static span tension at the idler [N]; `None`: the span tension that Chrono's
-        /// Marder convention (an idler force of 10 % of the vehicle weight, DATA.md §2) gives
-        /// with this crank's moment balance (T-72: 24.4 kN nominal; settles at 21.1 kN on the
-        /// rig, 14.4 kN at rest on the ground). EST: no public T-72 figure.
+        /// Static span tension at the idler [N]; `None`: the span tension that an idler
+        /// force of `weight_fraction` × the vehicle's weight gives with this crank's moment
+        /// balance.
         pretension: Option<f64>,
-        /// Stiffness [N/m] at the idler. EST: a steel crank (0.25 m) on a worm-gear adjuster,
-        /// 10⁸ N/m (≈ 0.2 mm at 20 kN).
+        /// [-], used when `pretension` is `None`.
+        weight_fraction: f64,
+        /// Stiffness [N/m] and damping [N·s/m] at the idler.
         stiffness: f64,
-        /// Damping [N·s/m] at the idler. EST: structural, ζ ≈ 0.2 on the idler's mass.
         damping: f64,
     },
     /// A preloaded spring at the idler (Chrono's Marder/M113 models).
     Spring {
-        /// Force at the idler [N]; `None`: 10 % of the vehicle weight (Chrono's Marder,
-        /// DATA.md §2).
+        /// Force at the idler [N]; `None`: `weight_fraction` × the vehicle's weight.
         force: Option<f64>,
-        /// Stiffness [N/m] (2·10⁶, Chrono's Marder, DATA.md §2) and damping [N·s/m] (EST).
+        /// [-], used when `force` is `None`.
+        weight_fraction: f64,
+        /// Stiffness [N/m] and damping [N·s/m] at the idler.
         stiffness: f64,
         damping: f64,
     },
 }
 
-impl Default for Tensioner {
-    fn default() -> Self {
-        Tensioner::Locked {
-            pretension: None,
-            stiffness: 1.0e8,
-            damping: 5.0e4,
-        }
-    }
-}
-
-impl Tensioner {
-    /// Chrono's Marder tensioner spring (DATA.md §2): 10 % of the weight, 2·10⁶ N/m; damping EST.
-    pub fn marder_spring() -> Self {
-        Tensioner::Spring {
-            force: None,
-            stiffness: 2.0e6,
-            damping: 5.0e4,
-        }
-    }
-}
-
-/// Everything the builder needs beyond [`tankdyn_spec::VehicleSpec`].
+/// Everything the builder needs beyond [`tankdyn_spec::VehicleSpec`]: the vehicle file's
+/// `[multibody]` table in the builder's terms ([`TrackedParams::from_vehicle`]; the meaning,
+/// units and provenance of each value are in the file, see `vehicles/t72_multibody.toml` and
+/// `docs/vehicle-format.md`), the integration step and Newton tolerance, and the solver knobs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackedParams {
-    // --- sprocket (rear, driven)
-    /// Sprocket centre (x, z) [m]. EST: behind the last road wheel with the track's rear
-    /// run rising (T-72 photographs: raised rear sprocket).
+    /// Name of the vehicle whose file gave these parameters: [`crate::build`] refuses to build
+    /// another vehicle with them.
+    pub vehicle: String,
+    // --- sprocket (`multibody.sprocket`)
+    /// Sprocket centre (x, z) [m].
     pub sprocket_centre: [f64; 2],
-    /// Number of teeth [-]. EST; the pitch radius follows from it and the pitch:
-    /// r_p = p/(2 sin(π/n)) (0.308 m for 14 teeth at 0.137 m).
+    /// Number of teeth [-]; the pitch radius r_p = p/(2 sin(π/n)).
     pub sprocket_teeth: u32,
-    /// Sprocket moment of inertia about its axle [kg·m²], including the final drive's
-    /// reflected inertia. EST.
+    /// Sprocket moment of inertia about its axle [kg·m²].
     pub sprocket_inertia: f64,
-    /// The engine's and gearbox's inertia reflected to each sprocket, J_e·G²/2 [kg·m²], added
-    /// to the sprocket's about its axle. It matters only when the sprocket is driven by a
-    /// torque (`Drive::SprocketTorque`, `Drive::VehicleSpeed`): a prescribed sprocket speed
-    /// overrides it. EST: J_e ≈ 2.5 kg·m² (crankshaft and flywheel of the T-72's 780 hp V-12),
-    /// G = engine / sprocket speed ≈ 209 / 18.0 rad/s = 11.6 at 20 km/h, shared by the two
-    /// sprockets: 168 kg·m² (docs/tracked.md, S1.13).
+    /// The engine's and gearbox's inertia reflected to each sprocket [kg·m²], added to the
+    /// sprocket's about its axle; it matters only when the sprocket is driven by a torque
+    /// (`Drive::SprocketTorque`, `Drive::VehicleSpeed`): a prescribed speed overrides it.
     pub driveline_inertia: f64,
-    /// Pin radius [m]. EST.
+    /// Pin radius [m] and clearance of a seated pin to each tooth [m].
     pub pin_radius: f64,
-    /// Clearance of a seated pin to each tooth [m]. EST.
     pub tooth_clearance: f64,
-    // --- idler on its crank (front)
+    // --- idler on its crank (`multibody.idler`, `multibody.tensioner`)
     /// Idler centre before closing the track (x, z) [m]; the builder moves it along x so
-    /// that the N shoes close exactly (tension-consistent closure). EST.
+    /// that the N shoes close exactly (tension-consistent closure).
     pub idler_centre: [f64; 2],
-    /// Idler tyre radius [m]. EST (a little smaller than the road wheel, as on the T-72).
+    /// Idler tyre radius [m].
     pub idler_radius: f64,
     /// Crank length (pivot to idler axle) [m] and its direction from the pivot to the axle
-    /// (angle from +x towards +z) [rad]. EST.
+    /// (angle from +x towards +z) [rad].
     pub crank_length: f64,
     pub crank_angle: f64,
-    /// The tensioner at the idler crank (see [`Tensioner`]).
+    /// Mass of the crank [kg] (part of the file's `running_gear.idler_mass`).
+    pub crank_mass: f64,
     pub tensioner: Tensioner,
     /// Time over which a locked adjuster is wound up to its setting at the start of the
-    /// settling, (1 − cos)/2 [s] (at most half the settling time; 0: a step). Default 0:
-    /// with a 0.5–1 s ramp the vehicle's stick-friction anchors settled slightly asymmetric
-    /// (left/right wheel loads 1.4·10⁻³ apart) and the 0.7 Hz surge–pitch mode still rang at
-    /// 2 s; the rig's bottom run rests on its floor, so the step does not ring it.
+    /// settling, (1 − cos)/2 [s] (at most half the settling time; 0: a step).
     pub adjusting_time: f64,
-    // --- support rollers
-    /// Roller centres x [m] (one per roller; the vehicle file gives the count) and their
-    /// common height z [m]; EST: between stations 1–2, 3–4, 5–6, just under the top run.
+    // --- support rollers (`multibody.rollers`; empty: none)
+    /// Roller centres x [m] (left track; the right track's too unless `roller_x_right`),
+    /// their common height z [m], tyre radius [m].
     pub roller_x: Vec<f64>,
+    pub roller_x_right: Option<Vec<f64>>,
     pub roller_z: f64,
     pub roller_radius: f64,
-    // --- track shoe
+    // --- track shoe (`multibody.shoe`, `multibody.bushing`)
     /// Height of the guide face (where the wheels roll) above the pin line, towards the
-    /// wheels [m]. EST.
+    /// wheels [m], and depth of the ground face below it [m].
     pub guide_offset: f64,
-    /// Depth of the ground face below the pin line [m]. EST.
     pub ground_offset: f64,
-    /// Pin bushing: translational stiffness and damping [N/m, N·s/m] (issue: 10⁷–10⁸; Chrono
-    /// M113 3.5·10⁷), bending/twist stiffness about the shoe's x and z [N·m/rad], stiffness
-    /// about the pin axis [N·m/rad] (rubber-metal hinge; Chrono M113 K_rot 300) and
-    /// rotational damping [N·m·s/rad]. EST.
+    /// Pin bushing: translational stiffness and damping [N/m, N·s/m], bending/twist
+    /// stiffness about the shoe's x and z [N·m/rad], stiffness about the pin axis [N·m/rad]
+    /// and rotational damping [N·m·s/rad].
     pub bushing_stiffness: f64,
     pub bushing_damping: f64,
     pub bushing_bending: f64,
     pub bushing_torsion: f64,
     pub bushing_rot_damping: f64,
     // --- contacts (S1.5 laws)
-    /// Road wheel, roller and idler tyres on the guide face. EST: 3.4 mm at the static
-    /// wheel load of ~34 kN with e = 1.5.
+    /// Road wheel, roller and idler tyres on the guide face (base distance set per contact).
     pub wheel_contact: PenaltyLaw,
-    /// Guide horns (between the twin road wheels, idler and roller rims): lateral play [m],
-    /// stiffness [N/m] and damping [N·s/m]. EST.
+    /// Guide horns: lateral play [m], stiffness [N/m] and damping [N·s/m].
     pub horn_gap: f64,
     pub horn_stiffness: f64,
     pub horn_damping: f64,
-    /// Sprocket teeth on pins (base distance set per contact). EST.
+    /// Sprocket teeth on pins (base distance set per contact).
     pub tooth_contact: PenaltyLaw,
-    /// Ground on each of the shoe's ground points (base distance 0). EST: hard ground,
-    /// ~3 mm under a wheel.
+    /// Ground on each of the shoe's ground points (base distance 0).
     pub ground_contact: PenaltyLaw,
-    /// Ground points per shoe along x and across y [-] (2 × 2 default).
+    /// Ground points per shoe along x and across y [-].
     pub ground_points: [usize; 2],
-    /// Coulomb friction of shoe on ground [-] (EST: steel track on dry road/soil 0.6–0.9) and
-    /// the stick-slip regularisation velocity [m/s].
+    /// Coulomb friction of shoe on ground [-] and the regularisation velocity [m/s].
     pub ground_friction: f64,
     pub slip_velocity: f64,
     /// Elastic stick of the shoe on the ground: tangential stiffness [N/m] and damping
-    /// [N·s/m] per ground point (0 = regularised Coulomb only). EST: of the order of the
-    /// normal ground stiffness.
+    /// [N·s/m] per ground point (0 = regularised Coulomb only).
     pub stick_stiffness: f64,
     pub stick_damping: f64,
-    // --- gun (S1.2: trunnion, elevation cylinder)
-    /// Stiffness [N·m/rad] and damping [N·m·s/rad] of the locked elevation drive about the
-    /// trunnion axis — the hydraulic cylinder's oil column seen at the trunnion — and the
-    /// trunnion friction as a viscous torque. EST.
+    // --- gun (S1.2: trunnion, elevation cylinder; `multibody.elevation`; 0 when not used)
+    /// Without the armament's cylinder data: stiffness [N·m/rad] and damping [N·m·s/rad] of
+    /// the locked elevation drive about the trunnion axis.
     pub elevation_stiffness: f64,
     pub elevation_damping: f64,
     /// Elevation cylinder body and piston-with-rod masses [kg] (taken out of the turret's
-    /// mass). EST: an Ø 80 mm bore (the file's 5·10⁻³ m² piston) steel cylinder ~0.5 m long
-    /// with its mounts ≈ 30 kg; piston with rod ≈ 10 kg.
+    /// mass), the locked cylinder's damping along its axis [N·s/m] and the regularisation
+    /// rate of the trunnion's Coulomb friction [rad/s] (below it the friction is viscous with
+    /// slope M_c/ω_s).
     pub cylinder_mass: f64,
     pub piston_mass: f64,
-    /// Damping of the locked cylinder along its axis [N·s/m]. EST: the former equivalent
-    /// trunnion damping 2·10⁴ N·m·s/rad over the 0.3 m lever squared (2.2·10⁵), i.e. oil
-    /// friction, seal drag and the closed valve's leakage.
     pub cylinder_damping: f64,
-    /// Regularisation rate of the trunnion's Coulomb friction [rad/s]: below it the
-    /// friction is viscous with slope M_c/ω_s. EST: 10⁻³ rad/s (0.06 °/s, below the
-    /// 0.05–3.5 °/s guidance rates of DATA.md §1 only at its lower end).
     pub trunnion_slip_rate: f64,
-    // --- solver
+    // --- solver (`multibody.solver`; step and tolerance: the scenario's)
     /// Integration step [s] (generalised-α). 1 ms: ωh ≈ 2 for a shoe on its bushings.
     pub step: f64,
     /// Numerical damping ρ∞ [-].
@@ -194,81 +164,200 @@ pub struct TrackedParams {
     pub linear_solver: tankdyn_mbd::LinearSolver,
 }
 
-impl Default for TrackedParams {
-    fn default() -> Self {
-        Self {
-            sprocket_centre: [-2.80, 0.15],
-            sprocket_teeth: 14,
-            sprocket_inertia: 20.0,
-            driveline_inertia: 168.0,
-            pin_radius: 0.02,
-            tooth_clearance: 0.001,
-            idler_centre: [2.85, 0.10],
-            idler_radius: 0.30,
-            crank_length: 0.25,
-            crank_angle: 60f64.to_radians(),
-            tensioner: Tensioner::default(),
-            adjusting_time: 0.0,
-            roller_x: vec![1.58, 0.0, -1.58],
-            roller_z: 0.40,
-            roller_radius: 0.12,
-            guide_offset: 0.03,
-            ground_offset: 0.07,
-            bushing_stiffness: 5.0e7,
-            bushing_damping: 5.0e4,
-            bushing_bending: 1.0e5,
-            bushing_torsion: 300.0,
-            bushing_rot_damping: 50.0,
-            wheel_contact: PenaltyLaw {
-                stiffness: 2.0e8,
-                damping: 5.0e3,
-                exponent: 1.5,
-                base_distance: 0.0,
-                damping_ramp: 5.0e-4,
-            },
-            horn_gap: 0.01,
-            horn_stiffness: 1.0e7,
-            horn_damping: 2.0e3,
-            tooth_contact: PenaltyLaw {
-                stiffness: 1.0e8,
-                damping: 2.0e3,
-                exponent: 1.0,
-                base_distance: 0.0,
-                damping_ramp: 1.0e-4,
-            },
-            ground_contact: PenaltyLaw {
-                stiffness: 1.0e6,
-                damping: 2.0e3,
-                exponent: 1.0,
-                base_distance: 0.0,
-                damping_ramp: 5.0e-4,
-            },
-            ground_points: [2, 2],
-            ground_friction: 0.8,
-            slip_velocity: 0.02,
-            stick_stiffness: 1.0e6,
-            stick_damping: 2.0e3,
-            elevation_stiffness: 5.0e6,
-            elevation_damping: 2.0e4,
-            cylinder_mass: 30.0,
-            piston_mass: 10.0,
-            cylinder_damping: 2.2e5,
-            trunnion_slip_rate: 1.0e-3,
-            step: 1e-3,
-            rho_inf: 0.8,
-            tolerance: 1e-6,
-            contact_jacobian: ContactJacobian::BlockDiagonal,
-            refactor_ratio: 0.5,
-            broad_phase: true,
-            convergence: tankdyn_mbd::Convergence::Contraction,
-            linear_solver: tankdyn_mbd::LinearSolver::Supernodal,
-        }
+/// Integration step [s] and Newton tolerance [m, rad] when no scenario sets them (the same
+/// as the scenario's defaults, `tankdyn_spec::MultibodySpec`).
+const DEFAULT_STEP: f64 = 1e-3;
+const DEFAULT_TOLERANCE: f64 = 1e-6;
+
+fn penalty(l: &ContactLawSpec) -> PenaltyLaw {
+    PenaltyLaw {
+        stiffness: l.stiffness,
+        damping: l.damping,
+        exponent: l.exponent,
+        base_distance: 0.0,
+        damping_ramp: l.damping_ramp,
     }
 }
 
 impl TrackedParams {
+    /// The multibody parameters of `vehicle` from its file's `[multibody]` table: the one
+    /// door from a vehicle description to the builder. The integration step and Newton
+    /// tolerance are the defaults (a scenario's `[multibody] step, tolerance` override them);
+    /// the solver knobs are the table's `solver` entries (code defaults when left out).
+    ///
+    /// Errors when the vehicle has no `[multibody]` table or the table lacks what this
+    /// vehicle needs (a vehicle loaded by `tankdyn_spec::load_vehicle` has been checked
+    /// already, with file, line and key).
+    pub fn from_vehicle(vehicle: &VehicleSpec) -> Result<Self, BuildError> {
+        let m = vehicle.multibody.as_ref().ok_or_else(|| {
+            BuildError::Input(format!(
+                "vehicle `{}` has no [multibody] table: the multibody model needs its sprocket, idler, tensioner, rollers, shoe section, bushings and contact laws (docs/vehicle-format.md)",
+                vehicle.name
+            ))
+        })?;
+        let missing = |key: &str| {
+            BuildError::Input(format!(
+                "vehicle `{}`: key `multibody.{key}` is required",
+                vehicle.name
+            ))
+        };
+        let t = &m.tensioner;
+        let fraction = t.weight_fraction.unwrap_or(0.0);
+        let tensioner = match t.kind {
+            TensionerKind::Locked => Tensioner::Locked {
+                pretension: t.span_tension,
+                weight_fraction: fraction,
+                stiffness: t.stiffness,
+                damping: t.damping,
+            },
+            TensionerKind::Spring => Tensioner::Spring {
+                force: t.force,
+                weight_fraction: fraction,
+                stiffness: t.stiffness,
+                damping: t.damping,
+            },
+        };
+        if t.span_tension.or(t.force).is_none() && t.weight_fraction.is_none() {
+            return Err(missing("tensioner.weight_fraction"));
+        }
+        let adjusting_time = match t.kind {
+            TensionerKind::Locked => t
+                .adjusting_time
+                .ok_or_else(|| missing("tensioner.adjusting_time"))?,
+            TensionerKind::Spring => 0.0,
+        };
+        let n_rollers = vehicle.running_gear.rollers as usize;
+        let (roller_x, roller_x_right, roller_z, roller_radius) = match (&m.rollers, n_rollers) {
+            (_, 0) => (Vec::new(), None, 0.0, 0.0),
+            (None, _) => return Err(missing("rollers")),
+            (Some(r), n) => {
+                for (key, x) in [("x", Some(&r.x)), ("x_right", r.x_right.as_ref())] {
+                    if let Some(x) = x.filter(|x| x.len() != n) {
+                        return Err(BuildError::Input(format!(
+                            "vehicle `{}`: key `multibody.rollers.{key}` gives {} positions for running_gear.rollers = {n}",
+                            vehicle.name,
+                            x.len()
+                        )));
+                    }
+                }
+                (r.x.clone(), r.x_right.clone(), r.z, r.radius)
+            }
+        };
+        // the gun's elevation drive: the cylinder's parts when the armament gives it, else
+        // the equivalent torsion spring; nothing without a gun
+        let (mut el_k, mut el_c, mut cyl_m, mut pis_m, mut cyl_c, mut slip) =
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        if vehicle.gun.is_some() {
+            let e = m.elevation.as_ref().ok_or_else(|| missing("elevation"))?;
+            let get = |v: Option<f64>, key: &str| v.ok_or_else(|| missing(key));
+            if vehicle.elevation_cylinder().is_some() {
+                cyl_m = get(e.cylinder_mass, "elevation.cylinder_mass")?;
+                pis_m = get(e.piston_mass, "elevation.piston_mass")?;
+                cyl_c = get(e.cylinder_damping, "elevation.cylinder_damping")?;
+                slip = get(e.trunnion_slip_rate, "elevation.trunnion_slip_rate")?;
+            } else {
+                el_k = get(e.equivalent_stiffness, "elevation.equivalent_stiffness")?;
+                el_c = get(e.equivalent_damping, "elevation.equivalent_damping")?;
+            }
+        }
+        let g = &m.ground_contact;
+        let sv = &m.solver;
+        Ok(Self {
+            vehicle: vehicle.name.clone(),
+            sprocket_centre: m.sprocket.centre,
+            sprocket_teeth: m.sprocket.teeth,
+            sprocket_inertia: m.sprocket.inertia,
+            driveline_inertia: m.sprocket.driveline_inertia,
+            pin_radius: m.sprocket.pin_radius,
+            tooth_clearance: m.sprocket.tooth_clearance,
+            idler_centre: m.idler.centre,
+            idler_radius: m.idler.radius,
+            crank_length: m.idler.crank_length,
+            crank_angle: m.idler.crank_angle,
+            crank_mass: m.idler.crank_mass,
+            tensioner,
+            adjusting_time,
+            roller_x,
+            roller_x_right,
+            roller_z,
+            roller_radius,
+            guide_offset: m.shoe.guide_offset,
+            ground_offset: m.shoe.ground_offset,
+            bushing_stiffness: m.bushing.stiffness,
+            bushing_damping: m.bushing.damping,
+            bushing_bending: m.bushing.bending,
+            bushing_torsion: m.bushing.torsion,
+            bushing_rot_damping: m.bushing.rot_damping,
+            wheel_contact: penalty(&m.wheel_contact),
+            horn_gap: m.guide_horns.gap,
+            horn_stiffness: m.guide_horns.stiffness,
+            horn_damping: m.guide_horns.damping,
+            tooth_contact: penalty(&m.tooth_contact),
+            ground_contact: PenaltyLaw {
+                stiffness: g.stiffness,
+                damping: g.damping,
+                exponent: g.exponent,
+                base_distance: 0.0,
+                damping_ramp: g.damping_ramp,
+            },
+            ground_points: g.points,
+            ground_friction: g.friction,
+            slip_velocity: g.slip_velocity,
+            stick_stiffness: g.stick_stiffness,
+            stick_damping: g.stick_damping,
+            elevation_stiffness: el_k,
+            elevation_damping: el_c,
+            cylinder_mass: cyl_m,
+            piston_mass: pis_m,
+            cylinder_damping: cyl_c,
+            trunnion_slip_rate: slip,
+            step: DEFAULT_STEP,
+            rho_inf: sv.rho_inf,
+            tolerance: DEFAULT_TOLERANCE,
+            contact_jacobian: match sv.contact_jacobian {
+                ContactJacobianKind::BlockDiagonal => ContactJacobian::BlockDiagonal,
+                ContactJacobianKind::Coupled => ContactJacobian::Coupled,
+            },
+            refactor_ratio: sv.refactor_ratio,
+            broad_phase: sv.broad_phase,
+            convergence: match sv.convergence {
+                ConvergenceKind::Contraction => tankdyn_mbd::Convergence::Contraction,
+                ConvergenceKind::Increment => tankdyn_mbd::Convergence::Increment,
+            },
+            linear_solver: match sv.linear_solver {
+                LinearSolverKind::Supernodal => tankdyn_mbd::LinearSolver::Supernodal,
+                LinearSolverKind::Simplicial => tankdyn_mbd::LinearSolver::Simplicial,
+                LinearSolverKind::Auto => tankdyn_mbd::LinearSolver::Auto,
+            },
+        })
+    }
+
     /// Sprocket pitch radius r_p = p/(2 sin(π/n)) [m].
     pub fn pitch_radius(&self, pitch: f64) -> f64 {
         pitch / (2.0 * (std::f64::consts::PI / self.sprocket_teeth as f64).sin())
+    }
+}
+
+/// The built-in T-72's parameters (`vehicles/t72.toml` with `t72_multibody.toml`, the
+/// default vehicle), read once. For any other vehicle use [`TrackedParams::from_vehicle`]:
+/// [`crate::build`] refuses to build a vehicle with another vehicle's parameters.
+impl Default for TrackedParams {
+    fn default() -> Self {
+        static T72: std::sync::OnceLock<TrackedParams> = std::sync::OnceLock::new();
+        T72.get_or_init(|| {
+            use tankdyn_spec::builtin::{self, BuiltinResolver};
+            let name = builtin::DEFAULT_VEHICLE;
+            let v = tankdyn_spec::load_vehicle(
+                &format!("builtin:{name}.toml"),
+                builtin::text(name).unwrap_or_default(),
+                &BuiltinResolver,
+                &[],
+            )
+            .unwrap_or_else(|e| panic!("the built-in vehicle `{name}` does not load: {e}"));
+            TrackedParams::from_vehicle(&v.spec).unwrap_or_else(|e| {
+                panic!("the built-in vehicle `{name}` gives no multibody parameters: {e}")
+            })
+        })
+        .clone()
     }
 }
