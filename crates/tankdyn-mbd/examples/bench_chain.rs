@@ -112,7 +112,34 @@ fn main() {
     let rho: f64 = get("--rho", "0.8").parse().unwrap();
     let repeat: usize = get("--repeat", "3").parse().unwrap();
     let tip_file = get("--tip", "");
-    let spec = chain(&kind, n, h, t_end, rho);
+    let mut spec = chain(&kind, n, h, t_end, rho);
+    let opt = |k: &str| args.iter().position(|a| a == k).and_then(|i| args.get(i + 1));
+    if let Some(v) = opt("--reuse") {
+        spec.solver.reuse_jacobian = v.parse().expect("--reuse true|false");
+    }
+    if let Some(v) = opt("--rtol") {
+        spec.solver.relative_tolerance = v.parse().expect("--rtol");
+    }
+    if let Some(v) = opt("--atol") {
+        spec.solver.acceleration_tolerance = v.parse().expect("--atol");
+    }
+    if let Some(v) = opt("--refactor-ratio") {
+        spec.solver.refactor_ratio = v.parse().expect("--refactor-ratio");
+    }
+    if let Some(v) = opt("--linear-solver") {
+        spec.solver.linear_solver = match v.as_str() {
+            "supernodal" => LinearSolver::Supernodal,
+            "simplicial" => LinearSolver::Simplicial,
+            _ => LinearSolver::Auto,
+        };
+    }
+    if let Some(v) = opt("--convergence") {
+        spec.solver.convergence = match v.as_str() {
+            "increment" => Convergence::Increment,
+            "contraction" => Convergence::Contraction,
+            _ => Convergence::Scaled,
+        };
+    }
     let t0 = std::time::Instant::now();
     let model = spec.compile().expect("compile");
     let compile_s = t0.elapsed().as_secs_f64();

@@ -103,6 +103,11 @@ pub struct Data {
     pub(crate) acc_n: Vec<f64>,
     pub(crate) alpha_n: Vec<f64>,
     pub(crate) lambda_n: Vec<f64>,
+    /// Start of the last accepted step (v̇, λ) and its length [s] (0: no history), for the
+    /// extrapolating predictor.
+    pub(crate) acc_hist: Vec<f64>,
+    pub(crate) lambda_hist: Vec<f64>,
+    pub(crate) h_hist: f64,
     pub(crate) dqh: Vec<f64>,
     // ---- position/velocity stage results
     /// Generalised applied forces (incl. −ω×Jω), per body [F world; T body].
@@ -172,6 +177,9 @@ macro_rules! data_fields {
             acc_n,
             alpha_n,
             lambda_n,
+            acc_hist,
+            lambda_hist,
+            h_hist,
             dqh,
             qf,
             phi,
@@ -299,6 +307,9 @@ impl Data {
             acc_n: vec![0.0; 6 * nb],
             alpha_n: vec![0.0; 6 * nb],
             lambda_n: vec![0.0; m],
+            acc_hist: vec![0.0; 6 * nb],
+            lambda_hist: vec![0.0; m],
+            h_hist: 0.0,
             dqh: vec![0.0; 6 * nb],
             qf: vec![0.0; 6 * nb],
             phi: vec![0.0; m],

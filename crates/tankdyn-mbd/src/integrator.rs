@@ -152,14 +152,36 @@ fn attempt(
     let t1 = d.time + h;
     let beta_p = (1.0 - co.alpha_m) / (h * h * co.beta * (1.0 - co.alpha_f));
     let gamma_p = co.gamma / (h * co.beta);
-    // predictor: v̇_{n+1} = v̇_n (constant acceleration); a, v and Δq consistent with it
+    // predictor: v̇_{n+1} = v̇_n (constant) or, with the `scaled` test and a step equal to the
+    // last accepted one, v̇_{n+1} = 2v̇_n − v̇_{n−1} (λ alike); a, v and Δq consistent with it:
+    // a_{n+1} = ((1 − α_f)·v̇_{n+1} + α_f·v̇_n − α_m·a_n)/(1 − α_m). Retries start from the
+    // constant predictor.
+    let slope = if model.solver.convergence == Convergence::Scaled
+        && allow_reuse
+        && d.h_hist == h
+    {
+        1.0
+    } else {
+        0.0
+    };
     for i in 0..nq {
         let a_n = d.alpha_n[i];
-        let a1 = (d.acc_n[i] - co.alpha_m * a_n) / (1.0 - co.alpha_m);
+        let a1 = if slope == 0.0 {
+            (d.acc_n[i] - co.alpha_m * a_n) / (1.0 - co.alpha_m)
+        } else {
+            let vd = d.acc_n[i] + slope * (d.acc_n[i] - d.acc_hist[i]);
+            ((1.0 - co.alpha_f) * vd + co.alpha_f * d.acc_n[i] - co.alpha_m * a_n)
+                / (1.0 - co.alpha_m)
+        };
         d.vel[i] = d.vel_n[i] + h * (1.0 - co.gamma) * a_n + h * co.gamma * a1;
         d.dqh[i] = h * d.vel_n[i] + h * h * (0.5 - co.beta) * a_n + h * h * co.beta * a1;
         d.alpha_acc[i] = a1;
-        d.acc[i] = d.acc_n[i];
+        d.acc[i] = d.acc_n[i] + slope * (d.acc_n[i] - d.acc_hist[i]);
+    }
+    if slope != 0.0 {
+        for r in 0..m {
+            d.lambda[r] = d.lambda_n[r] + slope * (d.lambda_n[r] - d.lambda_hist[r]);
+        }
     }
     d.update_positions();
     // broad phase: contacts that cannot touch during this step are skipped in every iteration
@@ -179,11 +201,17 @@ fn attempt(
     let mut prev_norm = f64::INFINITY;
     let mut first_norm = 0.0;
     let tol = model.solver.tol;
+    let scaled = model.solver.convergence == Convergence::Scaled;
+    // `scaled`: weighted RMS norm of the correction as acceleration errors β'·δq
+    let (mut prev_err, mut first_err) = (f64::INFINITY, 0.0f64);
+    let mut fresh; // the matrix of this iteration was factorised at this iterate
+    let mut slow_fresh = 0usize; // consecutive such iterations that contracted by less than 5×
     let mut rhs = std::mem::take(&mut d.rhs);
     let mut vals = std::mem::take(&mut d.vals);
     let mut result = Attempt::Failed { diverged: false };
     for it in 0..model.solver.max_iter {
         eval_constraints(model, d, t1);
+        fresh = false;
         if need_factor {
             vals.iter_mut().for_each(|v| *v = 0.0);
             eval_forces(
@@ -224,6 +252,7 @@ fn attempt(
             d.lu_h = h;
             stats.factorizations += 1;
             need_factor = false;
+            fresh = true;
         }
         d.lu.as_mut().unwrap().solve(&mut rhs);
         stats.iterations = it + 1;
@@ -245,6 +274,13 @@ fn attempt(
             d.lambda[r] += beta_p * rhs[nq + r];
         }
         d.update_positions();
+        // a rotation increment beyond π/2 in one step: Newton is heading for another branch of
+        // the exponential map (an extra turn), not for the motion
+        for b in 0..model.bodies.len() {
+            if v3s(&d.dqh[6 * b + 3..6 * b + 6]).norm() > std::f64::consts::FRAC_PI_2 {
+                finite = false;
+            }
+        }
         stats.correction = norm;
         stats.constraint_residual = phi_max;
         if d.debug {
@@ -264,6 +300,59 @@ fn attempt(
         if it == 0 {
             first_norm = norm;
         }
+        let phi_ok = phi_max <= tol.max(1e-10) * 10.0;
+        if scaled {
+            let err = scaled_error(model, d, &rhs, beta_p);
+            if it == 0 {
+                first_err = err;
+            }
+            let theta = err / prev_err; // prev_err = ∞ at it = 0 → θ = 0
+            // remaining error: θ/(1 − θ)·‖δ_k‖ once θ is known; the correction itself at the
+            // first iteration (it bounds the remaining error for any θ ≤ ½)
+            let remaining = if it == 0 {
+                err
+            } else if theta < 1.0 {
+                theta / (1.0 - theta) * err
+            } else {
+                f64::INFINITY
+            };
+            // slow convergence although the matrix was factorised at this iterate: the
+            // round-off floor (a correction at the resolution of the positions), or a
+            // singular configuration, where Newton converges only linearly (a rank-deficient
+            // constraint Jacobian: a Bricard or four-bar loop through its singular position)
+            // and the accelerations are ill-determined: accepted there on the position
+            // correction, ‖δq‖∞ ≤ `tolerance` after two such iterations, or 100·`tolerance`
+            // when it stagnates
+            slow_fresh = if fresh && it >= 1 && theta > 0.2 {
+                slow_fresh + 1
+            } else {
+                0
+            };
+            let floor = it >= 2
+                && fresh
+                && ((theta > 0.5
+                    && (err <= 10.0 || norm <= 1e4 * f64::EPSILON * model.length_scale))
+                    || (slow_fresh >= 2 && norm <= tol)
+                    || (it >= 3 && theta > 0.7 && norm <= 100.0 * tol));
+            if d.debug {
+                eprintln!("  scaled: err={err:.3e} theta={theta:.3e} remaining={remaining:.3e}");
+            }
+            if (remaining <= 1.0 || floor) && phi_ok {
+                result = Attempt::Converged;
+                break;
+            }
+            if it > 1 && err > 1e6 * first_err.max(1.0) {
+                result = Attempt::Failed { diverged: true };
+                break;
+            }
+            // modified Newton: refactorise when convergence is slow
+            if it >= 1 && err > model.solver.refactor_ratio * prev_err {
+                need_factor = true;
+            }
+            prev_err = err;
+            prev_norm = norm;
+            continue;
+        }
         // converged, or stagnating at the round-off floor just above the tolerance (singular
         // configurations of redundant loops)
         let floor = it >= 3 && norm <= 100.0 * tol && norm > 0.7 * prev_norm && !need_factor;
@@ -272,7 +361,7 @@ fn attempt(
             && it >= 1
             && theta < 1.0
             && theta / (1.0 - theta) * norm <= tol;
-        if (norm <= tol || floor || contracted) && phi_max <= tol.max(1e-10) * 10.0 {
+        if (norm <= tol || floor || contracted) && phi_ok {
             result = Attempt::Converged;
             break;
         }
@@ -291,11 +380,55 @@ fn attempt(
     d.cull = false;
     if let Attempt::Converged = result {
         // a final evaluation is not needed: positions/velocities are updated; angles kept
+        // a_{n+1} moves by (1 − α_f)/(1 − α_m) times v̇'s move from its predicted value
         for i in 0..nq {
-            d.alpha_acc[i] += (1.0 - co.alpha_f) / (1.0 - co.alpha_m) * (d.acc[i] - d.acc_n[i]);
+            let vd = d.acc_n[i] + slope * (d.acc_n[i] - d.acc_hist[i]);
+            d.alpha_acc[i] += (1.0 - co.alpha_f) / (1.0 - co.alpha_m) * (d.acc[i] - vd);
         }
     }
     Ok(result)
+}
+
+/// Weighted RMS norm of a Newton correction (δq [m, rad], then δλ/β') of the `scaled`
+/// test; 1 = at tolerance. Each body's translational and rotational parts count as
+/// acceleration corrections β'·δq against rtol·max(|v̇_n|, |v̇|) + atol (per body, vector
+/// norms: independent of the frame), each multiplier as β'·δλ against rtol·max(|λ_n|, |λ|) +
+/// atol·m̄; the position tolerance gets a round-off allowance of 16 ε of the position (at
+/// least the model's length scale) or of 1 rad, so that a tolerance below the resolution of
+/// the positions (small steps: β' ∝ h⁻²) cannot stall Newton.
+fn scaled_error(model: &Model, d: &Data, sol: &[f64], beta_p: f64) -> f64 {
+    let (rtol, atol) = (model.solver.rtol, model.solver.atol_acc);
+    let round = 16.0 * f64::EPSILON;
+    let nq = 6 * model.bodies.len();
+    let (dq, dl) = sol.split_at(nq);
+    let mut sum = 0.0;
+    // multipliers: δλ = β'·(solution), against rtol·|λ| + atol·m̄ (a force of the median mass
+    // at the absolute acceleration tolerance)
+    let atol_l = atol * model.mass_scale;
+    for r in 0..dl.len() {
+        let tol = rtol * d.lambda_n[r].abs().max(d.lambda[r].abs()) + atol_l;
+        let e = beta_p * dl[r] / tol;
+        sum += e * e;
+    }
+    for b in 0..model.bodies.len() {
+        let k = 6 * b;
+        for (part, off) in [(0usize, 0.0), (3, 1.0)] {
+            let i = k + part;
+            let a_n = v3s(&d.acc_n[i..i + 3]).norm();
+            let a = v3s(&d.acc[i..i + 3]).norm();
+            let pos = if part == 0 {
+                d.x_n[b].norm().max(model.length_scale)
+            } else {
+                off
+            };
+            let tol = (rtol * a_n.max(a) + atol) / beta_p + round * pos;
+            for &c in &dq[i..i + 3] {
+                let e = c / tol;
+                sum += e * e;
+            }
+        }
+    }
+    (sum / sol.len().max(1) as f64).sqrt()
 }
 
 fn diagnose(model: &Model, d: &Data, reason: String) -> MbdError {
@@ -361,8 +494,10 @@ pub(crate) fn advance(model: &Model, d: &mut Data, h_target: f64) -> Result<Step
     let mut h = d.h_cur.min(h_target);
     while d.time < t_goal - 1e-6 * h_target {
         let remaining = t_goal - d.time;
-        // avoid a sliver of a step at the end: stretch or split evenly
-        if remaining <= h * (1.0 + 1e-6) {
+        // avoid a sliver of a step at the end: stretch (by less than min_step) or split evenly
+        // (halves of more than h + min_step are above min_step): no step below min_step,
+        // unless the caller asked for less than it
+        if remaining <= h * (1.0 + 1e-6) + model.solver.h_min {
             h = remaining;
         } else if remaining < 2.0 * h {
             h = 0.5 * remaining;
@@ -401,6 +536,9 @@ pub(crate) fn advance(model: &Model, d: &mut Data, h_target: f64) -> Result<Step
                     }
                     grow = fac.clamp(1.0, 2.0);
                 }
+                d.acc_hist.copy_from_slice(&d.acc_n);
+                d.lambda_hist.copy_from_slice(&d.lambda_n);
+                d.h_hist = h;
                 d.time += h;
                 if (t_goal - d.time).abs() <= 1e-6 * h_target {
                     d.time = t_goal;

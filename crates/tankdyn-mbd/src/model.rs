@@ -181,6 +181,9 @@ pub struct SolverSettings {
     pub output_every: usize,
     pub rho_inf: f64,
     pub tol: f64,
+    /// `scaled` test: relative tolerance and absolute one [m/s², rad/s²].
+    pub rtol: f64,
+    pub atol_acc: f64,
     pub max_iter: usize,
     pub reuse_jacobian: bool,
     pub error_tolerance: Option<f64>,
@@ -210,6 +213,9 @@ pub struct Model {
     pub(crate) pattern: Pattern,
     /// Characteristic mass for scaling [kg].
     pub(crate) mass_scale: f64,
+    /// Characteristic length [m]: the largest initial CG distance from the origin or marker
+    /// offset (1 m if all are 0); sets the round-off level of positions in Newton's test.
+    pub(crate) length_scale: f64,
     pub(crate) body_index: HashMap<String, BodyId>,
 }
 
@@ -282,19 +288,7 @@ impl MechanismSpec {
         let mut ck = Checker::new();
         // --- solver
         let s = &self.solver;
-        ck.positive("solver.step", s.step);
-        ck.positive("solver.t_end", s.t_end);
-        ck.in_range("solver.rho_inf", s.rho_inf, 0.0, 1.0);
-        ck.positive("solver.tolerance", s.tolerance);
-        if s.max_iterations == 0 {
-            ck.push("solver.max_iterations", "must be >= 1");
-        }
-        if !(s.refactor_ratio > 0.0 && s.refactor_ratio <= 1.0) {
-            ck.push("solver.refactor_ratio", "must be in (0, 1]");
-        }
-        if let Some(m) = s.min_step {
-            ck.positive("solver.min_step", m);
-        }
+        check_solver(&mut ck, s);
         if let Some(e) = s.error_tolerance {
             ck.positive("solver.error_tolerance", e);
         }
@@ -1078,6 +1072,14 @@ impl MechanismSpec {
             m.sort_by(|a, b| a.partial_cmp(b).unwrap());
             if m.is_empty() { 1.0 } else { m[m.len() / 2] }
         };
+        let length_scale = {
+            let l = bodies
+                .iter()
+                .map(|b| b.x0.norm())
+                .chain(markers.iter().map(|m| m.s.norm()))
+                .fold(0.0f64, f64::max);
+            if l > 0.0 { l } else { 1.0 }
+        };
         let mut model = Model {
             name: self.name.clone(),
             gravity: v3(self.gravity),
@@ -1093,6 +1095,8 @@ impl MechanismSpec {
                 output_every,
                 rho_inf: s.rho_inf,
                 tol: s.tolerance,
+                rtol: s.relative_tolerance,
+                atol_acc: s.acceleration_tolerance,
                 max_iter: s.max_iterations,
                 reuse_jacobian: s.reuse_jacobian,
                 error_tolerance: s.error_tolerance,
@@ -1106,6 +1110,7 @@ impl MechanismSpec {
             rows,
             pattern: Pattern::default(),
             mass_scale,
+            length_scale,
             body_index,
         };
         model.pattern = Pattern::build(&model);
@@ -1113,6 +1118,89 @@ impl MechanismSpec {
             crate::assembly::assemble_model(&mut model)?;
         }
         Ok(model)
+    }
+}
+
+/// The integrator settings' rules (all problems reported, keys under `solver.`).
+fn check_solver(ck: &mut Checker, s: &SolverSpec) {
+    ck.positive("solver.step", s.step);
+    ck.positive("solver.t_end", s.t_end);
+    if ck.finite("solver.rho_inf", s.rho_inf) && !(0.0..1.0).contains(&s.rho_inf) {
+        ck.push(
+            "solver.rho_inf",
+            format!(
+                "must lie in [0, 1) (got {}): ρ∞ = 1 leaves generalised-α without numerical \
+                 damping, and on the index-3 equations the accelerations and multipliers then \
+                 keep an undamped oscillation at the step frequency (Arnold & Brüls 2007 prove \
+                 convergence for ρ∞ < 1); use 0.8–0.95 for little damping",
+                s.rho_inf
+            ),
+        );
+    }
+    ck.positive("solver.tolerance", s.tolerance);
+    if ck.finite("solver.relative_tolerance", s.relative_tolerance)
+        && !(s.relative_tolerance >= 1e-15 && s.relative_tolerance < 1.0)
+    {
+        ck.push(
+            "solver.relative_tolerance",
+            format!(
+                "must lie in [1e-15, 1) (got {}): below 1e-15 it asks for more digits than \
+                 the arithmetic has",
+                s.relative_tolerance
+            ),
+        );
+    }
+    ck.positive("solver.acceleration_tolerance", s.acceleration_tolerance);
+    if s.max_iterations == 0 {
+        ck.push("solver.max_iterations", "must be >= 1");
+    }
+    if !(s.refactor_ratio > 0.0 && s.refactor_ratio <= 1.0) {
+        ck.push(
+            "solver.refactor_ratio",
+            format!("must be in (0, 1] (got {})", s.refactor_ratio),
+        );
+    }
+    if let Some(m) = s.min_step {
+        ck.positive("solver.min_step", m);
+        if m > s.step {
+            ck.push(
+                "solver.min_step",
+                format!("must not exceed solver.step = {} s (got {m} s)", s.step),
+            );
+        }
+    }
+    // budget: estimated steps of a run; blamed on the key further from its default (in ratio)
+    if s.step > 0.0 && s.t_end > 0.0 && s.step.is_finite() && s.t_end.is_finite() {
+        let n = (s.t_end / s.step).ceil();
+        if n > s.max_steps as f64 {
+            let key = if s.t_end / d_tend() >= d_h() / s.step {
+                "solver.t_end"
+            } else {
+                "solver.step"
+            };
+            ck.push(
+                key,
+                format!(
+                    "with t_end = {} s asks for about {n:.3e} steps, above the budget of {} \
+                     (solver.max_steps; raise it to allow such a run)",
+                    s.t_end, s.max_steps
+                ),
+            );
+        } else {
+            // the last step of a run reaches t_end exactly: it must not fall below min_step
+            let h_min = s.min_step.unwrap_or(s.step / 1024.0);
+            let last = s.t_end - (s.t_end / s.step).floor() * s.step;
+            if last > 1e-9 * s.step && last < h_min * (1.0 - 1e-9) {
+                ck.push(
+                    "solver.t_end",
+                    format!(
+                        "leaves a last step of {last:.3e} s, below solver.min_step = {h_min:.3e} s: \
+                         make t_end a whole number of steps ({} s), or lower min_step",
+                        (s.t_end / s.step).floor() * s.step
+                    ),
+                );
+            }
+        }
     }
 }
 

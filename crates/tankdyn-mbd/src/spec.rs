@@ -57,7 +57,8 @@ pub struct SolverSpec {
     /// Nominal (and largest) step [s].
     #[serde(default = "d_h")]
     pub step: f64,
-    /// Smallest step before the run stops with "step collapse" [s]; default step/1024.
+    /// Smallest step before the run stops with "step collapse" [s]; default step/1024; at
+    /// most `step`. No step below it is ever taken.
     #[serde(default)]
     pub min_step: Option<f64>,
     /// End time of a run [s].
@@ -66,12 +67,36 @@ pub struct SolverSpec {
     /// Output interval [s]; default = step. Rounded to a whole number of steps.
     #[serde(default)]
     pub output_interval: Option<f64>,
-    /// Spectral radius at infinity of generalised-α, in [0, 1] (1: no numerical damping).
+    /// Spectral radius at infinity of generalised-α, in [0, 1): the damping of the
+    /// highest frequencies (0: annihilated in one step, → 1: none). 1 is refused: on the
+    /// index-3 equations it leaves the accelerations and multipliers an undamped oscillation
+    /// at the step frequency (see docs/mbd.md).
     #[serde(default = "d_rho")]
     pub rho_inf: f64,
-    /// Newton tolerance on the position correction [m, rad] and on constraint residuals.
+    /// Absolute Newton tolerance on the position correction [m, rad] (the `increment` and
+    /// `contraction` tests) and bound on the constraint residual ‖Φ‖∞ ≤ 10·tolerance (all
+    /// tests).
     #[serde(default = "d_tol")]
     pub tolerance: f64,
+    /// Relative Newton tolerance of the `scaled` test (the default), on the step's
+    /// accelerations: the estimated remaining Newton error of each body's translational and
+    /// angular acceleration (vectors) and of each multiplier must be within
+    /// `relative_tolerance`·|value| + `acceleration_tolerance` (times the median body mass
+    /// for multipliers), in the weighted RMS norm over the system. Independent of the step:
+    /// the Newton error stays near this relative level however small the step. Default
+    /// 10⁻⁹, chosen so that a pendulum released at 172° (the most error-sensitive motion
+    /// near the separatrix) and Andrews' mechanism at a 4 µs step keep their integration
+    /// accuracy (tests `analytic::pendulum_at_172_degrees_*`, `andrews::*default*`).
+    #[serde(default = "d_rtol")]
+    pub relative_tolerance: f64,
+    /// Absolute part of the `scaled` test [m/s², rad/s²] (matters for bodies at rest).
+    #[serde(default = "d_atol_acc")]
+    pub acceleration_tolerance: f64,
+    /// Budget: the largest number of steps (t_end/step) a run may take, default 10⁷; a
+    /// mechanism asking for more is refused when it is compiled, with the estimate (raise
+    /// this to allow it).
+    #[serde(default = "d_max_steps")]
+    pub max_steps: u64,
     /// Newton iterations per step before the step is retried with h/2.
     #[serde(default = "d_iter")]
     pub max_iterations: usize,
@@ -86,7 +111,9 @@ pub struct SolverSpec {
     #[serde(default)]
     pub error_tolerance: Option<f64>,
     /// Modified Newton refactorises the iteration matrix when an iteration reduces the
-    /// correction by less than this factor (|Δq_k| > ratio·|Δq_k−1|), in (0, 1]. 0.25 suits
+    /// correction by less than this factor (‖δ_k‖ > ratio·‖δ_k−1‖ in the norm of the
+    /// convergence test), in (0, 1]. The converged result does not depend on it (the test
+    /// bounds the remaining error whatever the matrix's age); only the cost does. 0.25 suits
     /// exact Jacobians; with [`crate::ContactJacobian::BlockDiagonal`] contacts the iteration
     /// contracts by ~0.1–0.4 whatever the matrix's age, and a larger ratio avoids useless
     /// refactorisations.
@@ -110,10 +137,19 @@ pub struct SolverSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Convergence {
-    /// The last correction is within the tolerance: ‖Δq_k‖∞ ≤ tol.
+    /// Scaled to the solution (default): the remaining error of the iterate, estimated from
+    /// the contraction rate θ_k = ‖δ_k‖/‖δ_k−1‖ as θ/(1 − θ)·‖δ_k‖ (at the first iteration:
+    /// ‖δ_0‖), is within 1 in the weighted RMS norm of the step's accelerations and
+    /// multipliers, ‖δ‖ = √(mean((β'·δ_i / (rtol·|x_i| + atol_i))²)) (Hairer & Wanner,
+    /// Solving ODEs II, §IV.8; the weighted norm of SUNDIALS). Newton then starts from v̇ and
+    /// λ extrapolated linearly from the last step. See docs/mbd.md for why accelerations.
     #[default]
+    Scaled,
+    /// Absolute (the engine's test before `scaled`): the last position correction is within
+    /// `tolerance`, ‖Δq_k‖∞ ≤ tol [m, rad]; Newton starts from v̇_{n+1} = v̇_n. At small
+    /// steps this loses accuracy (an acceleration error of order tol/h²).
     Increment,
-    /// Also accepted: the remaining error estimated from the contraction rate
+    /// `increment`, and also accepted: the remaining error estimated from the contraction rate
     /// θ = ‖Δq_k‖/‖Δq_k−1‖ < 1 is within the tolerance, θ/(1 − θ)·‖Δq_k‖∞ ≤ tol (Hairer &
     /// Wanner, Solving ODEs II, §IV.8). For linearly converging iterations (modified Newton,
     /// block-diagonal contacts) this saves the last iteration, whose correction is already
@@ -135,10 +171,10 @@ fn d_refactor() -> f64 {
     0.25
 }
 
-fn d_h() -> f64 {
+pub(crate) fn d_h() -> f64 {
     1e-3
 }
-fn d_tend() -> f64 {
+pub(crate) fn d_tend() -> f64 {
     1.0
 }
 fn d_rho() -> f64 {
@@ -146,6 +182,15 @@ fn d_rho() -> f64 {
 }
 fn d_tol() -> f64 {
     1e-8
+}
+fn d_rtol() -> f64 {
+    1e-9
+}
+fn d_atol_acc() -> f64 {
+    1e-8
+}
+fn d_max_steps() -> u64 {
+    10_000_000
 }
 fn d_iter() -> usize {
     12
@@ -163,13 +208,16 @@ impl Default for SolverSpec {
             output_interval: None,
             rho_inf: d_rho(),
             tolerance: d_tol(),
+            relative_tolerance: d_rtol(),
+            acceleration_tolerance: d_atol_acc(),
+            max_steps: d_max_steps(),
             max_iterations: d_iter(),
             reuse_jacobian: true,
             error_tolerance: None,
             refactor_ratio: d_refactor(),
             linear_solver: LinearSolver::Auto,
             broad_phase: true,
-            convergence: Convergence::Increment,
+            convergence: Convergence::Scaled,
         }
     }
 }

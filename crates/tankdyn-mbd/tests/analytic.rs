@@ -559,3 +559,87 @@ fn local_error_step_control_refines_a_coarse_step() {
     assert!(n1 > n0);
     assert!(e1 < 0.1 * e0 && e1 < 2e-3, "{e1} vs {e0}");
 }
+
+/// One run of the physical pendulum of `pendulum_period_*` released at `theta0` with the
+/// default solver settings (only `step`, `t_end`, `reuse_jacobian` set): its period from the
+/// upward zero crossings of θ − θ0 (the bottom of the swing), the final joint angle, the
+/// largest |E − E0| and E(end) − E0 [J], and the Newton iterations.
+fn default_pendulum(theta0: f64, h: f64, t_end: f64, reuse: bool) -> (f64, f64, f64, f64, usize) {
+    let (d, m, i_cg) = (1.0, 2.0, 0.05);
+    let mut spec = pendulum_spec(theta0, d, m, i_cg, 0.8, h, t_end);
+    spec.solver = SolverSpec {
+        step: h,
+        t_end,
+        reuse_jacobian: reuse,
+        ..Default::default()
+    };
+    let model = spec.compile().unwrap();
+    let mut data = Data::new(&model);
+    let mut rec = MemoryRecorder::default();
+    let s = run(&model, &mut data, &mut rec, None).unwrap();
+    let ang: Vec<f64> = rec.series("pivot.angle").iter().map(|a| a - theta0).collect();
+    let cr = up_crossings(&rec.time, &ang);
+    assert!(cr.len() >= 3, "crossings {cr:?}");
+    let period = (cr[cr.len() - 1] - cr[0]) / (cr.len() - 1) as f64;
+    let e = rec.series("energy.total");
+    let drift = e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
+    (
+        period,
+        *rec.series("pivot.angle").last().unwrap(),
+        drift,
+        e[e.len() - 1] - e[0],
+        s.newton_iterations,
+    )
+}
+
+#[test]
+fn pendulum_at_172_degrees_with_default_settings_keeps_the_integration_accuracy() {
+    // Released 8° from the top, the motion lies near the separatrix: the period,
+    // 4·√(I_p/(m g d))·K(sin(θ0/2)) with K by the AGM, is ≈ 200× more sensitive to the energy
+    // than a small swing, so a systematic Newton error shows at once (with the previous
+    // absolute default test the period came out 2.5·10⁻⁴ long, 120× the integration error).
+    let theta0 = 172f64.to_radians();
+    let (d, m, i_cg) = (1.0, 2.0, 0.05);
+    let ip = i_cg + m * d * d;
+    let t_exact = 4.0 * (ip / (m * G * d)).sqrt() * ellip_k((theta0 / 2.0).sin());
+    let t_end = 16.0; // three periods and a bit (16 000 steps of 1 ms)
+    let (p1, a1, drift1, de1, it1) = default_pendulum(theta0, 1e-3, t_end, true);
+    let (p2, a2, _, _, _) = default_pendulum(theta0, 5e-4, t_end, true);
+    // the discrete solution itself: a fresh matrix at every step converges quadratically
+    let (pf, af, _, _, itf) = default_pendulum(theta0, 1e-3, t_end, false);
+    // step halving (second order): error of the 1 ms run ≈ (T(h) − T(h/2))·4/3
+    let rich = (p1 - p2) * 4.0 / 3.0;
+    let err = p1 - t_exact;
+    let rich_angle = (a1 - a2) * 4.0 / 3.0;
+    eprintln!(
+        "172° pendulum, exact period {t_exact:.9} s: 1 ms {p1:.9} (error {:.3e}, step-halving \
+         estimate {:.3e}), 0.5 ms {p2:.9}, fresh matrix every step {pf:.9}; final angle: \
+         default − fresh {:.2e} rad, step-halving estimate of its integration error {:.2e} rad; \
+         max |E − E0| {drift1:.2e} J, E(end) − E0 {de1:.2e} J; Newton iterations {it1} \
+         (fresh matrix: {itf})",
+        err / t_exact,
+        rich / t_exact,
+        a1 - af,
+        rich_angle
+    );
+    // the period error is the integration error: reference and step-halving agree within 15 %
+    assert!(
+        (err - rich).abs() <= 0.15 * rich.abs(),
+        "period error {err:.3e} s vs step-halving estimate {rich:.3e} s"
+    );
+    // the Newton error of the default (reused matrix) is below 10 % of the integration error,
+    // in the period and in the final angle after three periods
+    assert!(
+        (p1 - pf).abs() <= 0.1 * rich.abs(),
+        "period: default {p1} vs fresh-matrix {pf}, integration error {rich:.2e}"
+    );
+    assert!(
+        (a1 - af).abs() <= 0.1 * rich_angle.abs(),
+        "final angle: default {a1} vs fresh-matrix {af}, integration error {rich_angle:.2e}"
+    );
+    // energy: the discrete motion's oscillation about E0 (O(h²)), no loss: |E − E0| < 10⁻⁴·|E0|
+    // (|E0| = m g d cos 8° = 19.4 J)
+    let e0 = m * G * d * (std::f64::consts::PI - theta0).cos();
+    assert!(drift1 < 1e-4 * e0, "energy drift {drift1} J of {e0} J");
+    assert!(de1.abs() < 5e-5 * e0, "energy change over the run {de1} J");
+}

@@ -60,12 +60,13 @@
 //! [M Bᵀ; B −ε], ε = 10⁻¹⁰/m̄, without refinement, which plausibly explains errors of this
 //! relative size). Run time ≈ 1–2 s (release).
 //!
-//! Full Newton is used (`reuse_jacobian = false`): the Newton tolerance is absolute on the
-//! position increment, so a step stopped at tolerance τ leaves a velocity error ~τ/h and an
-//! acceleration error ~τ/h² that are carried into the next step; with the default modified
-//! Newton and τ = 10⁻¹³ this accumulated (apparently systematic) error added ≈ 1.6·10⁻⁶ rad
-//! to β and Θ at h = 1.25 µs, where the observed order fell to 1. With full Newton (quadratic convergence, 2 iterations per
-//! step here) the h² behaviour is clean down to 1.25 µs.
+//! These runs use a fresh iteration matrix at every step (`reuse_jacobian = false`), so that
+//! they measure the discrete solution itself. With the engine's previous absolute Newton test
+//! (‖δq‖∞ ≤ τ) a step stopped at τ left velocity and acceleration errors ~τ/h and ~τ/h²;
+//! with the default modified Newton and τ = 10⁻¹³ this added ≈ 1.6·10⁻⁶ rad to β and Θ at
+//! h = 1.25 µs, where the observed order fell to 1. The `scaled` test (relative to the
+//! accelerations, independent of h) removes that: the second test below runs the default
+//! settings at 8 and 4 µs.
 
 use tankdyn_mbd::*;
 
@@ -140,17 +141,38 @@ const Q_REF: [f64; 7] = [
     0.1048080741042263e+1,
 ];
 
+/// Reference angle rates at t = 0.03 s [rad/s] (test set `SOLN`, components 8–14).
+const V_REF: [f64; 7] = [
+    0.1139920302151208e+4,
+    -0.1424379294994111e+4,
+    0.1103291221937134e+2,
+    0.1929337464421385e+2,
+    0.5735699284790808e+0,
+    -0.1929337464421385e+2,
+    0.3231791658026955e+0,
+];
+
 const T_END: f64 = 0.03;
 const NAMES: [&str; 7] = ["beta", "Theta", "gamma", "Phi", "delta", "Omega", "epsilon"];
 /// The joint whose angle is each coordinate (minus its initial value).
 const JOINTS: [&str; 7] = ["O", "P", "B", "F", "A5", "G", "A7"];
+/// Bodies i and j of each of these joints.
+const JOINT_BODIES: [(&str, &str); 7] = [
+    ("ground", "K1"),
+    ("K1", "K2"),
+    ("ground", "K3"),
+    ("K5", "K4"),
+    ("ground", "K5"),
+    ("K7", "K6"),
+    ("ground", "K7"),
+];
 
 fn p3((x, y): (f64, f64)) -> [f64; 3] {
     [x, y, 0.0]
 }
 
-/// The mechanism at the test set's initial configuration, step `h`.
-fn squeezer(h: f64) -> MechanismSpec {
+/// The mechanism at the test set's initial configuration, with the given solver settings.
+fn squeezer(solver: SolverSpec) -> MechanismSpec {
     let [be, th, ga, ph, de, om, ep] = Q0;
     let (cb, sb) = (be.cos(), be.sin());
     let (cbt, sbt) = ((be + th).cos(), (be + th).sin());
@@ -196,15 +218,7 @@ fn squeezer(h: f64) -> MechanismSpec {
     let z = [0.0, 0.0, 1.0];
     let mut s = MechanismSpec::new("Andrews' squeezing mechanism")
         .gravity([0.0; 3])
-        .solver(SolverSpec {
-            step: h,
-            t_end: T_END,
-            rho_inf: 0.9,
-            tolerance: 1e-13,
-            reuse_jacobian: false,
-            output_interval: Some(1e-3),
-            ..Default::default()
-        });
+        .solver(solver);
     for k in 0..7 {
         s.add_body(BodySpec::new(format!("K{}", k + 1), MASS[k], [INERTIA[k]; 3]).at(p3(cg[k])));
     }
@@ -246,6 +260,8 @@ fn squeezer(h: f64) -> MechanismSpec {
 struct Solution {
     /// β, Θ, γ, Φ, δ, Ω, ε at t = 0.03 [rad].
     q: [f64; 7],
+    /// their rates at t = 0.03 [rad/s].
+    v: [f64; 7],
     /// β̈(0) from the crank's CG acceleration [rad/s²].
     beta_dd0: f64,
     /// Θ̈(0) from the link K2's CG acceleration [rad/s²].
@@ -255,8 +271,18 @@ struct Solution {
     summary: RunSummary,
 }
 
-fn solve(h: f64) -> Solution {
-    let model = squeezer(h).compile().unwrap();
+/// A fresh matrix at every step (quadratic Newton): the discrete solution itself
+/// (integration error only); ρ∞ = 0.9.
+fn tight(h: f64) -> SolverSpec {
+    SolverSpec {
+        rho_inf: 0.9,
+        reuse_jacobian: false,
+        ..default_at(h)
+    }
+}
+
+fn solve(solver: SolverSpec) -> Solution {
+    let model = squeezer(solver).compile().unwrap();
     assert_eq!(
         model.redundant.len(),
         9,
@@ -272,6 +298,12 @@ fn solve(h: f64) -> Solution {
     let last = |n: &str| *rec.series(n).last().unwrap();
     let first = |n: &str| rec.series(n)[0];
     let q = std::array::from_fn(|k| Q0[k] + last(&format!("{}.angle", JOINTS[k])));
+    // joint rates: ω_z of body j minus ω_z of body i (world z = every joint axis)
+    let wz = |b: &str| if b == "ground" { 0.0 } else { last(&format!("{b}.wz")) };
+    let v = std::array::from_fn(|k| {
+        let (bi, bj) = JOINT_BODIES[k];
+        wz(bj) - wz(bi)
+    });
     // at rest, the crank's CG acceleration is purely tangential: ra·β̈ along (−sin β, cos β)
     let (ax, ay) = (first("K1.ax"), first("K1.ay"));
     let beta_dd0 = (-ax * Q0[0].sin() + ay * Q0[0].cos()) / RA;
@@ -294,6 +326,7 @@ fn solve(h: f64) -> Solution {
     });
     Solution {
         q,
+        v,
         beta_dd0,
         theta_dd0,
         lambda0,
@@ -304,7 +337,7 @@ fn solve(h: f64) -> Solution {
 #[test]
 fn andrews_squeezing_mechanism_matches_the_test_set_reference() {
     let steps = [8e-6, 4e-6, 2e-6];
-    let sols: Vec<Solution> = steps.iter().map(|&h| solve(h)).collect();
+    let sols: Vec<Solution> = steps.iter().map(|&h| solve(tight(h))).collect();
 
     // consistent initial values (h-independent)
     let s0 = &sols[0];
@@ -369,4 +402,61 @@ fn andrews_squeezing_mechanism_matches_the_test_set_reference() {
             NAMES[k]
         );
     }
+}
+
+/// The default settings, only the step, the end time and the output interval set.
+fn default_at(h: f64) -> SolverSpec {
+    SolverSpec {
+        step: h,
+        t_end: T_END,
+        output_interval: Some(1e-3),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn andrews_at_4_microseconds_with_default_settings_reaches_the_integration_accuracy() {
+    // Default settings (ρ∞ = 0.8, the `scaled` Newton test, reused matrix) at h = 8 and 4 µs.
+    // With the previous absolute test (‖δq‖∞ ≤ 10⁻⁸) the 4 µs run was off by 1.1·10⁻⁴
+    // (relative, largest angle) and 1.3·10⁻² in the rates: 30× the integration error.
+    let s8 = solve(default_at(8e-6));
+    let s4 = solve(default_at(4e-6));
+    // the discrete solution at 4 µs: a matrix factorised at every step (quadratic Newton)
+    let sf = solve(SolverSpec {
+        reuse_jacobian: false,
+        ..default_at(4e-6)
+    });
+    eprintln!(
+        "{:>8} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11}",
+        "", "q err 4us", "step-halv.", "q reuse-fresh", "v err 4us", "step-halv.", "v reuse-fresh"
+    );
+    for k in 0..7 {
+        // second order: error at h ≈ (x(2h) − x(h))/3
+        let (eq, rq) = (s4.q[k] - Q_REF[k], (s8.q[k] - s4.q[k]) / 3.0);
+        let (ev, rv) = (s4.v[k] - V_REF[k], (s8.v[k] - s4.v[k]) / 3.0);
+        let (dq, dv) = (s4.q[k] - sf.q[k], s4.v[k] - sf.v[k]);
+        eprintln!(
+            "{:>8} {eq:>11.3e} {rq:>11.3e} {dq:>11.3e} {ev:>11.3e} {rv:>11.3e} {dv:>11.3e}",
+            NAMES[k]
+        );
+        // the error against the published reference is the integration error (step-halving
+        // estimate within 5 %, or 10⁻⁸ rad and 10⁻⁵ rad/s for the smallest errors)
+        assert!(
+            (eq - rq).abs() <= 0.05 * rq.abs() + 1e-8,
+            "{}: error {eq:.3e} rad vs step-halving {rq:.3e} rad",
+            NAMES[k]
+        );
+        assert!(
+            (ev - rv).abs() <= 0.05 * rv.abs() + 1e-5,
+            "{}: rate error {ev:.3e} rad/s vs step-halving {rv:.3e} rad/s",
+            NAMES[k]
+        );
+        // and the reused matrix changes the result by less than 1 % of that error
+        assert!(dq.abs() <= 0.01 * rq.abs() + 1e-9, "{}: reuse changes q by {dq:.2e}", NAMES[k]);
+        assert!(dv.abs() <= 0.01 * rv.abs() + 1e-6, "{}: reuse changes v by {dv:.2e}", NAMES[k]);
+    }
+    eprintln!(
+        "Newton iterations at 4 µs: {} (reused matrix, {} factorisations), {} (fresh matrix)",
+        s4.summary.newton_iterations, s4.summary.factorizations, sf.summary.newton_iterations
+    );
 }

@@ -8,7 +8,7 @@ fn ball(law: PenaltyLaw, z0: f64, t_end: f64) -> Model {
         .solver(SolverSpec {
             step: 1e-3,
             t_end,
-            rho_inf: 1.0,
+            rho_inf: 0.99,
             output_interval: Some(1e-3),
             ..Default::default()
         })
@@ -113,11 +113,15 @@ fn ball_settles_at_the_static_penetration_of_the_penalty_law() {
     let zf = *z.last().unwrap();
     eprintln!("rest z = {zf:.7} m, expected {:.7} m", 0.1 - pen);
     assert!((zf - (0.1 - pen)).abs() < 1e-6, "rest height {zf}");
-    // energy: the loss is what the damper dissipated (ρ∞ = 1: no numerical dissipation).
-    // Bound 1 % at h = 1 ms: the trapezoidal integral of the damper power over the ~10 ms
-    // impacts is O(h²) (0.75 % here, < 0.2 % at h = 0.25 ms).
+    // energy: the loss is what the damper dissipated (ρ∞ = 0.99: almost no numerical
+    // dissipation; ρ∞ = 1 is refused). Bound 1 % at h = 1 ms: the trapezoidal integral of the
+    // damper power over the ~10 ms impacts is O(h²).
     let e = data.energy(&model);
     let e0 = 10.0 * tankdyn_core::STANDARD_GRAVITY * 0.15;
+    eprintln!(
+        "energy balance error {:.2} %",
+        100.0 * ((e.kinetic + e.potential + e.dissipated) - e0).abs() / e0
+    );
     assert!(
         ((e.kinetic + e.potential + e.dissipated) - e0).abs() < 1e-2 * e0,
         "{e:?}"

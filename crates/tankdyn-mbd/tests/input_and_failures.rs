@@ -359,3 +359,126 @@ fn channel_list_matches_sample_length_for_every_element_type() {
         assert_eq!(names.len(), ch.len(), "{f}: channel names must be unique");
     }
 }
+
+/// A one-link pendulum (builder) with the given solver settings.
+fn pendulum_with(solver: SolverSpec) -> MechanismSpec {
+    MechanismSpec::new("pendulum")
+        .solver(solver)
+        .body(BodySpec::new("bob", 2.0, [0.05; 3]).at([1.0, 0.0, 0.0]))
+        .joint(JointSpec::revolute(
+            "pivot",
+            "ground",
+            "bob",
+            [0.0; 3],
+            [0.0, 1.0, 0.0],
+        ))
+}
+
+fn compile_problems(solver: SolverSpec) -> Vec<Problem> {
+    match pendulum_with(solver).compile() {
+        Err(MbdError::Invalid { problems }) => problems,
+        Err(e) => panic!("expected Invalid, got {e}"),
+        Ok(_) => panic!("expected Invalid, compiled"),
+    }
+}
+
+#[test]
+fn rho_inf_of_one_or_outside_zero_one_is_refused_with_the_reason() {
+    for rho in [1.0, 1.5, -0.1, f64::NAN] {
+        let p = compile_problems(SolverSpec {
+            rho_inf: rho,
+            ..Default::default()
+        });
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert_eq!(p[0].path, "solver.rho_inf");
+        if rho.is_finite() {
+            assert!(
+                p[0].rule.contains("[0, 1)") && p[0].rule.contains("undamped"),
+                "{}",
+                p[0].rule
+            );
+        } else {
+            assert!(p[0].rule.contains("finite"), "{}", p[0].rule);
+        }
+    }
+    // the ends of the range that are allowed
+    for rho in [0.0, 0.99] {
+        pendulum_with(SolverSpec {
+            rho_inf: rho,
+            t_end: 0.1,
+            ..Default::default()
+        })
+        .compile()
+        .unwrap();
+    }
+}
+
+#[test]
+fn a_run_longer_than_the_step_budget_is_refused_with_the_estimate() {
+    // t_end = 1e9 s at 1 ms: 10¹² steps, blamed on t_end
+    let p = compile_problems(SolverSpec {
+        t_end: 1e9,
+        ..Default::default()
+    });
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].path, "solver.t_end");
+    assert!(
+        p[0].rule.contains("1.000e12") && p[0].rule.contains("max_steps"),
+        "{}",
+        p[0].rule
+    );
+    // step = 1e-12 s over 1 s: blamed on the step
+    let p = compile_problems(SolverSpec {
+        step: 1e-12,
+        ..Default::default()
+    });
+    assert_eq!(p[0].path, "solver.step", "{p:?}");
+    assert!(p[0].rule.contains("10000000"), "{}", p[0].rule);
+    // the budget can be raised
+    pendulum_with(SolverSpec {
+        t_end: 1e9,
+        max_steps: 2_000_000_000_000,
+        ..Default::default()
+    })
+    .compile()
+    .unwrap();
+}
+
+#[test]
+fn the_step_floor_is_checked_and_honoured() {
+    // a floor above the step, and an end time whose last step would fall below the floor
+    let p = compile_problems(SolverSpec {
+        min_step: Some(2e-3),
+        ..Default::default()
+    });
+    assert_eq!(p[0].path, "solver.min_step", "{p:?}");
+    let p = compile_problems(SolverSpec {
+        t_end: 1.0 + 1e-7,
+        ..Default::default()
+    });
+    assert_eq!(p[0].path, "solver.t_end", "{p:?}");
+    assert!(p[0].rule.contains("min_step"), "{}", p[0].rule);
+    // error control on a far too coarse step: the steps shrink, never below min_step
+    let min_step = 2e-3;
+    let model = pendulum_with(SolverSpec {
+        step: 0.05,
+        t_end: 3.0,
+        min_step: Some(min_step),
+        error_tolerance: Some(1e-6),
+        ..Default::default()
+    })
+    .compile()
+    .unwrap();
+    let mut data = Data::new(&model);
+    let mut shortest = f64::INFINITY;
+    let mut n = 0;
+    while data.time() < 3.0 - 1e-9 {
+        step(&model, &mut data, None).unwrap();
+        shortest = shortest.min(data.last_step.h);
+        n += 1;
+    }
+    let steps = data.totals.steps;
+    eprintln!("{n} output steps, {steps} steps, shortest {shortest:.3e} s");
+    assert!(steps > 2 * n, "the error control must have cut the steps");
+    assert!(shortest >= min_step * (1.0 - 1e-12), "a step of {shortest} s");
+}
