@@ -23,7 +23,7 @@ pub mod window;
 pub use comfort::{ComfortReport, Weighting, comfort_metrics};
 pub use error::{Result, SignalError};
 pub use filter::{Band, Sos, butterworth};
-pub use resample::{Delay, estimate_delay};
+pub use resample::{Delay, Sampling, UniformRecord, estimate_delay, to_uniform};
 pub use spectral::{
     Average, CrossSpectrum, Detrend, Scaling, Spectrum, WelchParams, coherence, csd,
     transfer_function, welch,

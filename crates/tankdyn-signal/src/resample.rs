@@ -107,6 +107,113 @@ pub fn resample_uniform(t: &[f64], x: &[f64], fs: f64) -> Result<(Vec<f64>, Vec<
     Ok((grid, y))
 }
 
+/// How [`to_uniform`] put a record on a uniform time base.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Sampling {
+    /// Steps equal within 0.1 % of the mean step: used as they are.
+    Uniform,
+    /// Steps vary by more, but every time stamp lies within a quarter step of the uniform
+    /// grid (time printed with few digits): used as they are, at the mean rate.
+    Rounded {
+        /// Largest step deviation relative to the mean step [-].
+        jitter: f64,
+        /// Largest distance of a time stamp from the uniform grid [steps].
+        grid_deviation: f64,
+    },
+    /// Irregular: resampled linearly at the rate of the median step (robust to gaps and
+    /// drop-outs).
+    Resampled { jitter: f64, grid_deviation: f64 },
+}
+
+impl std::fmt::Display for Sampling {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Sampling::Uniform => f.write_str("uniform"),
+            Sampling::Rounded { grid_deviation, .. } => write!(
+                f,
+                "time stamps deviate from a uniform grid by at most {grid_deviation:.3} steps (rounding); treated as uniform"
+            ),
+            Sampling::Resampled {
+                jitter,
+                grid_deviation,
+            } => write!(
+                f,
+                "sampling is not uniform (step varies by {:.2} %, time stamps up to {grid_deviation:.2} steps off a uniform grid); resampled linearly at the median step's rate",
+                jitter * 100.0
+            ),
+        }
+    }
+}
+
+/// Columns on one uniform time base.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UniformRecord {
+    /// Sample times [s], `start + k/fs` (or the original stamps when they were uniform).
+    pub time: Vec<f64>,
+    /// Sample rate [Hz].
+    pub fs: f64,
+    pub columns: Vec<Vec<f64>>,
+    pub sampling: Sampling,
+}
+
+/// Puts columns sampled at the times `t` [s] (finite, strictly increasing, 2 at least) on a
+/// uniform time base: steps within 0.1 % of the mean are kept; time stamps within a quarter
+/// step of the uniform grid are kept (rounded printing); anything else is resampled linearly
+/// onto the grid at the median step's rate.
+pub fn to_uniform(t: Vec<f64>, columns: Vec<Vec<f64>>) -> Result<UniformRecord> {
+    let tb = time_base(&t)?;
+    for c in &columns {
+        if c.len() != t.len() {
+            return Err(SignalError::LengthMismatch {
+                a: t.len(),
+                b: c.len(),
+            });
+        }
+    }
+    let dt = 1.0 / tb.fs;
+    let grid_deviation = t
+        .iter()
+        .enumerate()
+        .map(|(k, x)| (x - (tb.start + k as f64 * dt)).abs() / dt)
+        .fold(0.0, f64::max);
+    if tb.jitter <= 1e-3 {
+        return Ok(UniformRecord {
+            time: t,
+            fs: tb.fs,
+            columns,
+            sampling: Sampling::Uniform,
+        });
+    }
+    if grid_deviation <= 0.25 {
+        return Ok(UniformRecord {
+            time: t,
+            fs: tb.fs,
+            columns,
+            sampling: Sampling::Rounded {
+                jitter: tb.jitter,
+                grid_deviation,
+            },
+        });
+    }
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let fs = 1.0 / steps[steps.len() / 2];
+    let grid = uniform_grid(tb.start, tb.end, fs)?;
+    let columns = columns
+        .iter()
+        .map(|c| interp_linear(&t, c, &grid))
+        .collect::<Result<_>>()?;
+    Ok(UniformRecord {
+        time: grid,
+        fs,
+        columns,
+        sampling: Sampling::Resampled {
+            jitter: tb.jitter,
+            grid_deviation,
+        },
+    })
+}
+
 /// Time offset between two uniformly sampled records.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Delay {
@@ -208,6 +315,48 @@ pub fn estimate_delay(reference: &[f64], delayed: &[f64], fs: f64, max_lag: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Uniform stamps are kept; rounded ones too, at the mean rate; a record with a drop-out
+    /// is resampled at the median step, and a linear signal stays exact.
+    #[test]
+    fn records_are_put_on_a_uniform_time_base() {
+        let t: Vec<f64> = (0..100).map(|k| k as f64 * 0.01).collect();
+        let r = to_uniform(t.clone(), vec![t.clone()]).unwrap();
+        assert_eq!(r.sampling, Sampling::Uniform);
+        assert_eq!(r.time, t);
+        assert!((r.fs - 100.0).abs() < 1e-9);
+        // printed with 3 digits from a 300 Hz clock: stamps within half a millisecond
+        let t: Vec<f64> = (0..300)
+            .map(|k| (k as f64 / 300.0 * 1000.0).round() / 1000.0)
+            .collect();
+        let r = to_uniform(t.clone(), vec![vec![1.0; 300]]).unwrap();
+        assert!(
+            matches!(r.sampling, Sampling::Rounded { .. }),
+            "{:?}",
+            r.sampling
+        );
+        assert_eq!(r.time, t);
+        // 100 Hz with 10 samples missing in the middle
+        let t: Vec<f64> = (0..200)
+            .filter(|k| !(90..100).contains(k))
+            .map(|k| k as f64 * 0.01)
+            .collect();
+        let x: Vec<f64> = t.iter().map(|t| 3.0 * t - 1.0).collect();
+        let r = to_uniform(t, vec![x]).unwrap();
+        assert!(
+            matches!(r.sampling, Sampling::Resampled { .. }),
+            "{:?}",
+            r.sampling
+        );
+        assert!((r.fs - 100.0).abs() < 1e-6, "{}", r.fs);
+        assert_eq!(r.time.len(), 200);
+        for (tk, xk) in r.time.iter().zip(&r.columns[0]) {
+            assert!((xk - (3.0 * tk - 1.0)).abs() < 1e-12);
+        }
+        assert!(r.sampling.to_string().contains("resampled linearly"));
+        assert!(to_uniform(vec![0.0, 1.0], vec![vec![1.0]]).is_err());
+        assert!(to_uniform(vec![0.0, 0.0], vec![]).is_err());
+    }
 
     fn bump(t: f64) -> f64 {
         // Smooth, aperiodic test signal.
