@@ -295,14 +295,21 @@ fn bad_drive_files_are_located() {
     write(&d, "s.csv", "t,w\n0,0\n0.5,1.0\n1.0,oops\n");
     let f = write(&d, "b.toml", &with_file("s.csv", "omega"));
     let o = tankdyn(&d, &["run", &f, "--quiet"]);
-    assert_bad_input(&o, &["multibody.drive.file", "no column `omega`", "t, w"]);
+    assert_bad_input(
+        &o,
+        &[
+            "multibody.drive.file",
+            "column `omega`: missing column",
+            "t, w",
+        ],
+    );
     let f = write(&d, "c.toml", &with_file("s.csv", "w"));
     let o = tankdyn(&d, &["run", &f, "--quiet"]);
-    assert_bad_input(&o, &["s.csv:4: column `w`: `oops` is not a number"]);
+    assert_bad_input(&o, &["s.csv: line 4, column `w`: `oops` is not a number"]);
     write(&d, "t.csv", "t,w\n0,0\n0.5,1.0\n0.5,2.0\n");
     let f = write(&d, "e.toml", &with_file("t.csv", "w"));
     let o = tankdyn(&d, &["run", &f, "--quiet"]);
-    assert_bad_input(&o, &["t.csv:4: column `t`: times must increase strictly"]);
+    assert_bad_input(&o, &["t.csv: line 4, column `t`: must increase strictly"]);
 }
 
 /// An absurd drive (10¹⁰ N·m on each sprocket) breaks the model within a few milliseconds:

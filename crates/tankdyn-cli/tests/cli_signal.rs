@@ -364,7 +364,7 @@ fn rounded_time_stamps_are_uniform_and_irregular_sampling_is_resampled() {
     let o = run(&["psd", f.to_str().unwrap(), "--column", "x"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("resampled linearly"), "{}", stderr(&o));
-    assert!(stderr(&o).contains("rate 100.000000 Hz"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("rate (100.000000 Hz)"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -427,15 +427,15 @@ fn bad_input_gives_located_errors_and_exit_code_2() {
     assert_input_error(&run(&["psd", missing, "--column", "az"]), &["nope.csv"]);
     assert_input_error(
         &run(&["psd", &good, "--column", "ax"]),
-        &["good.csv", "no column `ax`", "time, az"],
+        &["good.csv", "column `ax`: missing column", "time, az"],
     );
     assert_input_error(
         &run(&["psd", &nonmono, "--column", "az"]),
-        &["nonmono.csv", "line 4", "strictly increasing"],
+        &["nonmono.csv", "line 4", "increase strictly"],
     );
     assert_input_error(
         &run(&["psd", &nan, "--column", "az"]),
-        &["nan.csv", "line 3", "`az`", "not finite"],
+        &["nan.csv", "line 3", "`az`", "not a finite number"],
     );
     assert_input_error(
         &run(&["psd", &gap, "--column", "az"]),
@@ -522,7 +522,7 @@ fn bad_input_gives_located_errors_and_exit_code_2() {
             "--out",
             out,
         ]),
-        &["timeseries.csv", "no column `hull_ax`"],
+        &["timeseries.csv", "column `hull_ax`: missing column"],
     );
     assert_input_error(
         &run(&[
@@ -651,7 +651,7 @@ fn bad_input_gives_located_errors_and_exit_code_2() {
     );
     assert_input_error(
         &run(&["plot", res, "--channels", "hull_q"]),
-        &["no column `hull_q`"],
+        &["column `hull_q`: missing column"],
     );
     assert_input_error(&run(&["plot", res, "--out", "a.jpg"]), &[".png or .svg"]);
     assert_input_error(&run(&["plot", missing]), &["no such file"]);

@@ -107,6 +107,9 @@ pub struct Report {
     pub segment: Option<f64>,
     pub error_definition: &'static str,
     pub pairs: Vec<PairReport>,
+    /// What reading the files noted (a unit not known, sampling resampled); omitted when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// `(sim − test)/test · 100`, signed [%].
@@ -143,13 +146,7 @@ struct Rec<'a> {
 
 impl<'a> Rec<'a> {
     /// The samples with `lo <= t + shift <= hi`.
-    fn window(
-        t: &'a Table,
-        c: &'a Column,
-        lo: f64,
-        hi: f64,
-        shift: f64,
-    ) -> Result<Rec<'a>> {
+    fn window(t: &'a Table, c: &'a Column, lo: f64, hi: f64, shift: f64) -> Result<Rec<'a>> {
         let i0 = t.time.partition_point(|x| x + shift < lo);
         let i1 = t.time.partition_point(|x| x + shift <= hi);
         if i1 < i0 + 4 {
@@ -494,10 +491,12 @@ pub fn run(a: &Settings) -> Result<(Report, Vec<String>)> {
         segment: a.segment,
         error_definition: "(simulation - test) / test * 100, signed, percent",
         pairs: reports,
+        notes: test.notes.iter().chain(&sim.notes).cloned().collect(),
     };
     let w = |name: &str, text: &str| -> Result<()> {
         let p = a.out.join(name);
-        std::fs::write(&p, text).map_err(|e| SimError::io(format!("cannot write {}", p.display()), e))
+        std::fs::write(&p, text)
+            .map_err(|e| SimError::io(format!("cannot write {}", p.display()), e))
     };
     w("compare.md", &md)?;
     w("compare.csv", &csv)?;
@@ -520,5 +519,4 @@ mod tests {
         assert!((nf - 1.9868).abs() < 1e-3, "{nf}");
         assert_eq!(error_percent(0.0, 1.0), None);
     }
-
 }

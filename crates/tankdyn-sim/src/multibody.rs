@@ -9,7 +9,9 @@ use std::time::Instant;
 
 use serde::Serialize;
 use serde_json::json;
+use tankdyn_core::table::{self, ColumnSpec, Pick, TableError, TableSpec, UnitRule};
 use tankdyn_core::{Channel, MemoryRecorder, Recorder, STANDARD_GRAVITY};
+use tankdyn_signal::stats::RunningStats;
 use tankdyn_spec::{ColumnRef, DriveKind, LoadedScenario, MultibodySpec, TrackSide};
 use tankdyn_terrain::{Course, SpeedSchedule};
 use tankdyn_tracked::{BuildOptions, Drive, Side, TimeTable, TrackedParams};
@@ -74,111 +76,42 @@ fn speed_table(speed: &SpeedSchedule, ramp: f64, duration: f64, scale: f64) -> T
     TimeTable { t, v }
 }
 
-/// Header names of a CSV file with units in brackets removed (`t [s]` → `t`).
-fn header_name(h: &str) -> String {
-    h.split('[')
-        .next()
-        .unwrap_or("")
-        .trim()
-        .trim_matches('"')
-        .to_string()
-}
-
-fn split_fields(line: &str) -> Vec<&str> {
-    if line.contains(',') {
-        line.split(',').map(str::trim).collect()
-    } else if line.contains(';') {
-        line.split(';').map(str::trim).collect()
-    } else {
-        line.split_whitespace().collect()
-    }
-}
-
-/// A time table from CSV text: columns chosen by header name or 0-based index; `#` comment
-/// lines and empty lines skipped; every problem names the file's line and column.
+/// A drive's time table from CSV text with the project's table reader
+/// ([`tankdyn_core::table`]): time and value columns by header name or 0-based index, an
+/// optional header row, `#` comments, `,` `;` or blank separators; time in s (or its header's
+/// unit); values converted to `si` from the header's unit, or from `unit` (the scenario's),
+/// which a header unit must agree with; times strictly increasing, 2 rows at least. Every
+/// error names the file, line, column and rule.
 pub fn table_from_csv(
     text: &str,
     file: &str,
     time_col: &ColumnRef,
     value_col: &ColumnRef,
-    factor: f64,
-) -> Result<TimeTable, String> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
-        .peekable();
-    let mut header: Option<Vec<String>> = None;
-    if let Some((_, first)) = lines.peek() {
-        let f = split_fields(first);
-        if f.iter().any(|x| x.parse::<f64>().is_err()) {
-            header = Some(f.iter().map(|h| header_name(h)).collect());
-            lines.next();
-        }
+    unit: Option<&str>,
+    si: Option<&str>,
+) -> Result<TimeTable, TableError> {
+    let mut value = ColumnSpec::new(Pick::from(value_col)).unit(match unit {
+        Some(u) => UnitRule::Given(u.to_string()),
+        None => UnitRule::Header,
+    });
+    if let Some(si) = si {
+        value = value.si(si);
     }
-    let resolve = |c: &ColumnRef| -> Result<(usize, String), String> {
-        match c {
-            ColumnRef::Index(i) => Ok((
-                *i,
-                header
-                    .as_ref()
-                    .and_then(|h| h.get(*i).cloned())
-                    .unwrap_or_else(|| format!("#{i}")),
-            )),
-            ColumnRef::Name(n) => match &header {
-                Some(h) => h
-                    .iter()
-                    .position(|x| x == n)
-                    .map(|i| (i, n.clone()))
-                    .ok_or_else(|| {
-                        format!("{file}: no column `{n}` (the header has: {})", h.join(", "))
-                    }),
-                None => Err(format!(
-                    "{file}: column `{n}` named but the file has no header line"
-                )),
-            },
-        }
-    };
-    let (it, nt) = resolve(time_col)?;
-    let (iv, nv) = resolve(value_col)?;
-    let (mut t, mut v) = (Vec::new(), Vec::new());
-    for (line, l) in lines {
-        let f = split_fields(l);
-        let get = |i: usize, name: &str| -> Result<f64, String> {
-            let s = f.get(i).ok_or_else(|| {
-                format!(
-                    "{file}:{line}: column `{name}` missing ({} fields on the line)",
-                    f.len()
-                )
-            })?;
-            let x: f64 = s
-                .parse()
-                .map_err(|_| format!("{file}:{line}: column `{name}`: `{s}` is not a number"))?;
-            if !x.is_finite() {
-                return Err(format!("{file}:{line}: column `{name}`: must be finite"));
-            }
-            Ok(x)
-        };
-        let a = get(it, &nt)?;
-        let b = get(iv, &nv)?;
-        if let Some(&prev) = t.last() {
-            if a <= prev {
-                return Err(format!(
-                    "{file}:{line}: column `{nt}`: times must increase strictly (got {a} after {prev})"
-                ));
-            }
-        }
-        t.push(a);
-        v.push(b * factor);
-    }
-    if t.len() < 2 {
-        return Err(format!(
-            "{file}: a time table needs at least 2 data rows (got {})",
-            t.len()
-        ));
-    }
-    Ok(TimeTable { t, v })
+    let t = table::parse(
+        text,
+        file,
+        &TableSpec::time_table(Pick::from(time_col), vec![value]),
+    )?;
+    let v = t
+        .columns
+        .into_iter()
+        .next()
+        .map(|c| c.values)
+        .unwrap_or_default();
+    Ok(TimeTable {
+        t: t.key.map(|k| k.values).unwrap_or_default(),
+        v,
+    })
 }
 
 /// ∫₀^T table dt (trapezoid on the table, held outside) [unit·s].
@@ -223,8 +156,15 @@ pub fn setup(sc: &LoadedScenario) -> Result<MbSetup> {
         let file = d.file.clone().unwrap_or_default();
         let text = crate::files::scenario_data(&sc.doc.file, &file)
             .map_err(|e| located(sc, "multibody.drive.file", e))?;
-        table_from_csv(&text, &file, &d.time_column, &d.column, factor)
-            .map_err(|e| located(sc, "multibody.drive.file", e))
+        table_from_csv(
+            &text,
+            &file,
+            &d.time_column,
+            &d.column,
+            d.unit.as_deref(),
+            d.si_unit(),
+        )
+        .map_err(|e| located(sc, "multibody.drive.file", e))
     };
     let factor = d.unit_factor().unwrap_or(1.0);
     let (drive, distance, drive_json) = match d.kind {
@@ -414,14 +354,18 @@ pub struct Analysis {
     pub notes: Vec<String>,
 }
 
-fn level(x: &[f64]) -> Level {
-    let n = x.len().max(1) as f64;
-    let mean = x.iter().sum::<f64>() / n;
-    Level {
-        rms: (x.iter().map(|v| v * v).sum::<f64>() / n).sqrt(),
-        peak: x.iter().fold(0.0f64, |m, v| m.max(v.abs())),
-        mean,
+impl From<RunningStats> for Level {
+    fn from(s: RunningStats) -> Level {
+        Level {
+            rms: s.rms(),
+            peak: s.peak(),
+            mean: s.mean(),
+        }
     }
+}
+
+fn level(x: &[f64]) -> Level {
+    RunningStats::of(x).into()
 }
 
 /// Welch spectrum of `x` (Hann, 50 % overlap, linear detrend) with `nperseg` samples per
@@ -507,7 +451,7 @@ pub fn analyse(
         (idx.len() - 1) as f64 / (t[*idx.last().unwrap()] - t[idx[0]])
     };
     let speed = col("hull.speed");
-    a.speed_mean = speed.iter().sum::<f64>() / speed.len().max(1) as f64;
+    a.speed_mean = RunningStats::of(&speed).mean();
     a.speed_target_mean = target.map(|s| {
         idx.iter()
             .map(|&i| s.speed(mem.time[i]) * ramp_factor(mem.time[i], ramp))
@@ -522,7 +466,7 @@ pub fn analyse(
             l
         }
     };
-    a.sprocket_implied_speed = pitch_radius * ws.iter().sum::<f64>() / ws.len().max(1) as f64;
+    a.sprocket_implied_speed = pitch_radius * RunningStats::of(&ws).mean();
     a.slip = (a.sprocket_implied_speed.abs() > 1e-3)
         .then(|| 1.0 - a.speed_mean / a.sprocket_implied_speed);
     let gl = col("L.ground_force");
@@ -536,7 +480,7 @@ pub fn analyse(
     a.above_wheel1_acc = level(&col("acc.above_wheel1"));
     a.wheel1_acc = level(&col("acc.wheel1"));
     let pitch = col("hull.pitch");
-    let pm = pitch.iter().sum::<f64>() / n as f64;
+    let pm = RunningStats::of(&pitch).mean();
     let dev: Vec<f64> = pitch.iter().map(|p| p - pm).collect();
     a.pitch = Level {
         mean: pm,
@@ -841,26 +785,27 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
     notes
 }
 
-
 /// A multibody run's failure as the application layer's error, with its time and element.
 pub(crate) fn run_error(e: tankdyn_tracked::run::RunError) -> SimError {
     use tankdyn_tracked::run::RunError;
     match e {
         RunError::Mbd(m) => m.into(),
-        RunError::Diverged { time, ref contact, .. } => SimError::Run(crate::error::RunFailure {
+        RunError::Diverged {
+            time, ref contact, ..
+        } => SimError::Run(crate::error::RunFailure {
             message: e.to_string(),
             time: Some(time),
             element: Some(contact.clone()),
             quantity: Some("contact force".into()),
         }),
-        RunError::ThrownTrack { time, side, shoe, .. } => {
-            SimError::Run(crate::error::RunFailure {
-                message: e.to_string(),
-                time: Some(time),
-                element: Some(format!("{side:?} shoe {shoe}")),
-                quantity: Some("offset from the track plane".into()),
-            })
-        }
+        RunError::ThrownTrack {
+            time, side, shoe, ..
+        } => SimError::Run(crate::error::RunFailure {
+            message: e.to_string(),
+            time: Some(time),
+            element: Some(format!("{side:?} shoe {shoe}")),
+            quantity: Some("offset from the track plane".into()),
+        }),
         other => SimError::run(other.to_string()),
     }
 }

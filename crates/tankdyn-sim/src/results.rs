@@ -30,39 +30,9 @@ pub struct CsvRecorder {
     line: String,
 }
 
-/// Running statistics of one channel, updated per sample without storing the history.
-#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
-pub struct RunningStats {
-    pub n: usize,
-    pub sum: f64,
-    pub sum_sq: f64,
-    pub min: f64,
-    pub max: f64,
-}
-
-impl RunningStats {
-    pub fn push(&mut self, x: f64) {
-        if self.n == 0 {
-            self.min = x;
-            self.max = x;
-        }
-        self.n += 1;
-        self.sum += x;
-        self.sum_sq += x * x;
-        self.min = self.min.min(x);
-        self.max = self.max.max(x);
-    }
-    pub fn mean(&self) -> f64 {
-        self.sum / self.n.max(1) as f64
-    }
-    pub fn rms(&self) -> f64 {
-        (self.sum_sq / self.n.max(1) as f64).sqrt()
-    }
-    /// Largest absolute value.
-    pub fn peak(&self) -> f64 {
-        self.min.abs().max(self.max.abs())
-    }
-}
+/// Running statistics of one channel, updated per sample (the one implementation, in
+/// `tankdyn-signal`).
+pub use tankdyn_signal::stats::RunningStats;
 
 impl CsvRecorder {
     /// Creates `timeseries.csv` in `dir` (which [`prepare_folder`] has made ready).
@@ -189,7 +159,10 @@ pub fn prepare_folder(dir: &Path, force: bool) -> Result<()> {
                 let p = dir.join(f);
                 if p.exists() {
                     std::fs::remove_file(&p).map_err(|e| {
-                        SimError::io(format!("cannot remove the earlier run's {}", p.display()), e)
+                        SimError::io(
+                            format!("cannot remove the earlier run's {}", p.display()),
+                            e,
+                        )
                     })?;
                 }
             }
@@ -213,8 +186,8 @@ impl CsvRecorder {
                         rms: s.rms(),
                         peak: s.peak(),
                         mean: s.mean(),
-                        min: s.min,
-                        max: s.max,
+                        min: s.min(),
+                        max: s.max(),
                     },
                 )
             })

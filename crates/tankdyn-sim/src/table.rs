@@ -1,10 +1,13 @@
-//! The reader of time tables that `psd`, `compare` and `plot` share ([`read_table`]): a
-//! header row, a time column (or a sample rate), unit suffixes in headers converted to SI,
-//! located errors; and the Welch parameters of the command-line options.
+//! The time tables that `psd`, `compare` and `plot` read ([`read_table`]): the project's
+//! table reader ([`tankdyn_core::table`]: header units converted to SI, located errors, a
+//! size budget) with a time column or a sample rate, put on a uniform time base
+//! ([`tankdyn_signal::resample::to_uniform`]); and the Welch parameters of the command-line
+//! options.
 
 use std::path::{Path, PathBuf};
 
-use tankdyn_signal::resample;
+use tankdyn_core::table::{self, ColumnSpec, DEFAULT_MAX_BYTES, Pick, TableErrorKind, TableSpec};
+use tankdyn_signal::resample::{Sampling, to_uniform};
 use tankdyn_signal::spectral::{Detrend, Scaling, WelchParams, auto_nperseg};
 use tankdyn_signal::window::Window;
 
@@ -28,6 +31,9 @@ pub struct Table {
     pub time: Vec<f64>,
     pub fs: f64,
     pub columns: Vec<Column>,
+    /// What the user should know: a unit not known (values used as written), time stamps
+    /// rounded or resampled.
+    pub notes: Vec<String>,
 }
 
 /// Where sample times come from.
@@ -42,7 +48,9 @@ pub enum TimeSource {
 impl TimeSource {
     pub fn from_args(time_column: &Option<String>, fs: Option<f64>) -> Result<TimeSource> {
         match (time_column, fs) {
-            (Some(_), Some(_)) => Err(SimError::input("give either --time-column or --fs, not both")),
+            (Some(_), Some(_)) => Err(SimError::input(
+                "give either --time-column or --fs, not both",
+            )),
             (_, Some(fs)) => {
                 if !(fs.is_finite() && fs > 0.0) {
                     return Err(SimError::input(format!(
@@ -56,295 +64,73 @@ impl TimeSource {
     }
 }
 
-/// Splits a header into name and unit: `az [m/s^2]` and `az (m/s2)` → (`az`, `m/s^2`).
-pub fn split_header(h: &str) -> (String, Option<String>) {
-    let h = h.trim();
-    for (open, close) in [('[', ']'), ('(', ')')] {
-        if h.ends_with(close)
-            && let Some(i) = h.rfind(open)
-        {
-            let name = h[..i].trim();
-            let unit = h[i + 1..h.len() - 1].trim();
-            if !name.is_empty() {
-                return (name.to_string(), Some(unit.to_string()));
-            }
-        }
-    }
-    (h.to_string(), None)
-}
-
-/// Factor to SI and the SI unit for a unit suffix; `None` when not recognised.
-pub fn unit_to_si(unit: &str) -> Option<(f64, &'static str)> {
-    let u: String = unit.chars().filter(|c| !c.is_whitespace()).collect();
-    let deg = std::f64::consts::PI / 180.0;
-    Some(match u.as_str() {
-        "m/s^2" | "m/s2" | "m/s²" | "ms^-2" | "m·s^-2" => (1.0, "m/s^2"),
-        "g" => (tankdyn_core::STANDARD_GRAVITY, "m/s^2"),
-        "mm/s^2" | "mm/s2" | "mm/s²" => (1e-3, "m/s^2"),
-        "ft/s^2" | "ft/s2" | "ft/s²" => (0.3048, "m/s^2"),
-        "m/s" => (1.0, "m/s"),
-        "km/h" => (1.0 / 3.6, "m/s"),
-        "m" => (1.0, "m"),
-        "mm" => (1e-3, "m"),
-        "rad" => (1.0, "rad"),
-        "deg" | "°" => (deg, "rad"),
-        "rad/s" => (1.0, "rad/s"),
-        "deg/s" | "°/s" => (deg, "rad/s"),
-        "rad/s^2" | "rad/s2" => (1.0, "rad/s^2"),
-        "deg/s^2" | "deg/s2" => (deg, "rad/s^2"),
-        "s" => (1.0, "s"),
-        "ms" => (1e-3, "s"),
-        "N" => (1.0, "N"),
-        "kN" => (1e3, "N"),
-        "Nm" | "N·m" | "N*m" => (1.0, "N·m"),
-        "Hz" => (1.0, "Hz"),
-        "rpm" => (2.0 * std::f64::consts::PI / 60.0, "rad/s"),
-        "" | "-" | "1" => (1.0, ""),
-        _ => return None,
-    })
-}
-
 /// Reads the columns `names` and the time base of a CSV file.
 ///
-/// Rules: one header row; `#` starts a comment line; fields are trimmed; columns are matched
-/// by the header without its unit suffix (or the full header); recognised units are converted
-/// to SI; every value must be a finite number; time must be strictly increasing. Slightly
-/// irregular sampling (step varying by more than 0.1 %) is resampled linearly onto a uniform
-/// grid at the rate of the median step (a note is printed), unless every time stamp lies within a quarter
-/// step of the uniform grid (time printed with few digits), which is treated as uniform.
-/// Errors name the file, column and line.
-pub fn read_table(
-    path: &Path,
-    names: &[String],
-    time: &TimeSource,
-) -> Result<Table> {
+/// Rules: those of [`tankdyn_core::table`] (header row, `#` comments, `,` `;` or blanks,
+/// columns by the header without its unit or the full header, known units converted to SI
+/// and an unknown one kept with a note, every value a finite number, time in a time unit and
+/// strictly increasing, 2 rows at least, at most 1 GiB). Sampling that is not uniform is
+/// handled by [`to_uniform`] (a note says so). Errors name the file, line, column and rule.
+pub fn read_table(path: &Path, names: &[String], time: &TimeSource) -> Result<Table> {
     let file = std::fs::File::open(path)
         .map_err(|e| SimError::input(format!("cannot open {}: {e}", path.display())))?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(std::io::BufReader::with_capacity(1 << 20, file));
-    let headers = rdr
-        .headers()
-        .map_err(|e| {
-            SimError::input(format!(
-                "{}: cannot read the header row: {e}",
-                path.display()
-            ))
-        })?
-        .clone();
-    if headers.is_empty() || headers.iter().all(|h| h.is_empty()) {
-        return Err(SimError::input(format!(
-            "{}: the file is empty or has no header row",
-            path.display()
-        )));
-    }
-    let parsed: Vec<(String, Option<String>)> = headers.iter().map(split_header).collect();
-    let list = || headers.iter().collect::<Vec<_>>().join(", ");
-    let find = |want: &str| -> Result<usize> {
-        let hits: Vec<usize> = (0..headers.len())
-            .filter(|&i| headers.get(i) == Some(want) || parsed[i].0 == want)
-            .collect();
-        match hits.as_slice() {
-            [i] => Ok(*i),
-            [] => Err(SimError::input(format!(
-                "{}: no column `{want}` (columns: {})",
-                path.display(),
-                list()
-            ))),
-            _ => Err(SimError::input(format!(
-                "{}: column name `{want}` is ambiguous (matches {} columns)",
-                path.display(),
-                hits.len()
-            ))),
-        }
-    };
-    let time_idx = match time {
+    let key = match time {
         TimeSource::Rate(_) => None,
-        TimeSource::Column(Some(name)) => Some(find(name)?),
+        TimeSource::Column(Some(n)) => Some(ColumnSpec::new(n.as_str()).si("s")),
         TimeSource::Column(None) => {
-            let hits: Vec<usize> = (0..parsed.len())
-                .filter(|&i| matches!(parsed[i].0.to_ascii_lowercase().as_str(), "time" | "t"))
-                .collect();
-            match hits.as_slice() {
-                [i] => Some(*i),
-                [] => {
-                    return Err(SimError::input(format!(
-                        "{}: no time column (`time` or `t`); name one with --time-column or give the sample rate with --fs (columns: {})",
-                        path.display(),
-                        list()
-                    )));
-                }
-                _ => {
-                    return Err(SimError::input(format!(
-                        "{}: several columns look like time; choose one with --time-column",
-                        path.display()
-                    )));
-                }
-            }
+            Some(ColumnSpec::new(Pick::AnyOf(vec!["time".into(), "t".into()])).si("s"))
         }
     };
-    let idx: Vec<usize> = names
-        .iter()
-        .map(|n| find(n))
-        .collect::<Result<_>>()?;
-    let factor_of = |i: usize, what: &str| -> (f64, String) {
-        match &parsed[i].1 {
-            None => (1.0, String::new()),
-            Some(u) => match unit_to_si(u) {
-                Some((f, si)) => (f, si.to_string()),
-                None => {
-                    eprintln!(
-                        "note: {}: unit `{u}` of {what} `{}` not recognised; values used as they are",
-                        path.display(),
-                        parsed[i].0
-                    );
-                    (1.0, u.clone())
-                }
-            },
-        }
+    let spec = TableSpec {
+        key,
+        columns: names.iter().map(|n| ColumnSpec::new(n.as_str())).collect(),
+        min_rows: 2,
+        max_bytes: DEFAULT_MAX_BYTES,
     };
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); idx.len()];
-    let mut t: Vec<f64> = Vec::new();
-    let t_factor = match time_idx {
-        Some(i) => {
-            let (f, u) = factor_of(i, "time column");
-            if !(u == "s" || u.is_empty()) {
-                return Err(SimError::input(format!(
-                    "{}: time column `{}` has unit `{u}`; expected s or ms",
-                    path.display(),
-                    parsed[i].0
-                )));
+    let name = path.display().to_string();
+    let t = table::read(std::io::BufReader::new(file), &name, &spec).map_err(|e| {
+        let time_col =
+            matches!(time, TimeSource::Column(None)) && e.column.as_deref() == Some("time` or `t");
+        let hint = match e.kind {
+            TableErrorKind::MissingColumn if time_col => {
+                "; name the time column with --time-column or give the sample rate with --fs"
             }
-            f
+            TableErrorKind::Ambiguous if time_col => "; choose one with --time-column",
+            _ => "",
+        };
+        SimError::input(format!("{e}{hint}"))
+    })?;
+    let mut notes = t.notes;
+    let (meta, values): (Vec<(String, String)>, Vec<Vec<f64>>) = t
+        .columns
+        .into_iter()
+        .map(|c| ((c.name, c.unit), c.values))
+        .unzip();
+    let (time, fs, values) = match (time, t.key) {
+        (TimeSource::Rate(fs), _) => {
+            let n = t.lines.len();
+            ((0..n).map(|k| k as f64 / fs).collect(), *fs, values)
         }
-        None => 1.0,
-    };
-    let mut rec = csv::StringRecord::new();
-    let parse = |s: &str, col: usize, line: u64| -> Result<f64> {
-        let name = headers.get(col).unwrap_or("?");
-        if s.is_empty() {
-            return Err(SimError::input(format!(
-                "{}: line {line}, column `{name}`: empty value (gaps are not allowed; fill or cut the record)",
-                path.display()
-            )));
-        }
-        match s.parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
-            Ok(v) => Err(SimError::input(format!(
-                "{}: line {line}, column `{name}`: value {v} is not finite (NaN gaps are not allowed)",
-                path.display()
-            ))),
-            Err(_) => Err(SimError::input(format!(
-                "{}: line {line}, column `{name}`: `{s}` is not a number",
-                path.display()
-            ))),
-        }
-    };
-    loop {
-        match rdr.read_record(&mut rec) {
-            Ok(false) => break,
-            Ok(true) => {}
-            Err(e) => {
-                let line = e.position().map(|p| p.line()).unwrap_or(0);
-                return Err(SimError::input(format!("{}: line {line}: {e}", path.display())));
+        (TimeSource::Column(_), Some(k)) => {
+            let u = to_uniform(k.values, values)
+                .map_err(|e| SimError::input(format!("{name}: column `{}`: {e}", k.name)))?;
+            if u.sampling != Sampling::Uniform {
+                notes.push(format!("{name}: {} ({:.6} Hz)", u.sampling, u.fs));
             }
+            (u.time, u.fs, u.columns)
         }
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        if let Some(ti) = time_idx {
-            let v = parse(rec.get(ti).unwrap_or(""), ti, line)? * t_factor;
-            if let Some(&prev) = t.last()
-                && v <= prev
-            {
-                return Err(SimError::input(format!(
-                    "{}: line {line}, column `{}`: time {v} s is not after the previous row's {prev} s (time must be strictly increasing)",
-                    path.display(),
-                    headers.get(ti).unwrap_or("?")
-                )));
-            }
-            t.push(v);
-        }
-        for (c, &i) in idx.iter().enumerate() {
-            cols[c].push(parse(rec.get(i).unwrap_or(""), i, line)?);
-        }
-    }
-    let n = cols.first().map_or(t.len(), |c| c.len());
-    if n < 2 {
-        return Err(SimError::input(format!(
-            "{}: needs at least 2 data rows (got {n})",
-            path.display()
-        )));
-    }
-    let columns: Vec<Column> = idx
-        .iter()
-        .zip(cols)
-        .map(|(&i, mut v)| {
-            let (f, unit) = factor_of(i, "column");
-            if f != 1.0 {
-                v.iter_mut().for_each(|x| *x *= f);
-            }
-            Column {
-                name: parsed[i].0.clone(),
-                unit,
-                values: v,
-            }
-        })
-        .collect();
-    let (time, fs, columns) = match time {
-        TimeSource::Rate(fs) => ((0..n).map(|k| k as f64 / fs).collect(), *fs, columns),
-        TimeSource::Column(_) => {
-            let tb =
-                resample::time_base(&t).map_err(|e| SimError::input(format!("{}: {e}", path.display())))?;
-            // Largest distance of a time stamp from the uniform grid, in steps: printed time
-            // stamps rounded to a few digits stay within half a step and are treated as uniform.
-            let dt = 1.0 / tb.fs;
-            let grid_dev = t
-                .iter()
-                .enumerate()
-                .map(|(k, x)| (x - (tb.start + k as f64 * dt)).abs() / dt)
-                .fold(0.0, f64::max);
-            if tb.jitter > 1e-3 && grid_dev <= 0.25 {
-                eprintln!(
-                    "note: {}: time stamps deviate from a uniform {:.6} Hz grid by at most {:.3} steps (rounding); treated as uniform",
-                    path.display(),
-                    tb.fs,
-                    grid_dev
-                );
-            }
-            if tb.jitter > 1e-3 && grid_dev > 0.25 {
-                // Resample at the median step's rate (robust to gaps and drop-outs).
-                let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-                steps.sort_by(f64::total_cmp);
-                let fs_med = 1.0 / steps[steps.len() / 2];
-                eprintln!(
-                    "note: {}: sampling is not uniform (step varies by {:.2} %, time stamps up to {:.2} steps off a uniform grid); resampled linearly at the median step's rate {:.6} Hz",
-                    path.display(),
-                    tb.jitter * 100.0,
-                    grid_dev,
-                    fs_med
-                );
-                let grid = resample::uniform_grid(tb.start, tb.end, fs_med)
-                    .map_err(|e| SimError::input(e.to_string()))?;
-                let cols = columns
-                    .into_iter()
-                    .map(|c| {
-                        let v = resample::interp_linear(&t, &c.values, &grid)
-                            .expect("checked time base");
-                        Column { values: v, ..c }
-                    })
-                    .collect();
-                (grid, fs_med, cols)
-            } else {
-                (t, tb.fs, columns)
-            }
-        }
+        (TimeSource::Column(_), None) => unreachable!("a time column was asked for"),
     };
     Ok(Table {
         path: path.to_path_buf(),
         time,
         fs,
-        columns,
+        columns: meta
+            .into_iter()
+            .zip(values)
+            .map(|((name, unit), values)| Column { name, unit, values })
+            .collect(),
+        notes,
     })
 }
 
@@ -408,20 +194,58 @@ pub fn welch_params(
 mod tests {
     use super::*;
 
+    fn file(name: &str, text: &str) -> PathBuf {
+        let d = std::env::temp_dir().join("tankdyn_sim_table_test");
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    /// Header units are converted, the time column is found as `time` or `t`, a rate replaces
+    /// it, and the errors keep file, line and column (with a hint for the time column).
     #[test]
-    fn headers_and_units() {
-        assert_eq!(
-            split_header("az [m/s^2]"),
-            ("az".into(), Some("m/s^2".into()))
+    fn time_tables_with_units_rates_and_located_errors() {
+        let p = file(
+            "a.csv",
+            "# rig\nt [ms],az [g],x [furlong]\n0,1,5\n10,0,6\n20,-1,7\n",
         );
+        let names = vec!["az".to_string(), "x".to_string()];
+        let t = read_table(&p, &names, &TimeSource::Column(None)).unwrap();
+        assert_eq!(t.time, vec![0.0, 0.01, 0.02]);
+        assert!((t.fs - 100.0).abs() < 1e-9);
         assert_eq!(
-            split_header(" az (m/s2) "),
-            ("az".into(), Some("m/s2".into()))
+            (t.columns[0].name.as_str(), t.columns[0].unit.as_str()),
+            ("az", "m/s^2")
         );
-        assert_eq!(split_header("t_s"), ("t_s".into(), None));
-        assert_eq!(split_header("[x]"), ("[x]".into(), None));
-        assert_eq!(unit_to_si("g").unwrap().1, "m/s^2");
-        assert_eq!(unit_to_si("m/s2").unwrap(), (1.0, "m/s^2"));
-        assert!(unit_to_si("furlong").is_none());
+        assert_eq!(t.columns[0].values[0], tankdyn_core::STANDARD_GRAVITY);
+        assert_eq!(t.columns[1].unit, "furlong");
+        assert!(t.notes[0].contains("`furlong` not known"), "{:?}", t.notes);
+        let r = read_table(&p, &names, &TimeSource::Rate(50.0)).unwrap();
+        assert_eq!(r.time, vec![0.0, 0.02, 0.04]);
+        let e = read_table(&p, &["ax".into()], &TimeSource::Column(None)).unwrap_err();
+        assert!(
+            e.to_string()
+                .ends_with("a.csv: line 2, column `ax`: missing column (the header has: t, az, x)"),
+            "{e}"
+        );
+        let p = file("b.csv", "s,az\n0,1\n1,2\n");
+        let e = read_table(&p, &["az".into()], &TimeSource::Column(None)).unwrap_err();
+        assert!(e.is_bad_input());
+        assert!(
+            e.to_string()
+                .contains("--time-column or give the sample rate with --fs"),
+            "{e}"
+        );
+        let p = file("c.csv", "t,az\n0,1\n0,2\n");
+        let e = read_table(&p, &["az".into()], &TimeSource::Column(None)).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("c.csv: line 3, column `t`: must increase strictly"),
+            "{e}"
+        );
+        let p = file("d.csv", "t [m],az\n0,1\n1,2\n");
+        let e = read_table(&p, &["az".into()], &TimeSource::Column(None)).unwrap_err();
+        assert!(e.to_string().contains("a time [s] is needed"), "{e}");
     }
 }

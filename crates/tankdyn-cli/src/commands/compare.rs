@@ -52,7 +52,6 @@ pub struct Args {
     pub plot_format: String,
 }
 
-
 pub fn parse_band(s: &str) -> anyhow::Result<(f64, f64)> {
     let bad = || {
         input(format!(
@@ -82,7 +81,6 @@ pub fn parse_map(m: &[String]) -> anyhow::Result<Vec<(String, String)>> {
         .collect()
 }
 
-
 pub fn run(a: &Args) -> anyhow::Result<()> {
     let settings = tankdyn_sim::compare::Settings {
         test: a.test.clone(),
@@ -99,7 +97,10 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         to: a.to,
         plot_format: a.plot_format.clone(),
     };
-    let (_, tables) = tankdyn_sim::compare::run(&settings)?;
+    let (report, tables) = tankdyn_sim::compare::run(&settings)?;
+    for n in &report.notes {
+        eprintln!("note: {n}");
+    }
     for t in tables {
         println!("{t}");
     }

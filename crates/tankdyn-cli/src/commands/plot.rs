@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args as ClapArgs;
 
-use tankdyn_sim::table::{TimeSource, read_table, split_header};
 use crate::error::input;
+use tankdyn_sim::table::{TimeSource, read_table};
 
 #[derive(ClapArgs, Debug, Clone)]
 pub struct Args {
@@ -83,20 +83,17 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let ts = TimeSource::from_args(&a.time_column, a.fs)?;
     let channels = if a.channels.is_empty() {
         // All columns except the time column.
-        let mut rdr = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .from_path(&csv)
+        let f = std::fs::File::open(&csv)
             .map_err(|e| input(format!("cannot open {}: {e}", csv.display())))?;
-        let h = rdr.headers().map_err(|e| {
-            input(format!(
-                "{}: cannot read the header row: {e}",
-                csv.display()
-            ))
-        })?;
+        let h = tankdyn_core::table::read_header(
+            std::io::BufReader::new(f),
+            &csv.display().to_string(),
+            tankdyn_core::table::DEFAULT_MAX_BYTES,
+        )
+        .map_err(|e| input(e.to_string()))?;
         let time_name = a.time_column.clone();
-        h.iter()
-            .map(|s| split_header(s).0)
+        h.into_iter()
+            .map(|(name, _unit)| name)
             .filter(|n| match &time_name {
                 Some(t) => n != t,
                 None => a.fs.is_some() || !matches!(n.to_ascii_lowercase().as_str(), "time" | "t"),
@@ -109,6 +106,9 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         return Err(input(format!("{}: no channels to plot", csv.display())));
     }
     let table = read_table(&csv, &channels, &ts)?;
+    for n in &table.notes {
+        eprintln!("note: {n}");
+    }
     let units = summary_units(&dir);
     let unit_of = |c: &tankdyn_sim::table::Column| -> String {
         if !c.unit.is_empty() {

@@ -53,6 +53,9 @@ pub struct Args {
 pub fn run(a: &Args) -> anyhow::Result<()> {
     let ts = TimeSource::from_args(&a.time_column, a.fs)?;
     let table = read_table(&a.file, &a.columns, &ts)?;
+    for n in &table.notes {
+        eprintln!("note: {n}");
+    }
     let n = table.time.len();
     let p = welch_params(
         n, a.nperseg, a.overlap, a.nfft, &a.window, &a.detrend, &a.scaling,
@@ -161,4 +164,3 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     }
     Ok(())
 }
-
