@@ -98,7 +98,7 @@ def main():
     assert ref.success, ref.message
 
     rows = []
-    for j, name in enumerate(["hull_z", "hull_pitch", "hull_roll"]):
+    for j, name in enumerate(["hull.z", "hull.pitch", "hull.roll"]):
         rms = float(np.sqrt(np.mean(ref.y[j] ** 2)))
         e_td = float(np.max(np.abs(sol_td[:, 1 + j] - ref.y[j])))
         e_sp = float(np.max(np.abs(sol.y[j] - ref.y[j])))

@@ -134,8 +134,8 @@ def frf(
     cols = {"bounce": r["bounce"], "pitch": r["pitch"], "roll": r["roll"]}
     units = {"frequency": "Hz", "bounce": "m/m", "pitch": "rad/m", "roll": "rad/m"}
     for name, az in r["points"].items():
-        cols[f"{name}_az"] = az
-        units[f"{name}_az"] = "m/s^2/m"
+        cols[f"{name}.az"] = az
+        units[f"{name}.az"] = "m/s^2/m"
     df = pd.DataFrame(cols, index=pd.Index(r["frequency"], name="frequency"))
     df.attrs["units"] = units
     return df

@@ -59,7 +59,7 @@ def test_frf_equals_the_cli_csv(run_cli, tmp_path, args):
     df = td.frf("t72", cli["frequency"].to_numpy(), speed=speed, tracks=tracks)
     assert np.array_equal(df.index.to_numpy(), cli["frequency"].to_numpy())
     for py_col, cli_col in [("bounce", "z"), ("pitch", "pitch"), ("roll", "roll"),
-                            ("above_wheel_1_az", "above_wheel_1_az")]:
+                            ("above_wheel_1.az", "above_wheel_1.az")]:
         h = df[py_col].to_numpy()
         # The CLI writes |h| = hypot(re, im) and arg h = atan2(im, re) of the same complex
         # numbers (libm's hypot; numpy's abs may differ from it in the last bit).

@@ -36,8 +36,8 @@ def test_read_results_is_exact_and_carries_units(folder):
     assert units["time"] == "s"
     for c in summary["channels"]:
         assert units[c["name"]] == c["unit"]
-    assert units["hull_z_acc"] == "m/s^2" and units["hull_pitch"] == "rad"
-    assert df.attrs["descriptions"]["hull_z"].startswith("sprung-mass CG")
+    assert units["hull.z_acc"] == "m/s^2" and units["hull.pitch"] == "rad"
+    assert df.attrs["descriptions"]["hull.z"].startswith("sprung-mass CG")
     assert td.read_summary(folder)["status"] == "completed"
 
 
@@ -53,9 +53,9 @@ def test_ride_comfort_equals_the_runs_analysis(folder):
             assert getattr(r, k) == v, (channel, k)
     # The half-round is the shock case: the figure is there and not trivially zero.
     assert r.shock_peak_g is not None and r.shock_peak_g > 0.1
-    aw = td.weighted(df["hull_z_acc"].to_numpy(), r.fs, "Wk")
+    aw = td.weighted(df["hull.z_acc"].to_numpy(), r.fs, "Wk")
     assert np.sqrt(np.mean(aw**2)) == pytest.approx(
-        summary["analysis"]["hull_z_acc"]["comfort"]["weighted_rms_wk"], rel=1e-12)
+        summary["analysis"]["hull.z_acc"]["comfort"]["weighted_rms_wk"], rel=1e-12)
 
 
 def test_not_a_results_folder(tmp_path):
@@ -70,5 +70,5 @@ def test_results_arrays_and_dataframe_agree(folder):
     assert len(r) == len(df) == r.summary["samples"]
     assert list(r) == list(df.columns)
     assert np.array_equal(r["time"], df.index.to_numpy())
-    assert np.array_equal(r["hull_pitch"], df["hull_pitch"].to_numpy())
-    assert r.units["hull_pitch"] == df.attrs["units"]["hull_pitch"] == "rad"
+    assert np.array_equal(r["hull.pitch"], df["hull.pitch"].to_numpy())
+    assert r.units["hull.pitch"] == df.attrs["units"]["hull.pitch"] == "rad"

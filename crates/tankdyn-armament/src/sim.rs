@@ -1017,11 +1017,11 @@ impl ArmamentSim {
 /// The output channels the armament appends, in order.
 pub const CHANNELS: [(&str, &str, &str); 37] = [
     (
-        "hull_yaw",
+        "hull.yaw",
         "rad",
         "ψ_H, hull yaw from the yaw generator, about +Z (positive left)",
     ),
-    ("hull_yaw_rate", "rad/s", "d/dt hull_yaw"),
+    ("hull.yaw_rate", "rad/s", "d/dt hull.yaw"),
     (
         "turret_azimuth",
         "rad",
@@ -1345,16 +1345,16 @@ pub struct HullChannels {
 }
 
 const HULL_NAMES: [&str; 10] = [
-    "hull_z_acc",
-    "hull_pitch",
-    "hull_pitch_rate",
-    "hull_pitch_acc",
-    "hull_roll",
-    "hull_roll_rate",
-    "hull_roll_acc",
-    "hull_yaw",
-    "hull_yaw_rate",
-    "hull_yaw_acc",
+    "hull.z_acc",
+    "hull.pitch",
+    "hull.pitch_rate",
+    "hull.pitch_acc",
+    "hull.roll",
+    "hull.roll_rate",
+    "hull.roll_acc",
+    "hull.yaw",
+    "hull.yaw_rate",
+    "hull.yaw_acc",
 ];
 
 impl HullChannels {

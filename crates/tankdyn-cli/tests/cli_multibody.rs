@@ -75,11 +75,11 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
     for c in [
         "time",
         "hull.x",
-        "hull.z",
+        "hull.height",
         "hull.speed",
         "hull.pitch",
-        "acc.above_wheel1",
-        "acc.wheel1",
+        "above_wheel_1.az",
+        "left.wheel1.az",
         "L.sprocket_speed",
         "R.sprocket_speed",
         "L.ground_force",
@@ -342,7 +342,7 @@ fn a_broken_run_names_the_shoe_exits_1_and_keeps_its_results() {
     assert!(s["error"].as_str().unwrap().contains("shoe"));
     assert!(s["run"].is_null());
     let (header, rows) = csv_header_and_rows(&d.join("res/timeseries.csv"));
-    assert!(header.iter().any(|h| h == "acc.above_wheel1"));
+    assert!(header.iter().any(|h| h == "above_wheel_1.az"));
     assert!(
         !rows.is_empty() && rows[0][0] == 0.0,
         "the samples so far are kept"
@@ -621,7 +621,7 @@ fn platform_scenario_pitch_history_has_the_fig5_shape() {
             .unwrap_or_else(|| panic!("no {name}"));
         rows.iter().map(|r| r[k]).collect::<Vec<f64>>()
     };
-    let (t, x, z, pitch) = (col("time"), col("hull.x"), col("hull.z"), col("hull.pitch"));
+    let (t, x, z, pitch) = (col("time"), col("hull.x"), col("hull.height"), col("hull.pitch"));
     let (p0, z0) = (pitch[0], z[0]);
     let deg = |i: usize| (pitch[i] - p0).to_degrees();
     let top_end = ramp_at + ramp_up + top;

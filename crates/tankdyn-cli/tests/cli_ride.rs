@@ -40,18 +40,18 @@ fn default_run_writes_results() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("hull_z") && stdout.contains("above_wheel_1_az"));
+    assert!(stdout.contains("hull.z") && stdout.contains("above_wheel_1.az"));
     let csv = std::fs::read_to_string(d.join("res/timeseries.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     for c in [
         "time",
-        "hull_z",
-        "hull_pitch",
-        "hull_roll",
-        "hull_z_rate",
-        "hull_pitch_acc",
-        "above_wheel_1_az",
-        "wheel_L1_load",
+        "hull.z",
+        "hull.pitch",
+        "hull.roll",
+        "hull.z_rate",
+        "hull.pitch_acc",
+        "above_wheel_1.az",
+        "wheel_L1.load",
     ] {
         assert!(
             header.split(',').any(|h| h.split(" [").next() == Some(c)),
@@ -59,7 +59,7 @@ fn default_run_writes_results() {
         );
     }
     // Units in the header, from the channel list (the same as in summary.json).
-    for c in ["time [s]", "hull_z [m]", "hull_pitch [rad]", "hull_z_acc [m/s^2]", "wheel_L1_load [N]"] {
+    for c in ["time [s]", "hull.z [m]", "hull.pitch [rad]", "hull.z_acc [m/s^2]", "wheel_L1.load [N]"] {
         assert!(header.split(',').any(|h| h == c), "{c} in {header}");
     }
     assert_eq!(csv.lines().count(), 1 + 5001);
@@ -67,16 +67,16 @@ fn default_run_writes_results() {
         serde_json::from_str(&std::fs::read_to_string(d.join("res/summary.json")).unwrap())
             .unwrap();
     assert_eq!(summary["status"], "completed");
-    assert!(summary["statistics"]["hull_z"]["rms"].as_f64().unwrap() > 0.0);
+    assert!(summary["statistics"]["hull.z"]["rms"].as_f64().unwrap() > 0.0);
     assert_eq!(summary["scenario"]["overrides"][0], "duration=5");
     assert!(summary["tankdyn_version"].is_string());
     // The analysis of the vertical accelerations and the report plots.
-    let a = &summary["analysis"]["above_wheel_1_az"];
+    let a = &summary["analysis"]["above_wheel_1.az"];
     let f = a["natural_frequency"]["frequency"].as_f64().unwrap();
     assert!((0.5..=5.0).contains(&f), "PSD peak {f}");
     assert!(a["natural_frequency"]["resolution"].as_f64().unwrap() > 0.0);
     let wk = a["comfort"]["weighted_rms_wk"].as_f64().unwrap();
-    let rms = summary["statistics"]["above_wheel_1_az"]["rms"]
+    let rms = summary["statistics"]["above_wheel_1.az"]["rms"]
         .as_f64()
         .unwrap();
     assert!(
@@ -116,10 +116,10 @@ fn longer_class_d_run_finds_the_hull_resonance() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("res/summary.json")).unwrap())
             .unwrap();
-    let f = summary["analysis"]["hull_z_acc"]["natural_frequency"]["frequency"]
+    let f = summary["analysis"]["hull.z_acc"]["natural_frequency"]["frequency"]
         .as_f64()
         .unwrap();
-    assert!((1.0..=2.0).contains(&f), "hull_z_acc PSD peak {f} Hz");
+    assert!((1.0..=2.0).contains(&f), "hull.z_acc PSD peak {f} Hz");
 }
 
 #[test]
@@ -348,7 +348,7 @@ fn platform_pitch_history_has_climb_top_descent_shape() {
         .map(|h| h.split(" [").next().unwrap())
         .collect();
     let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let (it, ip, iz) = (col("time"), col("hull_pitch"), col("hull_z"));
+    let (it, ip, iz) = (col("time"), col("hull.pitch"), col("hull.z"));
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();

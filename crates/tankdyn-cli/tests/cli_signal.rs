@@ -378,7 +378,7 @@ fn plot_writes_time_histories() {
     std::fs::create_dir_all(&res).unwrap();
     write_csv(
         &res.join("timeseries.csv"),
-        "time,hull_az,hull_pitch",
+        "time,hull_az,hull.pitch",
         &[&x, &y],
         fs,
     );
@@ -387,7 +387,7 @@ fn plot_writes_time_histories() {
         res.to_str().unwrap(),
         "--channels",
         "hull_az",
-        "hull_pitch",
+        "hull.pitch",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(res.join("timehistory.png").is_file());
@@ -402,7 +402,7 @@ fn plot_writes_time_histories() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let t = std::fs::read_to_string(&svg).unwrap();
-    assert!(t.contains("hull_pitch") && t.contains("time [s]"));
+    assert!(t.contains("hull.pitch") && t.contains("time [s]"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -36,7 +36,7 @@ fn sweep_runs_every_combination_and_scales_like_the_physics() {
         // Same seed, linear model: class D (Gd 4× class C) doubles every RMS.
         let (c, dd) = (&pair[0], &pair[1]);
         assert_eq!(c["course.surface.class"], "\"C\"");
-        for ch in ["hull_z_rms", "hull_pitch_rms", "above_wheel_1_az_rms"] {
+        for ch in ["hull.z_rms", "hull.pitch_rms", "above_wheel_1.az_rms"] {
             let r = dd[ch].as_f64().unwrap() / c[ch].as_f64().unwrap();
             assert!((r - 2.0).abs() < 1e-9, "{ch}: ratio {r}");
         }

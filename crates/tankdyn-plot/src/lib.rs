@@ -480,7 +480,7 @@ mod tests {
                 y: &y,
             },
             Trace {
-                label: "hull_pitch",
+                label: "hull.pitch",
                 unit: "rad",
                 t: &t,
                 y: &z,

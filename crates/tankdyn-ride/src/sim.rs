@@ -218,28 +218,28 @@ pub struct RunReport {
 /// Names of the fixed channels, in order, before the points and wheels.
 pub const HULL_CHANNELS: [(&str, &str, &str); 11] = [
     (
-        "hull_z",
+        "hull.z",
         "m",
         "sprung-mass CG vertical displacement from static equilibrium on level ground, Z up",
     ),
     (
-        "hull_pitch",
+        "hull.pitch",
         "rad",
         "hull pitch about +Y (ISO 8855: positive nose down)",
     ),
     (
-        "hull_roll",
+        "hull.roll",
         "rad",
         "hull roll about +X (ISO 8855: positive left side up)",
     ),
-    ("hull_z_rate", "m/s", "d/dt hull_z"),
-    ("hull_pitch_rate", "rad/s", "d/dt hull_pitch"),
-    ("hull_roll_rate", "rad/s", "d/dt hull_roll"),
-    ("hull_z_acc", "m/s^2", "d²/dt² hull_z"),
-    ("hull_pitch_acc", "rad/s^2", "d²/dt² hull_pitch"),
-    ("hull_roll_acc", "rad/s^2", "d²/dt² hull_roll"),
-    ("speed", "m/s", "forward speed of the hull"),
-    ("distance", "m", "distance of the hull CG along the course"),
+    ("hull.z_rate", "m/s", "d/dt hull.z"),
+    ("hull.pitch_rate", "rad/s", "d/dt hull.pitch"),
+    ("hull.roll_rate", "rad/s", "d/dt hull.roll"),
+    ("hull.z_acc", "m/s^2", "d²/dt² hull.z"),
+    ("hull.pitch_acc", "rad/s^2", "d²/dt² hull.pitch"),
+    ("hull.roll_acc", "rad/s^2", "d²/dt² hull.roll"),
+    ("hull.speed", "m/s", "forward speed of the hull"),
+    ("hull.distance", "m", "distance of the hull CG along the course"),
 ];
 
 /// The channel list a run with these options records.
@@ -250,7 +250,7 @@ pub fn channels(opts: &SimOptions) -> Vec<Channel> {
         .collect();
     for p in &opts.points {
         ch.push(Channel::new(
-            &format!("{}_az", p.name),
+            &format!("{}.az", p.name),
             "m/s^2",
             &format!(
                 "vertical acceleration of hull point {} (x = {} m, y = {} m from the CG), Z up",
@@ -260,7 +260,7 @@ pub fn channels(opts: &SimOptions) -> Vec<Channel> {
     }
     for l in &opts.wheel_labels {
         ch.push(Channel::new(
-            &format!("wheel_{l}_load"),
+            &format!("wheel_{l}.load"),
             "N",
             &format!(
                 "vertical load of road wheel {l} (static + spring + damper), compression positive"

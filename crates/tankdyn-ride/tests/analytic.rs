@@ -129,15 +129,15 @@ fn free_vibration_matches_the_damped_oscillator() {
         ..SimOptions::default()
     };
     let rec = run(&model, &mut NoInput, &opts);
-    let z = rec.column("hull_z").unwrap();
-    let zdd = rec.column("hull_z_acc").unwrap();
+    let z = rec.column("hull.z").unwrap();
+    let zdd = rec.column("hull.z_acc").unwrap();
     let mut max_err: f64 = 0.0;
     for (i, &t) in rec.time.iter().enumerate() {
         let e = (-zeta * wn * t).exp();
         let exact = e * (z0 * (wd * t).cos() + (v0 + zeta * wn * z0) / wd * (wd * t).sin());
         max_err = max_err.max((z[i] - exact).abs());
         // The recorded acceleration satisfies the equation of motion.
-        let zd = rec.column("hull_z_rate").unwrap()[i];
+        let zd = rec.column("hull.z_rate").unwrap()[i];
         assert!((m * zdd[i] + ct * zd + kt * z[i]).abs() < 1e-8 * kt * z0);
     }
     assert!(max_err < 1e-12, "max error {max_err}");
@@ -161,7 +161,7 @@ fn exact_for_cubic_input() {
         &mut Common(|t: f64| (t.powi(3), 3.0 * t * t)),
         &opts,
     );
-    let z = rec.column("hull_z").unwrap();
+    let z = rec.column("hull.z").unwrap();
     for (i, &t) in rec.time.iter().enumerate() {
         assert!(
             (z[i] - zp(t)).abs() < 1e-11 * (1.0 + zp(t).abs()),
@@ -216,7 +216,7 @@ fn sine_road_steady_state_matches_frequency_response() {
         let h = model.frequency_response(f, RoadInput::Travelling { speed, right_sign });
         // The front wheel's input is amp·sin(ω t + k x_front): reference phase.
         let ph0 = 2.0 * PI * x_front / wavelength;
-        for (j, name) in ["hull_z", "hull_pitch", "hull_roll"].iter().enumerate() {
+        for (j, name) in ["hull.z", "hull.pitch", "hull.roll"].iter().enumerate() {
             let y = rec.column(name).unwrap();
             let mut max_err: f64 = 0.0;
             let mut scale: f64 = 0.0;
@@ -248,12 +248,12 @@ fn energy_never_grows_with_dampers() {
     };
     let rec = run(&model, &mut NoInput, &opts);
     let cols: Vec<Vec<f64>> = [
-        "hull_z",
-        "hull_pitch",
-        "hull_roll",
-        "hull_z_rate",
-        "hull_pitch_rate",
-        "hull_roll_rate",
+        "hull.z",
+        "hull.pitch",
+        "hull.roll",
+        "hull.z_rate",
+        "hull.pitch_rate",
+        "hull.roll_rate",
     ]
     .iter()
     .map(|n| rec.column(n).unwrap())
@@ -292,7 +292,7 @@ fn converges_with_order_four_for_smooth_input() {
             ..SimOptions::default()
         };
         let rec = run(&model, &mut make(), &opts);
-        rec.column("hull_pitch").unwrap()
+        rec.column("hull.pitch").unwrap()
     };
     let reference = final_z(64);
     let e1: f64 = final_z(2)
@@ -397,7 +397,7 @@ fn divergence_is_diagnosed_and_results_kept() {
     match err {
         RideError::NonFinite { time, quantity } => {
             assert!((time - 0.501).abs() < 1e-9, "time {time}");
-            assert_eq!(quantity, "hull_z");
+            assert_eq!(quantity, "hull.z");
         }
         e => panic!("unexpected error {e}"),
     }

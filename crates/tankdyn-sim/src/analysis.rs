@@ -41,7 +41,7 @@ pub fn analyse_ride(
     let acc_channels: Vec<&Channel> = mem
         .channels
         .iter()
-        .filter(|c| c.name == "hull_z_acc" || c.name.ends_with("_az"))
+        .filter(|c| c.name == "hull.z_acc" || c.name.ends_with(".az"))
         .collect();
     let mut spectra = Vec::new();
     for c in &acc_channels {
@@ -64,22 +64,22 @@ pub fn analyse_ride(
     }
     if plots {
         let col = |n: &str| mem.column(n).unwrap_or_default();
-        let (z, p, r) = (col("hull_z"), col("hull_pitch"), col("hull_roll"));
+        let (z, p, r) = (col("hull.z"), col("hull.pitch"), col("hull.roll"));
         let traces = [
             Trace {
-                label: "hull_z",
+                label: "hull.z",
                 unit: "m",
                 t: &mem.time,
                 y: &z,
             },
             Trace {
-                label: "hull_pitch",
+                label: "hull.pitch",
                 unit: "rad",
                 t: &mem.time,
                 y: &p,
             },
             Trace {
-                label: "hull_roll",
+                label: "hull.roll",
                 unit: "rad",
                 t: &mem.time,
                 y: &r,

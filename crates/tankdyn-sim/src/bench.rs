@@ -147,8 +147,8 @@ pub fn ride(a: &RideArgs) -> Result<(serde_json::Value, String)> {
             "tankdyn": result,
         });
         std::fs::write(dir.join("model.json"), serde_json::to_string_pretty(&m)?)?;
-        let mut text = String::from("time,hull_z,hull_pitch,hull_roll\n");
-        let cols: Vec<Vec<f64>> = ["hull_z", "hull_pitch", "hull_roll"]
+        let mut text = String::from("time,hull.z,hull.pitch,hull.roll\n");
+        let cols: Vec<Vec<f64>> = ["hull.z", "hull.pitch", "hull.roll"]
             .iter()
             .map(|c| rec.column(c).unwrap_or_default())
             .collect();

@@ -477,8 +477,8 @@ pub fn analyse(
         .sum::<f64>()
         / n as f64;
     a.ground_force_over_weight = g / weight;
-    a.above_wheel1_acc = level(&col("acc.above_wheel1"));
-    a.wheel1_acc = level(&col("acc.wheel1"));
+    a.above_wheel1_acc = level(&col("above_wheel_1.az"));
+    a.wheel1_acc = level(&col("left.wheel1.az"));
     let pitch = col("hull.pitch");
     let pm = RunningStats::of(&pitch).mean();
     let dev: Vec<f64> = pitch.iter().map(|p| p - pm).collect();
@@ -495,9 +495,9 @@ pub fn analyse(
                 None
             }
         };
-    let b = peak("hull.z", 1, "bounce");
+    let b = peak("hull.height", 1, "bounce");
     let p = peak("hull.pitch", 1, "pitch");
-    let w = peak("acc.above_wheel1", 0, "acceleration");
+    let w = peak("above_wheel_1.az", 0, "acceleration");
     a.bounce_psd = b;
     a.pitch_psd = p;
     a.above_wheel1_psd = w;
@@ -714,10 +714,10 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
     use tankdyn_plot::Trace;
     let mut notes = Vec::new();
     let col = |n: &str| mem.column(n).unwrap_or_default();
-    let (z, p, u) = (col("hull.z"), col("hull.pitch"), col("hull.speed"));
+    let (z, p, u) = (col("hull.height"), col("hull.pitch"), col("hull.speed"));
     let traces = [
         Trace {
-            label: "hull.z",
+            label: "hull.height",
             unit: "m",
             t: &mem.time,
             y: &z,
@@ -740,16 +740,16 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
     {
         notes.push(format!("hull_motion.png not written: {e}"));
     }
-    let (aw, a1) = (col("acc.above_wheel1"), col("acc.wheel1"));
+    let (aw, a1) = (col("above_wheel_1.az"), col("left.wheel1.az"));
     let traces = [
         Trace {
-            label: "acc.above_wheel1",
+            label: "above_wheel_1.az",
             unit: "m/s^2",
             t: &mem.time,
             y: &aw,
         },
         Trace {
-            label: "acc.wheel1",
+            label: "left.wheel1.az",
             unit: "m/s^2",
             t: &mem.time,
             y: &a1,
@@ -772,7 +772,7 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
             .min(idx.len());
         let win = |c: &[f64]| idx.iter().map(|&i| c[i]).collect::<Vec<_>>();
         let spectra: Vec<(&str, tankdyn_signal::spectral::Spectrum)> =
-            [("acc.above_wheel1", &aw, 0), ("acc.wheel1", &a1, 0)]
+            [("above_wheel_1.az", &aw, 0), ("left.wheel1.az", &a1, 0)]
                 .into_iter()
                 .filter_map(|(n, c, d)| {
                     spectral_peak(&win(c), fs, nps, d, n)

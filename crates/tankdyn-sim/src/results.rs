@@ -1,5 +1,5 @@
 //! The results folder: `summary.json` saying `running` from the start, `timeseries.csv`
-//! streamed while the run goes on (units in the header: `hull_z [m]`), `summary.json`
+//! streamed while the run goes on (units in the header: `hull.z [m]`), `summary.json`
 //! rewritten at the end (also after a failed or interrupted run, with what happened).
 //!
 //! A folder is written only when it is new, empty, or an earlier tankdyn results folder

@@ -304,9 +304,9 @@ pub struct Row {
 /// The default channels tabulated for a scenario's model.
 fn default_channels(sc: &LoadedScenario) -> Vec<String> {
     match sc.spec.model {
-        ModelKind::Multibody => vec!["acc.above_wheel1".into(), "hull.pitch".into()],
+        ModelKind::Multibody => vec!["above_wheel_1.az".into(), "hull.pitch".into()],
         _ => {
-            let mut c: Vec<String> = ["hull_z", "hull_pitch", "hull_roll", "hull_z_acc"]
+            let mut c: Vec<String> = ["hull.z", "hull.pitch", "hull.roll", "hull.z_acc"]
                 .iter()
                 .map(|s| s.to_string())
                 .collect();
@@ -315,7 +315,7 @@ fn default_channels(sc: &LoadedScenario) -> Vec<String> {
                     .spec
                     .points
                     .iter()
-                    .map(|p| format!("{}_az", p.name)),
+                    .map(|p| format!("{}.az", p.name)),
             );
             c
         }
@@ -357,11 +357,11 @@ fn run_case(
                 f.insert("slip".into(), s);
             }
             f.insert("ground_force_over_weight".into(), a.ground_force_over_weight);
-            f.insert("acc.above_wheel1_window_rms".into(), a.above_wheel1_acc.rms);
+            f.insert("above_wheel_1.az_window_rms".into(), a.above_wheel1_acc.rms);
             for (n, p) in [
                 ("bounce_psd_hz", &a.bounce_psd),
                 ("pitch_psd_hz", &a.pitch_psd),
-                ("acc.above_wheel1_psd_hz", &a.above_wheel1_psd),
+                ("above_wheel_1.az_psd_hz", &a.above_wheel1_psd),
             ] {
                 if let Some(p) = p {
                     f.insert(n.into(), p.frequency);

@@ -55,7 +55,7 @@ fn a_stabiliser_gain_sweep_changes_the_gun_and_muzzle_errors() {
     assert!(g15 < 0.95 * g5, "gun elevation error {g5} -> {g15} mrad");
     assert!(m15 < m5, "muzzle elevation error {m5} -> {m15} mrad");
     // The hull is the same in both cases (the gain does not move the hull).
-    assert_eq!(f(0, "hull_pitch_rms"), f(1, "hull_pitch_rms"));
+    assert_eq!(f(0, "hull.pitch_rms"), f(1, "hull.pitch_rms"));
 }
 
 #[test]
@@ -81,7 +81,7 @@ fn grouped_paths_and_factors_vary_every_station_together() {
     );
     assert!(bad.cases().unwrap_err().is_bad_input());
     let rows = run(&s, "grouped");
-    let z = |i: usize| rows[i].figures["hull_z_acc_rms"];
+    let z = |i: usize| rows[i].figures["hull.z_acc_rms"];
     // Damping changes the ride: the two cases differ.
     assert!((z(0) - z(1)).abs() > 1e-3 * z(0), "{} {}", z(0), z(1));
     // Heavier damping raises the bounce mode's damping ratio.
@@ -125,7 +125,7 @@ fn a_failing_case_is_a_row_with_its_error_and_the_others_complete() {
     let rows = run(&s, "failing");
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[0].status, "completed", "{:?}", rows[0].error);
-    assert!(rows[0].figures.contains_key("acc.above_wheel1_rms"));
+    assert!(rows[0].figures.contains_key("above_wheel_1.az_rms"));
     assert!(rows[0].figures["speed_mean"].abs() < 0.5, "no torque: the vehicle stands");
     assert_eq!(rows[1].status, "failed");
     assert!(rows[1].error.is_some());

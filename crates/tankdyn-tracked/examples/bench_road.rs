@@ -117,10 +117,10 @@ fn main() {
         .map(|(a, b)| a - b);
     let t = &rec.time;
     let u = rec.series("hull.speed");
-    let z = rec.series("hull.z");
+    let z = rec.series("hull.height");
     let gl = rec.series("L.ground_force");
     let gr = rec.series("R.ground_force");
-    let acc = rec.series("acc.above_wheel1");
+    let acc = rec.series("above_wheel_1.az");
     let weight = tm.total_mass * STANDARD_GRAVITY;
     let tail: Vec<usize> = (0..t.len()).filter(|&i| t[i] > ramp + 0.5).collect();
     let mean =

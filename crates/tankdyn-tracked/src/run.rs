@@ -291,16 +291,16 @@ impl TrackedModel {
     pub fn channels(&self) -> Vec<Channel> {
         let mut c = vec![
             Channel::new("hull.x", "m", "hull origin x, world"),
-            Channel::new("hull.z", "m", "hull origin z, world"),
+            Channel::new("hull.height", "m", "hull origin height (z), world"),
             Channel::new("hull.speed", "m/s", "forward speed, hull frame"),
             Channel::new("hull.pitch", "rad", "hull pitch (Euler theta, + nose down)"),
             Channel::new(
-                "acc.above_wheel1",
+                "above_wheel_1.az",
                 "m/s^2",
                 "vertical acceleration, hull above road wheel 1 (left)",
             ),
             Channel::new(
-                "acc.wheel1",
+                "left.wheel1.az",
                 "m/s^2",
                 "vertical acceleration, axle of road wheel 1 (left)",
             ),

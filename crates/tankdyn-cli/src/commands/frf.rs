@@ -85,7 +85,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let mut text =
         String::from("frequency,z_mag,z_phase,pitch_mag,pitch_phase,roll_mag,roll_phase");
     for p in &v.spec.points {
-        text.push_str(&format!(",{0}_az_mag,{0}_az_phase", p.name));
+        text.push_str(&format!(",{0}.az_mag,{0}.az_phase", p.name));
     }
     text.push('\n');
     let r = (a.fmax / a.fmin).ln();

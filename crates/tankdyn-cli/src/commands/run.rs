@@ -111,7 +111,7 @@ fn print_ride(sc: &tankdyn_spec::LoadedScenario, title: &str, o: &tankdyn_sim::r
         let hull = tankdyn_ride::HULL_CHANNELS
             .iter()
             .any(|h| h.0 == c.name && c.name.starts_with("hull_"));
-        let point = o.points.iter().any(|p| c.name == format!("{p}_az"));
+        let point = o.points.iter().any(|p| c.name == format!("{p}.az"));
         if !(hull || point) {
             continue;
         }

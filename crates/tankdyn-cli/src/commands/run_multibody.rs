@@ -83,8 +83,8 @@ pub fn run(
         "channel", "RMS", "peak", "unit"
     );
     for (n, l, u) in [
-        ("acc.above_wheel1", a.above_wheel1_acc, "m/s^2"),
-        ("acc.wheel1", a.wheel1_acc, "m/s^2"),
+        ("above_wheel_1.az", a.above_wheel1_acc, "m/s^2"),
+        ("left.wheel1.az", a.wheel1_acc, "m/s^2"),
         ("hull.pitch − mean", a.pitch, "rad"),
     ] {
         println!("  {n:<22} {:>12.5e} {:>12.5e} {u:>8}", l.rms, l.peak);
@@ -98,7 +98,7 @@ pub fn run(
         fmt_peak(&a.pitch_psd)
     );
     println!(
-        "  acc.above_wheel1 PSD peak:     {}",
+        "  above_wheel_1.az PSD peak:     {}",
         fmt_peak(&a.above_wheel1_psd)
     );
     if let Some(n) = sm["notes"].as_array() {

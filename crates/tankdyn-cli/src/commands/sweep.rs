@@ -24,9 +24,9 @@ pub struct Args {
     /// A fixed override for every case: PATH=VALUE (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
-    /// Channels whose RMS and peak are tabulated; default: hull_z, hull_pitch, hull_roll,
-    /// hull_z_acc and every hull point's `_az` (ride); acc.above_wheel1, hull.pitch
-    /// (multibody).
+    /// Channels whose RMS and peak are tabulated; default: hull.z, hull.pitch, hull.roll,
+    /// hull.z_acc and every hull point's `.az` (ride); above_wheel_1.az, hull.pitch
+    /// (multibody). Names: docs/channels.md.
     #[arg(long, value_delimiter = ',')]
     pub channels: Vec<String>,
     /// Results folder for sweep.csv and sweep.json; default `results/sweep_<scenario>`.
@@ -107,11 +107,11 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
                 .keys()
                 .filter(|c| {
                     c.ends_with("_hz")
-                        || c.ends_with("_az_rms")
-                        || *c == "hull_pitch_rms"
+                        || c.ends_with(".az_rms")
+                        || *c == "hull.pitch_rms"
                         || *c == "gun_elevation_error_mrad_rms"
                         || *c == "muzzle_elevation_error_mrad_rms"
-                        || *c == "acc.above_wheel1_rms"
+                        || *c == "above_wheel_1.az_rms"
                 })
                 .collect()
         })
