@@ -256,7 +256,7 @@ fn a_state_beyond_its_bound_stops_the_run_with_a_diagnosis() {
             bound,
             unit,
         } => {
-            assert_eq!(quantity, "hull_z");
+            assert_eq!(quantity, "hull.z");
             assert_eq!(unit, "m");
             assert_eq!(*bound, STATE_BOUNDS[0]);
             assert!(value.abs() > 1e4 && value.abs() < 1.001e4, "value {value}");
@@ -269,7 +269,7 @@ fn a_state_beyond_its_bound_stops_the_run_with_a_diagnosis() {
         e => panic!("unexpected error {e}"),
     }
     let msg = err.to_string();
-    assert!(msg.contains("`hull_z`") && msg.contains("bound"), "{msg}");
+    assert!(msg.contains("`hull.z`") && msg.contains("bound"), "{msg}");
 }
 
 #[test]
