@@ -79,7 +79,7 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
         "hull.speed",
         "hull.pitch",
         "above_wheel_1.az",
-        "left.wheel1.az",
+        "L.wheel1.az",
         "L.sprocket_speed",
         "R.sprocket_speed",
         "L.ground_force",

@@ -20,6 +20,24 @@
 //! assert_eq!(o.summary.samples, 2001); // 1 kHz output, both ends
 //! assert!(out.join("timeseries.csv").exists());
 //! ```
+//!
+//! Every model kind is also a [`Simulation`] that a caller steps ([`simulation`]): prepare,
+//! run into any recorder, or step, set inputs, snapshot and restore.
+//!
+//! ```
+//! use tankdyn_core::MemoryRecorder;
+//! use tankdyn_sim::{files, prepare, progress::{NoProgress, Stop}};
+//!
+//! let sc = files::scenario(Some("t72_stab_class_d_on"), &["duration=2".into()]).unwrap();
+//! let mut sim = prepare(&sc).unwrap();
+//! let mut rec = MemoryRecorder::default();
+//! sim.run(&mut rec, &mut NoProgress, &Stop::new()).unwrap();
+//! assert_eq!(rec.time.len(), 2001);
+//! let gun = rec.column("gun_elev_error_mrad").unwrap();
+//! let pitch = rec.column("hull_pitch_at_gun_mrad").unwrap();
+//! let rms = |x: &[f64]| (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt();
+//! assert!(rms(&gun[1000..]) < rms(&pitch[1000..])); // the stabiliser holds the gun
+//! ```
 
 pub mod analysis;
 pub mod armament;
@@ -34,10 +52,13 @@ pub mod multibody;
 pub mod progress;
 pub mod results;
 pub mod ride;
+pub mod simulation;
 pub mod stepper;
 pub mod summary;
 pub mod table;
 pub mod sweep;
 pub mod verify;
+
+pub use simulation::{Simulation, Snapshot, prepare};
 
 pub use error::{ErrorKind, InputError, Result, RunFailure, SimError};

@@ -478,7 +478,7 @@ pub fn analyse(
         / n as f64;
     a.ground_force_over_weight = g / weight;
     a.above_wheel1_acc = level(&col("above_wheel_1.az"));
-    a.wheel1_acc = level(&col("left.wheel1.az"));
+    a.wheel1_acc = level(&col("L.wheel1.az"));
     let pitch = col("hull.pitch");
     let pm = RunningStats::of(&pitch).mean();
     let dev: Vec<f64> = pitch.iter().map(|p| p - pm).collect();
@@ -536,18 +536,10 @@ fn report_json(r: &tankdyn_tracked::RunReport) -> serde_json::Value {
 /// summary.json, plots). A failure after the build (settling or the run: thrown track,
 /// divergence) is returned in the outcome with the results so far on disk; a failure to build
 /// is bad input (exit 2) or an engine error (exit 1).
-pub fn execute(
-    sc: &LoadedScenario,
-    s: &MbSetup,
-    out: &Path,
-    progress: &mut dyn Progress,
-    stop: &Stop,
-    sets: &[String],
-    nperseg: Option<usize>,
-) -> Result<MbOutcome> {
+/// Builds the multibody vehicle of a set-up (bodies, joints, contacts; not yet settled).
+pub fn build(sc: &LoadedScenario, s: &MbSetup) -> Result<tankdyn_tracked::TrackedModel> {
     let vehicle = &sc.vehicle.spec;
-    let t_all = Instant::now();
-    let mut tm = tankdyn_tracked::build(vehicle, &s.course, s.build.clone()).map_err(|e| {
+    tankdyn_tracked::build(vehicle, &s.course, s.build.clone()).map_err(|e| {
         use tankdyn_tracked::BuildError;
         match e {
             BuildError::Mbd(_) => SimError::run(format!(
@@ -559,7 +551,21 @@ pub fn execute(
                 sc.vehicle.doc.file, vehicle.name
             )),
         }
-    })?;
+    })
+}
+
+pub fn execute(
+    sc: &LoadedScenario,
+    s: &MbSetup,
+    out: &Path,
+    progress: &mut dyn Progress,
+    stop: &Stop,
+    sets: &[String],
+    nperseg: Option<usize>,
+) -> Result<MbOutcome> {
+    let vehicle = &sc.vehicle.spec;
+    let t_all = Instant::now();
+    let mut tm = build(sc, s)?;
     let build_wall = t_all.elapsed().as_secs_f64();
     let weight = tm.total_mass * STANDARD_GRAVITY;
     let model_json = json!({
@@ -740,7 +746,7 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
     {
         notes.push(format!("hull_motion.png not written: {e}"));
     }
-    let (aw, a1) = (col("above_wheel_1.az"), col("left.wheel1.az"));
+    let (aw, a1) = (col("above_wheel_1.az"), col("L.wheel1.az"));
     let traces = [
         Trace {
             label: "above_wheel_1.az",
@@ -749,7 +755,7 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
             y: &aw,
         },
         Trace {
-            label: "left.wheel1.az",
+            label: "L.wheel1.az",
             unit: "m/s^2",
             t: &mem.time,
             y: &a1,
@@ -772,7 +778,7 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
             .min(idx.len());
         let win = |c: &[f64]| idx.iter().map(|&i| c[i]).collect::<Vec<_>>();
         let spectra: Vec<(&str, tankdyn_signal::spectral::Spectrum)> =
-            [("above_wheel_1.az", &aw, 0), ("left.wheel1.az", &a1, 0)]
+            [("above_wheel_1.az", &aw, 0), ("L.wheel1.az", &a1, 0)]
                 .into_iter()
                 .filter_map(|(n, c, d)| {
                     spectral_peak(&win(c), fs, nps, d, n)

@@ -300,7 +300,7 @@ impl TrackedModel {
                 "vertical acceleration, hull above road wheel 1 (left)",
             ),
             Channel::new(
-                "left.wheel1.az",
+                "L.wheel1.az",
                 "m/s^2",
                 "vertical acceleration, axle of road wheel 1 (left)",
             ),

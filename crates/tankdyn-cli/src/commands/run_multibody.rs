@@ -84,7 +84,7 @@ pub fn run(
     );
     for (n, l, u) in [
         ("above_wheel_1.az", a.above_wheel1_acc, "m/s^2"),
-        ("left.wheel1.az", a.wheel1_acc, "m/s^2"),
+        ("L.wheel1.az", a.wheel1_acc, "m/s^2"),
         ("hull.pitch − mean", a.pitch, "rad"),
     ] {
         println!("  {n:<22} {:>12.5e} {:>12.5e} {u:>8}", l.rms, l.peak);

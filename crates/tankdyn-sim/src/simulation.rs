@@ -1,0 +1,413 @@
+//! The one stepping interface of every model kind: [`prepare`] a loaded scenario, then step
+//! the [`Simulation`] from outside ([`step`](Simulation::step),
+//! [`step_to`](Simulation::step_to)), set its declared inputs between steps (the one
+//! controller seam that Python and the FMU use), take a [`Snapshot`] and
+//! [`restore`](Simulation::restore) it, or [`run`](Simulation::run) it to the end into a
+//! recorder. A `Simulation` owns its model and its state (`Send + 'static`): two of them run in
+//! two threads, and a snapshot is a copy of the run state, never of the model.
+//!
+//! It is a façade over the steppers of the model kinds: [`RideStepper`] (the 3-DOF ride model
+//! of seed 000 and the armament it carries — the one ride–armament coupling) and
+//! [`TrackedModel`] (the multibody tracked vehicle of seed 001: engine state, contact history
+//! such as the ground-friction stick anchors, the driver).
+//!
+//! Time is the run's time [s]: 0 at the first output sample (for the multibody vehicle, after
+//! settling), advancing by the scenario's output interval. The outputs are the channels of
+//! `docs/channels.md`, in the order of [`Simulation::outputs`]; [`Simulation::values`] holds
+//! their values at [`Simulation::time`].
+//!
+//! ```
+//! use tankdyn_sim::{files, simulation};
+//!
+//! let sc = files::scenario(Some("t72_stab_class_d_on"), &["duration=1".into()]).unwrap();
+//! let mut sim = simulation::prepare(&sc).unwrap();
+//! sim.step_to(0.2).unwrap();
+//! let snap = sim.snapshot();
+//! sim.step_to(0.3).unwrap();
+//! let later = sim.values().to_vec();
+//! sim.restore(&snap).unwrap();
+//! sim.step_to(0.3).unwrap();
+//! assert_eq!(sim.values(), &later[..]); // bit for bit
+//! ```
+
+use std::ops::ControlFlow;
+
+use tankdyn_core::{Channel, Recorder};
+use tankdyn_spec::{LoadedScenario, ModelKind};
+use tankdyn_tracked::{TrackedModel, TrackedState};
+
+use crate::error::{Result, SimError};
+use crate::progress::{Progress, Stop};
+use crate::stepper::{RideSnapshot, RideStepper};
+
+/// A prepared run of one scenario (see the module documentation).
+pub struct Simulation {
+    engine: Engine,
+    outputs: Vec<Channel>,
+    inputs: Vec<Channel>,
+    duration: f64,
+    interval: f64,
+}
+
+enum Engine {
+    Ride(Box<RideStepper>),
+    Multibody(Box<Multibody>),
+}
+
+struct Multibody {
+    tm: TrackedModel,
+    /// Engine time at the run's t = 0 (the end of settling) [s]; `None` before settling.
+    t0: Option<f64>,
+    values: Vec<f64>,
+    time: f64,
+}
+
+/// The run state of a [`Simulation`] at one time: restoring it repeats the same outputs bit
+/// for bit.
+#[derive(Clone)]
+pub struct Snapshot {
+    state: State,
+}
+
+#[derive(Clone)]
+enum State {
+    Ride(Box<RideSnapshot>, f64),
+    Multibody {
+        state: Box<TrackedState>,
+        t0: Option<f64>,
+        values: Vec<f64>,
+        time: f64,
+    },
+}
+
+impl Snapshot {
+    /// Run time of the snapshot [s].
+    pub fn time(&self) -> f64 {
+        match &self.state {
+            State::Ride(_, t) => *t,
+            State::Multibody { time, .. } => *time,
+        }
+    }
+}
+
+/// Prepares the model a scenario names, at its initial state: the ride model at static
+/// equilibrium on the course at t = 0 (with the armament started on that sample); the
+/// multibody vehicle built, settled at the first [`Simulation::settle`] or step.
+pub fn prepare(sc: &LoadedScenario) -> Result<Simulation> {
+    match sc.spec.model {
+        ModelKind::Multibody => {
+            let setup = crate::multibody::setup(sc)?;
+            let tm = crate::multibody::build(sc, &setup)?;
+            let outputs = tm.channels();
+            Ok(Simulation {
+                engine: Engine::Multibody(Box::new(Multibody {
+                    values: vec![f64::NAN; outputs.len()],
+                    tm,
+                    t0: None,
+                    time: 0.0,
+                })),
+                inputs: Vec::new(),
+                outputs,
+                duration: setup.duration,
+                interval: setup.output_interval,
+            })
+        }
+        _ => {
+            let setup = crate::ride::ride_setup(sc)?;
+            let armament = crate::armament::armament_setup(sc)?;
+            let stepper = RideStepper::new(&setup, armament.as_ref())?;
+            Ok(Simulation {
+                outputs: stepper.channels().to_vec(),
+                inputs: stepper.inputs(),
+                duration: sc.spec.duration,
+                interval: stepper.output_interval(),
+                engine: Engine::Ride(Box::new(stepper)),
+            })
+        }
+    }
+}
+
+impl Simulation {
+    /// The model kind.
+    pub fn kind(&self) -> ModelKind {
+        match self.engine {
+            Engine::Ride(_) => ModelKind::Ride3,
+            Engine::Multibody(_) => ModelKind::Multibody,
+        }
+    }
+
+    /// The output channels (names and units of `docs/channels.md`).
+    pub fn outputs(&self) -> &[Channel] {
+        &self.outputs
+    }
+
+    /// The inputs a caller may set between steps ([`Self::set_input`]): with the armament, the
+    /// gunner's reference rates and (under `armament.control = "external"`) the drive
+    /// commands; none for the hull alone or the multibody vehicle.
+    pub fn inputs(&self) -> &[Channel] {
+        &self.inputs
+    }
+
+    /// The output values at [`Self::time`], in the order of [`Self::outputs`] (NaN for a
+    /// multibody vehicle not yet settled).
+    pub fn values(&self) -> &[f64] {
+        match &self.engine {
+            Engine::Ride(r) => r.sample(),
+            Engine::Multibody(m) => &m.values,
+        }
+    }
+
+    /// The value of one output channel now.
+    pub fn value(&self, name: &str) -> Result<f64> {
+        self.outputs
+            .iter()
+            .position(|c| c.name == name)
+            .map(|i| self.values()[i])
+            .ok_or_else(|| SimError::input(format!("no output channel `{name}`")))
+    }
+
+    /// Run time of [`Self::values`] [s].
+    pub fn time(&self) -> f64 {
+        match &self.engine {
+            Engine::Ride(r) => r.time(),
+            Engine::Multibody(m) => m.time,
+        }
+    }
+
+    /// The scenario's duration [s].
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The output interval [s].
+    pub fn interval(&self) -> f64 {
+        self.interval
+    }
+
+    /// Brings the model to its starting state: the multibody vehicle settles on its tracks
+    /// (the scenario's `multibody.settle_time`, drive held) and its first sample is taken; the
+    /// ride model starts at static equilibrium and needs nothing. Stepping settles first when
+    /// this was not called.
+    pub fn settle(&mut self) -> Result<()> {
+        if let Engine::Multibody(m) = &mut self.engine {
+            if m.t0.is_none() {
+                m.tm.settle(false)
+                    .map_err(|e| crate::multibody::run_error(e).context("settling failed"))?;
+                m.t0 = Some(m.tm.data.time);
+                m.sample();
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances one output interval.
+    pub fn step(&mut self) -> Result<()> {
+        self.settle()?;
+        match &mut self.engine {
+            Engine::Ride(r) => {
+                r.step()?;
+            }
+            Engine::Multibody(m) => {
+                // The engine's fixed step up to the next output time, then the thrown-track
+                // check and the sample — the sampling rule of `TrackedModel::run`.
+                let t_end = m.t0.unwrap_or(0.0) + m.time + self.interval;
+                let h = m.tm.params.step;
+                while m.tm.data.time < t_end - 0.5 * h {
+                    m.tm.step().map_err(crate::multibody::run_error)?;
+                }
+                m.tm.check_thrown().map_err(crate::multibody::run_error)?;
+                m.sample();
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps until the run time reaches `t` (to within half an output interval).
+    pub fn step_to(&mut self, t: f64) -> Result<()> {
+        self.settle()?;
+        while self.time() < t - 0.5 * self.interval {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Sets a declared input ([`Self::inputs`]) from now on (held until set again). An unknown
+    /// name, or a drive command without `armament.control = "external"`, is bad input.
+    pub fn set_input(&mut self, name: &str, value: f64) -> Result<()> {
+        match &mut self.engine {
+            // A refused name or value is the caller's: bad input, not a failed run.
+            Engine::Ride(r) => r
+                .set_input(name, value)
+                .map_err(|e| SimError::input(format!("input `{name}`: {e}"))),
+            Engine::Multibody(_) => Err(SimError::input(format!(
+                "input `{name}`: the multibody vehicle declares no inputs"
+            ))),
+        }
+    }
+
+    /// The run state now (a copy of the state; allocates).
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            state: match &self.engine {
+                Engine::Ride(r) => State::Ride(Box::new(r.snapshot()), r.time()),
+                Engine::Multibody(m) => State::Multibody {
+                    state: Box::new(m.tm.snapshot()),
+                    t0: m.t0,
+                    values: m.values.clone(),
+                    time: m.time,
+                },
+            },
+        }
+    }
+
+    /// Returns to a [`Snapshot`] of this simulation (or of another prepared from the same
+    /// scenario): the next steps give the outputs that followed the snapshot, bit for bit.
+    pub fn restore(&mut self, s: &Snapshot) -> Result<()> {
+        match (&mut self.engine, &s.state) {
+            (Engine::Ride(r), State::Ride(snap, _)) => Ok(r.restore(snap)?),
+            (
+                Engine::Multibody(m),
+                State::Multibody {
+                    state,
+                    t0,
+                    values,
+                    time,
+                },
+            ) if values.len() == m.values.len() => {
+                m.tm.restore(state);
+                m.t0 = *t0;
+                m.values.copy_from_slice(values);
+                m.time = *time;
+                Ok(())
+            }
+            _ => Err(SimError::input(
+                "a snapshot is restored into a simulation of the same scenario",
+            )),
+        }
+    }
+
+    /// Runs from now to the scenario's duration, delivering every output sample (the current
+    /// one first, after `rec.begin`) to `rec`; reports progress and checks `stop` at every
+    /// sample. A stop request or a recorder's break ends the run with `Interrupted` (the
+    /// samples so far delivered); a failing step ends it with its error.
+    pub fn run(
+        &mut self,
+        rec: &mut dyn Recorder,
+        progress: &mut dyn Progress,
+        stop: &Stop,
+    ) -> Result<()> {
+        self.settle()?;
+        rec.begin(&self.outputs);
+        let (duration, interval) = (self.duration, self.interval);
+        let mut watch = Watch {
+            inner: rec,
+            progress,
+            stop,
+            duration,
+            every: ((duration / interval) as usize / 200).max(1),
+            count: 0,
+            last: 0.0,
+        };
+        if watch.record(self.time(), self.values()).is_break() {
+            return Err(SimError::Interrupted { time: self.time() });
+        }
+        let flow = match &mut self.engine {
+            Engine::Ride(r) => {
+                let n = r.run_intervals().saturating_sub(r.intervals());
+                r.run(n, &mut watch)?
+            }
+            Engine::Multibody(_) => {
+                let mut flow = ControlFlow::Continue(());
+                while self.time() < duration - 0.5 * interval {
+                    self.step()?;
+                    let (t, v) = (self.time(), self.values());
+                    if watch.record(t, v).is_break() {
+                        flow = ControlFlow::Break(());
+                        break;
+                    }
+                }
+                flow
+            }
+        };
+        watch.progress.finish();
+        match flow {
+            ControlFlow::Break(()) => Err(SimError::Interrupted { time: watch.last }),
+            ControlFlow::Continue(()) => Ok(()),
+        }
+    }
+
+    /// The armament's stabilisation summary so far (None without an armament).
+    pub fn armament_summary(&self) -> Option<&tankdyn_armament::StabilisationSummary> {
+        match &self.engine {
+            Engine::Ride(r) => r.armament_summary(),
+            Engine::Multibody(_) => None,
+        }
+    }
+
+    /// The ride stepper (None for the multibody vehicle).
+    pub fn ride(&self) -> Option<&RideStepper> {
+        match &self.engine {
+            Engine::Ride(r) => Some(r),
+            Engine::Multibody(_) => None,
+        }
+    }
+
+    /// The multibody vehicle, for inspection (None for the ride model).
+    pub fn multibody(&self) -> Option<&TrackedModel> {
+        match &self.engine {
+            Engine::Multibody(m) => Some(&m.tm),
+            Engine::Ride(_) => None,
+        }
+    }
+}
+
+impl Multibody {
+    fn sample(&mut self) {
+        let mut buf = std::mem::take(&mut self.values);
+        self.tm.output(&mut buf);
+        self.values = buf;
+        self.time = self.tm.data.time - self.t0.unwrap_or(0.0);
+    }
+}
+
+/// Passes samples on, reporting progress every `every` samples and turning a stop request
+/// into a break.
+struct Watch<'a> {
+    inner: &'a mut dyn Recorder,
+    progress: &'a mut dyn Progress,
+    stop: &'a Stop,
+    duration: f64,
+    every: usize,
+    count: usize,
+    last: f64,
+}
+
+impl Recorder for Watch<'_> {
+    fn begin(&mut self, channels: &[Channel]) {
+        self.inner.begin(channels);
+    }
+    fn record(&mut self, t: f64, values: &[f64]) -> ControlFlow<()> {
+        self.last = t;
+        self.count += 1;
+        if self.count % self.every == 0 {
+            self.progress.update(t, self.duration, None);
+        }
+        let flow = self.inner.record(t, values);
+        if self.stop.requested() {
+            return ControlFlow::Break(());
+        }
+        flow
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_simulation_is_send_and_static() {
+        fn check<T: Send + 'static>() {}
+        check::<Simulation>();
+        check::<Snapshot>();
+    }
+}
