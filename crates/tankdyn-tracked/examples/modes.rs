@@ -4,7 +4,8 @@
 //! mass's surge/sway/bounce/roll/pitch/yaw), the hull's condensed static stiffness (surge,
 //! bounce, pitch entries), beside the 3-DOF ride model's modes of the same vehicle file.
 //!
-//! cargo run --release -p tankdyn-tracked --example modes -- [--spring] [--preload N] [--tensioner-k N/m]
+//! cargo run --release -p tankdyn-tracked --example modes -- [--vehicle t72|marder|m113]
+//!     [--set key=value]… [--spring] [--preload N] [--tensioner-k N/m]
 //!     [--stick-k N/m] [--grade rad] [--settle s] [--no-eigen] [--rig] [--free-sprocket]
 //!     [--drive-speed m/s [--drive-time s]]
 
@@ -15,17 +16,30 @@ use tankdyn_tracked::modes::{classify_complex, hull_stiffness, sprung_inertia};
 use tankdyn_tracked::*;
 
 fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let name = a
+        .iter()
+        .position(|x| x == "--vehicle")
+        .and_then(|i| a.get(i + 1))
+        .map(String::as_str)
+        .unwrap_or("t72");
+    // vehicle-file overrides, as the CLI's --set (e.g. multibody.wheel_contact.stiffness=2e10)
+    let sets: Vec<String> = a
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i > 0 && a[i - 1] == "--set")
+        .map(|(_, s)| s.clone())
+        .collect();
     let v = load_vehicle(
-        "builtin:t72.toml",
-        builtin::text("t72").unwrap(),
+        &format!("builtin:{name}.toml"),
+        builtin::text(name).unwrap(),
         &BuiltinResolver,
-        &[],
+        &sets,
     )
     .unwrap()
     .spec;
     let course = tankdyn_terrain::Course::flat(60.0).unwrap();
-    let mut params = TrackedParams::default();
-    let a: Vec<String> = std::env::args().collect();
+    let mut params = TrackedParams::from_vehicle(&v).unwrap();
     let arg = |name: &str| -> Option<f64> {
         a.iter()
             .position(|x| x == name)
@@ -109,7 +123,7 @@ fn main() {
             } else if let Some(vd) = arg("--drive-speed") {
                 // prescribed sprocket speed for vd m/s (smooth 0.8 s ramp), linearised while
                 // driving after --drive-time s
-                let r_p = TrackedParams::default().pitch_radius(v.track.pitch);
+                let r_p = TrackedParams::from_vehicle(&v).unwrap().pitch_radius(v.track.pitch);
                 Drive::SprocketSpeed(TimeTable::smooth_ramp(vd / r_p, 0.8))
             } else {
                 Drive::Locked
@@ -168,6 +182,10 @@ fn main() {
              k_xθ {kxt:.3e} N/rad, k_zθ {:.3e} N/rad",
             kh[2][4]
         );
+        for (i, row) in kh.iter().enumerate() {
+            let cells: Vec<String> = row.iter().map(|x| format!("{x:+.4e}")).collect();
+            println!("  K_h[{}] = [{}]", HullDof::ALL[i].name(), cells.join(", "));
+        }
         println!(
             "  sprung mass {ms:.0} kg, J_yy {:.0} kg·m²: √(k_xx/m)/2π {:.3} Hz, √(k_zz/m)/2π {:.3} Hz, \
              √(k_θθ/J)/2π {:.3} Hz",
@@ -193,7 +211,15 @@ fn main() {
         return;
     }
     let modes = tankdyn_mbd::modes(&lin).unwrap();
-    println!("modes in {:.1} s", t0.elapsed().as_secs_f64() - t1);
+    println!(
+        "modes in {:.1} s: {} with 0.3–4 Hz, {} of them oscillatory",
+        t0.elapsed().as_secs_f64() - t1,
+        modes.iter().filter(|m| m.frequency >= 0.3 && m.frequency <= 4.0).count(),
+        modes
+            .iter()
+            .filter(|m| m.frequency >= 0.3 && m.frequency <= 4.0 && m.damping_ratio < 1.0)
+            .count()
+    );
     if rig {
         // the rig's hull is fixed: energy shares of crank + idler, sprocket, shoes
         let sm = &tm.sides[0];
@@ -233,13 +259,25 @@ fn main() {
         return;
     }
     let t2 = Instant::now();
-    let hull = classify_complex(&tm, &lin, &modes, 0.3, 4.0, 0.05);
+    let hull = classify_complex(&tm, &lin, &modes, 0.3, 4.0, arg("--min-share").unwrap_or(0.05));
     println!(
         "complex shapes of {} modes in {:.1} s",
         hull.len(),
         t2.elapsed().as_secs_f64()
     );
     for m in hull {
+        if let Some(e) = modes
+            .iter()
+            .find(|x| x.frequency == m.frequency && x.damping_ratio == m.damping_ratio)
+            .and_then(|x| energy_by_group(&tm, &lin, x))
+        {
+            let total: f64 = e.iter().map(|(_, x)| x).sum();
+            let line: Vec<String> = e
+                .iter()
+                .map(|(n, x)| format!("{n} {:.3}", x / total))
+                .collect();
+            println!("  kinetic energy: {}", line.join(", "));
+        }
         let sh: Vec<String> = HullDof::ALL
             .iter()
             .map(|d| format!("{} {:.2}", d.name(), m.share(*d)))
@@ -268,4 +306,77 @@ fn main() {
             m.dominant, m.undamped_hz, m.damping_ratio
         );
     }
+}
+
+/// Kinetic energy (up to ω²/2) of a mode's complex shape by body group: sprung bodies, arms,
+/// road wheels, sprockets, cranks and idlers, rollers, and the shoes of the bottom run (below
+/// the road-wheel centres), of the top run (above the highest of sprocket, idler and roller
+/// centres less a pitch) and in between (spans and wraps). Heights in the hull frame.
+fn energy_by_group(
+    tm: &TrackedModel,
+    lin: &tankdyn_mbd::Linearization,
+    m: &tankdyn_mbd::Mode,
+) -> Option<Vec<(&'static str, f64)>> {
+    use tankdyn_mbd::math::V3;
+    let z = tankdyn_tracked::modes::complex_shape(lin, nalgebra::Complex::new(m.re, m.im))?;
+    let zr = nalgebra::DVector::from_fn(z.len(), |i, _| z[i].re);
+    let zi = nalgebra::DVector::from_fn(z.len(), |i, _| z[i].im);
+    let (qr, qi) = (&lin.basis * zr, &lin.basis * zi);
+    let e = |b: tankdyn_mbd::BodyId| {
+        let body = &tm.model.bodies[b.idx()];
+        let mut e = 0.0;
+        for q in [&qr, &qi] {
+            let dx = V3::new(q[6 * b.idx()], q[6 * b.idx() + 1], q[6 * b.idx() + 2]);
+            let dt = V3::new(q[6 * b.idx() + 3], q[6 * b.idx() + 4], q[6 * b.idx() + 5]);
+            e += body.mass * dx.norm_squared() + dt.dot(&(body.inertia * dt));
+        }
+        e
+    };
+    let rh = tm.data.rotation(tm.hull);
+    let xh = tm.data.position(tm.hull);
+    let height = |b: tankdyn_mbd::BodyId| (rh.transpose() * (tm.data.position(b) - xh)).z;
+    let mut out = vec![
+        ("sprung", 0.0),
+        ("arms", 0.0),
+        ("wheels", 0.0),
+        ("sprockets", 0.0),
+        ("cranks+idlers", 0.0),
+        ("rollers", 0.0),
+        ("shoes bottom", 0.0),
+        ("shoes top", 0.0),
+        ("shoes spans", 0.0),
+    ];
+    for b in tankdyn_tracked::modes::sprung_bodies(tm) {
+        out[0].1 += e(b);
+    }
+    for s in &tm.sides {
+        out[1].1 += s.arms.iter().map(|&b| e(b)).sum::<f64>();
+        out[2].1 += s.wheels.iter().map(|&b| e(b)).sum::<f64>();
+        out[3].1 += e(s.sprocket);
+        out[4].1 += e(s.crank) + e(s.idler);
+        out[5].1 += s.rollers.iter().map(|&b| e(b)).sum::<f64>();
+        let z_wheel = s
+            .wheels
+            .iter()
+            .map(|&b| height(b))
+            .fold(f64::INFINITY, f64::min);
+        let z_top = [s.sprocket, s.idler]
+            .iter()
+            .chain(&s.rollers)
+            .map(|&b| height(b))
+            .fold(f64::NEG_INFINITY, f64::max)
+            - tm.params.pin_radius.max(0.1);
+        for &b in &s.shoes {
+            let h = height(b);
+            let k = if h < z_wheel {
+                6
+            } else if h > z_top {
+                7
+            } else {
+                8
+            };
+            out[k].1 += e(b);
+        }
+    }
+    Some(out)
 }

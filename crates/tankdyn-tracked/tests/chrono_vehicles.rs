@@ -161,49 +161,180 @@ fn m113_drives_at_20_kmh_over_class_d_without_throwing_a_track() {
     drives_over_class_d("m113");
 }
 
-/// The multibody bounce (eigen-analysis about the settled state, sprocket held) against the
-/// ride model's bounce-dominant mode of the same file.
-fn bounce_agrees_with_the_ride_model(name: &str) -> (f64, f64) {
+/// The multibody bounce (eigen-analysis about the settled state, sprocket held, as `tankdyn
+/// verify` does), the ride model's, and the figures that separate the two.
+struct Bounce {
+    /// Bounce-dominant mode of the eigen-analysis [Hz] and its sprung share of the mode's
+    /// kinetic energy [-].
+    multibody: f64,
+    sprung_share: f64,
+    /// Ride model (`tankdyn-ride`, the same file): bounce-dominant mode [Hz] and Σk [N/m].
+    ride: f64,
+    ride_k: f64,
+    /// Sprung mass [kg] and the multibody hull's condensed vertical stiffness k_zz [N/m].
+    mass: f64,
+    k_zz: f64,
+    /// The planar (surge, bounce, pitch) 3-DOF of the hull's condensed stiffness with the
+    /// sprung mass and pitch inertia: its bounce-dominant frequency [Hz], and the same with
+    /// mass and inertia divided by the sprung share (the running gear and track that move
+    /// with the hull in the mode) [Hz].
+    planar: f64,
+    planar_shared: f64,
+}
+
+/// Bounce-dominant natural frequency [Hz] of K·φ = ω²·diag(m, m, J)·φ for the planar
+/// coordinates (surge x, bounce z, pitch θ); K is symmetrised (the condensed stiffness
+/// carries a small non-symmetric geometric part from the preloads).
+fn planar_bounce(k: &[[f64; 6]; 6], m: f64, j: f64) -> f64 {
+    let idx = [0, 2, 4];
+    let w = [m, m, j];
+    // A = W^-1/2 K_s W^-1/2, symmetric
+    let a = nalgebra::Matrix3::from_fn(|r, c| {
+        0.5 * (k[idx[r]][idx[c]] + k[idx[c]][idx[r]]) / (w[r] * w[c]).sqrt()
+    });
+    let e = a.symmetric_eigen();
+    // the mode whose kinetic energy is mostly bounce: the largest z-component of the
+    // mass-normalised eigenvector
+    let i = (0..3)
+        .max_by(|&p, &q| {
+            e.eigenvectors[(1, p)]
+                .abs()
+                .total_cmp(&e.eigenvectors[(1, q)].abs())
+        })
+        .unwrap();
+    e.eigenvalues[i].max(0.0).sqrt() / std::f64::consts::TAU
+}
+
+fn bounce_figures(name: &str) -> Bounce {
     let (v, mut tm) = at_rest(name, 2.5);
-    let report = hull_modes(&mut tm, 0.3, 4.0, 0.5).unwrap();
-    for m in &report.modes {
+    let lin = tankdyn_mbd::linearize(&tm.model, &mut tm.data).unwrap();
+    let modes = tankdyn_mbd::modes(&lin).unwrap();
+    let hull = modes::classify_complex(&tm, &lin, &modes, 0.3, 4.0, 0.5);
+    for m in &hull {
         eprintln!(
-            "{name}: {:.3} Hz ζ {:.3} {:?}+{:?} shares {:.2?}",
-            m.frequency, m.damping_ratio, m.kind, m.secondary, m.shares
+            "{name}: {:.3} Hz ζ {:.3} {:?}+{:?} shares {:.2?}, sprung share {:.3}",
+            m.frequency, m.damping_ratio, m.kind, m.secondary, m.shares, m.sprung_share
         );
     }
-    let mb = report
-        .first(HullDof::Bounce)
-        .unwrap_or_else(|| panic!("{name}: no bounce mode in 0.3–4 Hz"))
-        .frequency;
+    let bounce = hull
+        .iter()
+        .find(|m| m.kind == HullDof::Bounce)
+        .unwrap_or_else(|| panic!("{name}: no bounce mode in 0.3–4 Hz"));
     let (ride, _) = v.ride3();
-    let modes = RideModel::new(ride).unwrap().modes();
-    let rm = modes
+    let ride_k: f64 = ride.wheels.iter().map(|w| w.k).sum();
+    let rm = RideModel::new(ride)
+        .unwrap()
+        .modes()
         .iter()
         .find(|m| m.dominant == Motion::Bounce)
         .unwrap()
         .undamped_hz;
+    let kh = modes::hull_stiffness(&tm, &lin).expect("condensed hull stiffness");
+    let (ms, js) = modes::sprung_inertia(&tm);
+    let s = bounce.sprung_share;
+    let b = Bounce {
+        multibody: bounce.frequency,
+        sprung_share: s,
+        ride: rm,
+        ride_k,
+        mass: ms,
+        k_zz: kh[2][2],
+        planar: planar_bounce(&kh, ms, js[(1, 1)]),
+        planar_shared: planar_bounce(&kh, ms / s, js[(1, 1)] / s),
+    };
+    let pct = |a: f64, b: f64| 100.0 * (a / b - 1.0);
+    let uncoupled = (b.k_zz / b.mass).sqrt() / std::f64::consts::TAU;
     eprintln!(
-        "{name}: bounce multibody {mb:.3} Hz, ride model {rm:.3} Hz ({:+.1} %)",
-        100.0 * (mb / rm - 1.0)
+        "{name}: bounce multibody {:.3} Hz, ride model {:.3} Hz ({:+.1} %); k_zz {:.3e} N/m vs Σk {:.3e} N/m ({:+.1} %), √(k_zz/m)/2π {uncoupled:.3} Hz ({:+.1} % of the ride model); planar 3-DOF of K_h {:.3} Hz ({:+.1} % of √(k_zz/m)/2π), with the mass / sprung share {:.3} {:.3} Hz ({:+.1} % of the eigen-analysis); K_h x-z {:.3e} N/m, z-θ {:.3e} N/rad, x-θ {:.3e} N/rad, x-x {:.3e} N/m",
+        b.multibody,
+        b.ride,
+        pct(b.multibody, b.ride),
+        b.k_zz,
+        b.ride_k,
+        pct(b.k_zz, b.ride_k),
+        pct(uncoupled, b.ride),
+        b.planar,
+        pct(b.planar, uncoupled),
+        b.sprung_share,
+        b.planar_shared,
+        pct(b.planar_shared, b.multibody),
+        kh[0][2],
+        kh[2][4],
+        kh[0][4],
+        kh[0][0],
     );
-    (mb, rm)
+    b
 }
 
-/// Known failing check (issue 12, item 8): measured −13.2 % (2.179 against 2.511 Hz); cause in
-/// docs/tracked.md, "The Marder and the M113".
+/// Why the held-sprocket multibody bounce lies 13 % below the ride model's (the known failing
+/// check below), from the multibody model's own linearisation, each step a figure that could
+/// come out otherwise:
+/// 1. the suspension is the ride model's: the hull's condensed vertical stiffness k_zz gives
+///    √(k_zz/m)/2π within 10 % of the ride model's bounce (Marder +2.1 %, M113 +7.7 %: the
+///    held track adds vertical stiffness, k_zz/Σk = 1.04 and 1.16);
+/// 2. the held sprocket ties the hull to the ground through the track: surge, bounce and pitch
+///    couple (k_xz, k_zθ, k_xθ of the condensed stiffness, which the ride model, without surge
+///    and without track forces, does not have), and the planar 3-DOF of the condensed
+///    stiffness with the sprung mass puts the bounce more than 5 % below √(k_zz/m)/2π
+///    (Marder −11.4 %, M113 −12.0 %);
+/// 3. the track's top run, the arms and the idlers move with the hull (sprung share of the
+///    mode 0.88 and 0.79): the planar 3-DOF with mass and inertia divided by that share is the
+///    eigen-analysis's bounce within 5 % (Marder −2.3 %, M113 −3.0 %; the division is uniform,
+///    the track's share is not).
+fn bounce_gap_is_the_held_track_and_its_top_run(name: &str) {
+    let b = bounce_figures(name);
+    let uncoupled = (b.k_zz / b.mass).sqrt() / std::f64::consts::TAU;
+    assert!(
+        (uncoupled / b.ride - 1.0).abs() < 0.10,
+        "{name}: √(k_zz/m)/2π {uncoupled} Hz vs the ride model's {} Hz",
+        b.ride
+    );
+    assert!(
+        b.planar < 0.95 * uncoupled,
+        "{name}: the coupled planar bounce {} Hz is not below √(k_zz/m)/2π {uncoupled} Hz",
+        b.planar
+    );
+    assert!(
+        (b.planar_shared / b.multibody - 1.0).abs() < 0.05,
+        "{name}: planar 3-DOF with the participating mass {} Hz vs the eigen-analysis {} Hz",
+        b.planar_shared,
+        b.multibody
+    );
+}
+
+#[test]
+fn marder_bounce_gap_is_the_held_track_and_its_top_run() {
+    bounce_gap_is_the_held_track_and_its_top_run("marder");
+}
+
+#[test]
+fn m113_bounce_gap_is_the_held_track_and_its_top_run() {
+    bounce_gap_is_the_held_track_and_its_top_run("m113");
+}
+
+fn bounce_agrees_with_the_ride_model(name: &str) {
+    let b = bounce_figures(name);
+    assert!(
+        (b.multibody / b.ride - 1.0).abs() < 0.10,
+        "{name}: {} Hz vs {} Hz",
+        b.multibody,
+        b.ride
+    );
+}
+
+/// Known failing check (issue 12, item 8): measured −13.2 % (2.179 against 2.511 Hz); cause
+/// measured by `marder_bounce_gap_is_the_held_track_and_its_top_run`, docs/tracked.md, "The
+/// Marder and the M113".
 #[test]
 #[ignore = "known failure: the held-sprocket multibody bounce is 13 % below the ride model's (docs/tracked.md)"]
 fn marder_multibody_bounce_agrees_with_its_ride_model() {
-    let (mb, rm) = bounce_agrees_with_the_ride_model("marder");
-    assert!((mb / rm - 1.0).abs() < 0.10, "{mb} Hz vs {rm} Hz");
+    bounce_agrees_with_the_ride_model("marder");
 }
 
-/// Known failing check (issue 12, item 8): measured −13.2 % (2.656 against 3.061 Hz); cause in
-/// docs/tracked.md, "The Marder and the M113".
+/// Known failing check (issue 12, item 8): measured −13.2 % (2.656 against 3.061 Hz); cause
+/// measured by `m113_bounce_gap_is_the_held_track_and_its_top_run`, docs/tracked.md.
 #[test]
 #[ignore = "known failure: the held-sprocket multibody bounce is 13 % below the ride model's (docs/tracked.md)"]
 fn m113_multibody_bounce_agrees_with_its_ride_model() {
-    let (mb, rm) = bounce_agrees_with_the_ride_model("m113");
-    assert!((mb / rm - 1.0).abs() < 0.10, "{mb} Hz vs {rm} Hz");
+    bounce_agrees_with_the_ride_model("m113");
 }
