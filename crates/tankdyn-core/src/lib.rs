@@ -142,6 +142,8 @@ pub enum Status {
     Calibrated,
     /// Computed from other parameters (named in `source`).
     Derived,
+    /// Given by the user for this run (`--set`, a study's `--vary`): `source` is the assignment.
+    User,
 }
 
 /// Where a number came from.

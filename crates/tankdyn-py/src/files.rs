@@ -1,12 +1,12 @@
 //! Description files for the Python package: the embedded built-in scenarios and a resolver
 //! that reads includes and vehicle files from disk.
 //!
-//! Twin of `tankdyn-cli`'s `commands/load.rs` (`SCENARIOS`, `FsResolver`) until the
-//! application crate owns them; the same files and the same lookup rules.
+//! The list of built-in scenarios is a twin of `tankdyn_sim::files::SCENARIOS` until the
+//! package is built on `tankdyn-sim`; files are read by `tankdyn-spec`'s safe reader.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use tankdyn_spec::{Resolver, builtin};
+use tankdyn_spec::builtin;
 
 /// Built-in scenarios: (name, file text).
 pub const SCENARIOS: &[(&str, &str)] = &[
@@ -79,37 +79,9 @@ pub const SCENARIOS: &[(&str, &str)] = &[
 /// The scenario run when none is named.
 pub const DEFAULT_SCENARIO: &str = "t72_class_d_20kmh";
 
-/// Files on disk, relative to the file that names them; names inside a built-in file are
-/// looked up among the built-ins first.
-pub struct FsResolver;
-
-impl FsResolver {
-    /// Path of `name` as seen from the file `from`.
-    pub fn path(from: &str, name: &str) -> PathBuf {
-        let p = Path::new(name);
-        if p.is_absolute() || from.starts_with("builtin:") {
-            return p.to_path_buf();
-        }
-        match Path::new(from).parent() {
-            Some(b) if !b.as_os_str().is_empty() => b.join(p),
-            _ => p.to_path_buf(),
-        }
-    }
-}
-
-impl Resolver for FsResolver {
-    fn read(&self, from: &str, name: &str) -> Result<(String, String), String> {
-        if from.starts_with("builtin:") {
-            if let Some(t) = builtin::text(name) {
-                return Ok((format!("builtin:{name}"), t.to_string()));
-            }
-        }
-        let path = Self::path(from, name);
-        std::fs::read_to_string(&path)
-            .map(|t| (path.display().to_string(), t))
-            .map_err(|e| format!("{}: {e}", path.display()))
-    }
-}
+/// Includes and vehicle files on disk: the project's one resolver (regular files of bounded
+/// size only, cycles named; `builtin:` names resolved by the loader).
+pub use tankdyn_spec::FsResolver;
 
 /// (display name, text) of a built-in file, else of the file at path `name`.
 fn source(
@@ -121,7 +93,7 @@ fn source(
     if let Some((n, t)) = builtin {
         return Ok((format!("builtin:{n}.toml"), t.to_string()));
     }
-    std::fs::read_to_string(name)
+    tankdyn_spec::read_text_file(Path::new(name), tankdyn_spec::MAX_FILE_BYTES)
         .map(|t| (name.to_string(), t))
         .map_err(|e| {
             format!(

@@ -183,6 +183,13 @@ impl Document {
         self.origins
             .insert(path.to_string(), Origin::Set(assignment.to_string()));
         self.forget_provenance(path);
+        self.provenance.insert(
+            path.to_string(),
+            Provenance {
+                status: tankdyn_core::Status::User,
+                source: format!("--set {assignment}"),
+            },
+        );
         Ok(())
     }
 

@@ -254,3 +254,27 @@ fn a_user_file_can_include_a_builtin_vehicle() {
     let e = load(&v, &[]).unwrap_err();
     assert!(e.contains("there is no built-in file `t99`"), "{e}");
 }
+
+/// A value given with `--set` carries provenance USER naming the assignment, not the
+/// provenance of the value it replaced.
+#[test]
+fn an_overridden_value_carries_user_provenance() {
+    let d = dir("user");
+    let v = write(&d, "v.toml", "include = \"builtin:t72\"\n");
+    let base = load(&v, &[]).unwrap();
+    assert_ne!(
+        base.doc.provenance["hull.mass"].status,
+        tankdyn_core::Status::User
+    );
+    let loaded = load(&v, &["hull.mass=40000"]).unwrap();
+    assert_eq!(loaded.spec.hull.mass, 40000.0);
+    let p = &loaded.doc.provenance["hull.mass"];
+    assert_eq!(p.status, tankdyn_core::Status::User);
+    assert_eq!(p.source, "--set hull.mass=40000");
+    assert_eq!(
+        serde_json::to_value(p.status).unwrap(),
+        serde_json::json!("USER")
+    );
+    // Everything not overridden keeps its own provenance.
+    assert_eq!(base.doc.provenance["hull.cg"], loaded.doc.provenance["hull.cg"]);
+}
