@@ -101,13 +101,18 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
     let s = summary(&d.join("res"));
     assert_eq!(s["status"], "completed");
     // summary.json records the multibody table as run and the provenance of the file's
-    // values; the value set on the command line has none (it is the run's, not the file's)
+    // values; the value set on the command line is the user's (USER, naming the --set)
     let mb = &s["vehicle"]["multibody"];
     assert_eq!(mb["bushing"]["rot_damping"], 60.0, "{mb}");
     assert_eq!(mb["bushing"]["stiffness"], 5.0e7, "{mb}");
     let prov = &s["vehicle"]["multibody_provenance"];
     assert_eq!(prov["multibody.bushing.stiffness"]["status"], "EST", "{prov}");
-    assert!(prov.get("multibody.bushing.rot_damping").is_none(), "{prov}");
+    assert_eq!(prov["multibody.bushing.rot_damping"]["status"], "USER", "{prov}");
+    assert_eq!(
+        prov["multibody.bushing.rot_damping"]["source"],
+        "--set multibody.bushing.rot_damping=60",
+        "{prov}"
+    );
     // At least the topology of docs/tracked.md: 2 × 98 shoes, 2 × 6 arms and wheels,
     // sprockets, idlers and cranks, rollers, hull, turret, gun (235 bodies); 12 contact
     // elements per shoe (6 wheels, 3 rollers, idler, sprocket, ground).

@@ -111,10 +111,17 @@ fn every_number_has_provenance() {
     }
 }
 
-/// The check finds a number written without provenance: a `--set` replaces a value and its
-/// provenance (as a plain number in the file would be), here one of the multibody table's.
+/// The check finds a number written without provenance: a plain number in a user's file
+/// replaces a value and its provenance, here one of the multibody table's; the same value
+/// given with `--set` is the user's and says so (USER).
 #[test]
 fn a_number_without_provenance_is_found() {
+    let text = "include = \"builtin:t72\"\n\n[multibody.rollers]\nradius = 0.13\n";
+    let v = load_vehicle("user.toml", text, &BuiltinResolver, &[]).unwrap();
+    assert_eq!(
+        numbers_without_provenance(&v.doc, &[]),
+        vec!["multibody.rollers.radius".to_string()]
+    );
     let v = load_vehicle(
         "builtin:t72.toml",
         builtin::text("t72").unwrap(),
@@ -122,9 +129,10 @@ fn a_number_without_provenance_is_found() {
         &["multibody.rollers.radius=0.13".to_string()],
     )
     .unwrap();
+    assert!(numbers_without_provenance(&v.doc, &[]).is_empty());
     assert_eq!(
-        numbers_without_provenance(&v.doc, &[]),
-        vec!["multibody.rollers.radius".to_string()]
+        v.doc.provenance["multibody.rollers.radius"].status,
+        tankdyn_core::Status::User
     );
     assert!(v.doc.provenance.contains_key("multibody.rollers.z"));
     assert_eq!(v.spec.multibody.unwrap().rollers.unwrap().radius, 0.13);
