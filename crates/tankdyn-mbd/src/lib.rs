@@ -61,8 +61,8 @@ pub use model::{
     RedundantConstraint, SolverSettings,
 };
 pub use run::{
-    Channel, Controller, MemoryRecorder, Recorder, RunSummary, SeriesExt, channels, run, sample,
-    step,
+    Channel, Controller, MemoryRecorder, Recorder, RunSummary, SeriesExt, channels, initialize,
+    run, sample, step,
 };
 pub use spec::*;
 pub use toml_io::{load_mechanism, load_mechanism_with};

@@ -282,11 +282,9 @@ pub fn run(
         c.update(model, data, &mut inputs);
         data.inputs.copy_from_slice(&inputs);
     }
-    if !data.initialized {
-        if let Err(e) = initial_accelerations(model, data) {
-            finish(recorder, &mut summary, data);
-            return Err(e);
-        }
+    if let Err(e) = initialize(model, data) {
+        finish(recorder, &mut summary, data);
+        return Err(e);
     }
     sample(model, data, &data.last_step.clone(), &mut buf);
     summary.samples += 1;
@@ -331,6 +329,16 @@ pub fn run(
 /// Steps `data` by one nominal step `model.solver.h` (or `h` if given): for callers that run
 /// their own loop (split step: read sensors, set `data.inputs`, step). After the step the
 /// state guard ([`Data::check_state`]) runs and the contact elements commit their history.
+/// Consistent initial accelerations and multipliers (what [`run`] does before its first
+/// sample, so that a caller stepping with [`step`] samples the same t = 0); nothing when the
+/// state is initialised already.
+pub fn initialize(model: &Model, data: &mut Data) -> Result<(), MbdError> {
+    if !data.initialized {
+        initial_accelerations(model, data)?;
+    }
+    Ok(())
+}
+
 pub fn step(model: &Model, data: &mut Data, h: Option<f64>) -> Result<StepStats, MbdError> {
     data.refresh_factorization(model)?;
     let st = advance(model, data, h.unwrap_or(model.solver.h))?;

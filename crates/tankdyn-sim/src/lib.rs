@@ -59,6 +59,6 @@ pub mod table;
 pub mod sweep;
 pub mod verify;
 
-pub use simulation::{Simulation, Snapshot, prepare};
+pub use simulation::{Simulation, Snapshot, prepare, prepare_mechanism};
 
 pub use error::{ErrorKind, InputError, Result, RunFailure, SimError};

@@ -25,7 +25,7 @@ pub enum Analysis {
 }
 
 /// The engine's error located in the mechanism file.
-fn mbd_error(file: &Path, e: MbdError) -> SimError {
+pub(crate) fn mbd_error(file: &Path, e: MbdError) -> SimError {
     if e.is_bad_input() {
         SimError::input(format!("{}: {e}", file.display()))
     } else {

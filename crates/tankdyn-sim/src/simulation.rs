@@ -7,9 +7,10 @@
 //! two threads, and a snapshot is a copy of the run state, never of the model.
 //!
 //! It is a façade over the steppers of the model kinds: [`RideStepper`] (the 3-DOF ride model
-//! of seed 000 and the armament it carries — the one ride–armament coupling) and
+//! of seed 000 and the armament it carries — the one ride–armament coupling),
 //! [`TrackedModel`] (the multibody tracked vehicle of seed 001: engine state, contact history
-//! such as the ground-friction stick anchors, the driver).
+//! such as the ground-friction stick anchors, the driver), and the multibody engine's `Model`
+//! and `Data` for any mechanism file ([`prepare_mechanism`]; the samples of `tankdyn mbd run`).
 //!
 //! Time is the run's time [s]: 0 at the first output sample (for the multibody vehicle, after
 //! settling), advancing by the scenario's output interval. The outputs are the channels of
@@ -31,6 +32,8 @@
 //! ```
 
 use std::ops::ControlFlow;
+use std::path::Path;
+use std::sync::Arc;
 
 use tankdyn_core::{Channel, Recorder};
 use tankdyn_spec::{LoadedScenario, ModelKind};
@@ -52,6 +55,18 @@ pub struct Simulation {
 enum Engine {
     Ride(Box<RideStepper>),
     Multibody(Box<Multibody>),
+    Mechanism(Box<Mechanism>),
+}
+
+/// A mechanism file on the multibody engine: the fixed step of its `[solver]`, a sample every
+/// `output_every` steps and at the end (the rule of `tankdyn_mbd::run`).
+struct Mechanism {
+    model: Arc<tankdyn_mbd::Model>,
+    data: tankdyn_mbd::Data,
+    values: Vec<f64>,
+    /// Steps taken and steps of the whole run.
+    k: usize,
+    n_steps: usize,
 }
 
 struct Multibody {
@@ -78,6 +93,11 @@ enum State {
         values: Vec<f64>,
         time: f64,
     },
+    Mechanism {
+        data: Box<tankdyn_mbd::Data>,
+        values: Vec<f64>,
+        k: usize,
+    },
 }
 
 impl Snapshot {
@@ -86,6 +106,7 @@ impl Snapshot {
         match &self.state {
             State::Ride(_, t) => *t,
             State::Multibody { time, .. } => *time,
+            State::Mechanism { data, .. } => data.time,
         }
     }
 }
@@ -127,12 +148,56 @@ pub fn prepare(sc: &LoadedScenario) -> Result<Simulation> {
     }
 }
 
+/// Prepares a mechanism file (`docs/mbd.md`) at its initial state: consistent accelerations
+/// and multipliers computed, the first sample taken. Its declared inputs (`inputs = [...]` of
+/// the file) may be set between steps.
+pub fn prepare_mechanism(path: &Path) -> Result<Simulation> {
+    let model = Arc::new(crate::mechanism::load(path)?);
+    let mut data = tankdyn_mbd::Data::new(&model);
+    tankdyn_mbd::initialize(&model, &mut data)
+        .map_err(|e| crate::mechanism::mbd_error(path, e))?;
+    let outputs = tankdyn_mbd::channels(&model);
+    let mut values = Vec::with_capacity(outputs.len());
+    let first = data.last_step.clone();
+    tankdyn_mbd::sample(&model, &data, &first, &mut values);
+    let s = &model.solver;
+    let n_steps = ((s.t_end - data.time) / s.h - 1e-9).ceil().max(0.0) as usize;
+    Ok(Simulation {
+        inputs: model
+            .inputs
+            .iter()
+            .map(|n| Channel::new(n, "", "controller input of the mechanism file"))
+            .collect(),
+        outputs,
+        duration: s.t_end,
+        interval: s.h * s.output_every as f64,
+        engine: Engine::Mechanism(Box::new(Mechanism {
+            model,
+            data,
+            values,
+            k: 0,
+            n_steps,
+        })),
+    })
+}
+
 impl Simulation {
-    /// The model kind.
-    pub fn kind(&self) -> ModelKind {
+    /// The model kind: `ride3` (with or without the armament), `multibody` (the tracked
+    /// vehicle) or `mechanism` (a mechanism file).
+    pub fn kind(&self) -> &'static str {
         match self.engine {
-            Engine::Ride(_) => ModelKind::Ride3,
-            Engine::Multibody(_) => ModelKind::Multibody,
+            Engine::Ride(_) => "ride3",
+            Engine::Multibody(_) => "multibody",
+            Engine::Mechanism(_) => "mechanism",
+        }
+    }
+
+    /// The run has reached its end (the scenario's duration, the file's `t_end`).
+    pub fn finished(&self) -> bool {
+        match &self.engine {
+            Engine::Ride(r) => r.intervals() >= r.run_intervals(),
+            Engine::Multibody(m) => m.time >= self.duration - 0.5 * self.interval,
+            Engine::Mechanism(m) => m.k >= m.n_steps,
         }
     }
 
@@ -154,6 +219,7 @@ impl Simulation {
         match &self.engine {
             Engine::Ride(r) => r.sample(),
             Engine::Multibody(m) => &m.values,
+            Engine::Mechanism(m) => &m.values,
         }
     }
 
@@ -171,6 +237,7 @@ impl Simulation {
         match &self.engine {
             Engine::Ride(r) => r.time(),
             Engine::Multibody(m) => m.time,
+            Engine::Mechanism(m) => m.data.time,
         }
     }
 
@@ -218,6 +285,7 @@ impl Simulation {
                 m.tm.check_thrown().map_err(crate::multibody::run_error)?;
                 m.sample();
             }
+            Engine::Mechanism(m) => m.step()?,
         }
         Ok(())
     }
@@ -225,7 +293,7 @@ impl Simulation {
     /// Steps until the run time reaches `t` (to within half an output interval).
     pub fn step_to(&mut self, t: f64) -> Result<()> {
         self.settle()?;
-        while self.time() < t - 0.5 * self.interval {
+        while self.time() < t - 0.5 * self.interval && !self.finished() {
             self.step()?;
         }
         Ok(())
@@ -242,6 +310,21 @@ impl Simulation {
             Engine::Multibody(_) => Err(SimError::input(format!(
                 "input `{name}`: the multibody vehicle declares no inputs"
             ))),
+            Engine::Mechanism(m) => {
+                let i = m.model.inputs.iter().position(|n| n == name).ok_or_else(|| {
+                    SimError::input(format!(
+                        "no input `{name}` (the file declares: {})",
+                        m.model.inputs.join(", ")
+                    ))
+                })?;
+                if !value.is_finite() {
+                    return Err(SimError::input(format!(
+                        "input `{name}`: must be a finite number (got {value})"
+                    )));
+                }
+                m.data.inputs[i] = value;
+                Ok(())
+            }
         }
     }
 
@@ -255,6 +338,11 @@ impl Simulation {
                     t0: m.t0,
                     values: m.values.clone(),
                     time: m.time,
+                },
+                Engine::Mechanism(m) => State::Mechanism {
+                    data: Box::new(m.data.clone()),
+                    values: m.values.clone(),
+                    k: m.k,
                 },
             },
         }
@@ -278,6 +366,14 @@ impl Simulation {
                 m.t0 = *t0;
                 m.values.copy_from_slice(values);
                 m.time = *time;
+                Ok(())
+            }
+            (Engine::Mechanism(m), State::Mechanism { data, values, k })
+                if values.len() == m.values.len() =>
+            {
+                m.data.clone_from(data);
+                m.values.copy_from_slice(values);
+                m.k = *k;
                 Ok(())
             }
             _ => Err(SimError::input(
@@ -316,9 +412,9 @@ impl Simulation {
                 let n = r.run_intervals().saturating_sub(r.intervals());
                 r.run(n, &mut watch)?
             }
-            Engine::Multibody(_) => {
+            Engine::Multibody(_) | Engine::Mechanism(_) => {
                 let mut flow = ControlFlow::Continue(());
-                while self.time() < duration - 0.5 * interval {
+                while !self.finished() {
                     self.step()?;
                     let (t, v) = (self.time(), self.values());
                     if watch.record(t, v).is_break() {
@@ -340,7 +436,7 @@ impl Simulation {
     pub fn armament_summary(&self) -> Option<&tankdyn_armament::StabilisationSummary> {
         match &self.engine {
             Engine::Ride(r) => r.armament_summary(),
-            Engine::Multibody(_) => None,
+            _ => None,
         }
     }
 
@@ -348,7 +444,7 @@ impl Simulation {
     pub fn ride(&self) -> Option<&RideStepper> {
         match &self.engine {
             Engine::Ride(r) => Some(r),
-            Engine::Multibody(_) => None,
+            _ => None,
         }
     }
 
@@ -356,8 +452,26 @@ impl Simulation {
     pub fn multibody(&self) -> Option<&TrackedModel> {
         match &self.engine {
             Engine::Multibody(m) => Some(&m.tm),
-            Engine::Ride(_) => None,
+            _ => None,
         }
+    }
+}
+
+impl Mechanism {
+    /// The steps of one output interval (fewer at the end of the run).
+    fn step(&mut self) -> Result<()> {
+        let s = &self.model.solver;
+        let (h, every, t_end) = (s.h, s.output_every.max(1), s.t_end);
+        while self.k < self.n_steps {
+            self.k += 1;
+            let hk = (t_end - self.data.time).min(h);
+            let st = tankdyn_mbd::step(&self.model, &mut self.data, Some(hk))?;
+            if self.k % every == 0 || self.k == self.n_steps {
+                tankdyn_mbd::sample(&self.model, &self.data, &st, &mut self.values);
+                break;
+            }
+        }
+        Ok(())
     }
 }
 

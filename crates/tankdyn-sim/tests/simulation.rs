@@ -154,3 +154,45 @@ fn a_stop_request_ends_a_run_with_its_samples() {
     assert_eq!(e.kind(), tankdyn_sim::ErrorKind::Interrupted);
     assert!(!rec.time.is_empty() && rec.time.len() < 10);
 }
+
+#[test]
+fn a_mechanism_file_is_a_simulation_with_the_samples_of_mbd_run() {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/mbd/pendulum.toml");
+    let out = std::env::temp_dir().join("tankdyn_sim_simulation_mechanism");
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let model = tankdyn_sim::mechanism::load(&file).unwrap();
+    let o = tankdyn_sim::mechanism::execute(
+        &model,
+        &file,
+        tankdyn_sim::mechanism::Analysis::Dynamics,
+        &out,
+    )
+    .unwrap();
+    assert!(o.error.is_none());
+    let mut s = tankdyn_sim::prepare_mechanism(&file).unwrap();
+    assert_eq!(s.kind(), "mechanism");
+    let mut rec = MemoryRecorder::default();
+    s.run(&mut rec, &mut NoProgress, &Stop::new()).unwrap();
+    assert!(s.finished());
+    let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), rec.time.len());
+    for (j, c) in s.outputs().iter().enumerate() {
+        let col = rec.column(&c.name).unwrap();
+        for (i, r) in rows.iter().enumerate() {
+            assert_eq!(r[j + 1].to_bits(), col[i].to_bits(), "{} at row {i}", c.name);
+        }
+    }
+    // Snapshot → 100 steps → restore → the same 100 steps.
+    let mut s = tankdyn_sim::prepare_mechanism(&file).unwrap();
+    s.step_to(1.0).unwrap();
+    let snap = s.snapshot();
+    let first = steps(&mut s, 100);
+    s.restore(&snap).unwrap();
+    assert_eq!(bits(&first), bits(&steps(&mut s, 100)));
+}
