@@ -49,8 +49,24 @@ enum Command {
     Verify(commands::verify::Args),
 }
 
+/// Every option value may be a negative number: `--fmin -1` is a value to refuse with a rule
+/// naming `--fmin`, not an unknown flag `-1` (issue 11: the usage error did not name the
+/// option).
+fn negative_numbers(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|a| {
+        if a.get_action().takes_values() {
+            a.allow_negative_numbers(true)
+        } else {
+            a
+        }
+    })
+    .mut_subcommands(negative_numbers)
+}
+
 fn main() {
-    let cli = Cli::parse();
+    use clap::{CommandFactory, FromArgMatches};
+    let matches = negative_numbers(Cli::command()).get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let result = match &cli.command {
         Command::Run(a) => commands::run::run(a),
         Command::Vehicle(c) => commands::vehicle::run(c),

@@ -294,16 +294,19 @@ pub fn execute(
     })
 }
 
-/// Passes samples on, reports progress by simulated time and ends the run on a stop request.
-struct Monitor<'a, R: Recorder> {
-    inner: &'a mut R,
-    progress: &'a mut dyn crate::progress::Progress,
-    stop: crate::progress::Stop,
-    duration: f64,
-    every: usize,
-    count: usize,
-    stopped: bool,
-    last_t: f64,
+/// Passes samples on, reports progress by simulated time and ends the run on a stop request
+/// (ride runs here, mechanism runs in [`crate::mechanism`]).
+pub(crate) struct Monitor<'a, R: Recorder> {
+    pub(crate) inner: &'a mut R,
+    pub(crate) progress: &'a mut dyn crate::progress::Progress,
+    pub(crate) stop: crate::progress::Stop,
+    /// Simulated time of the whole run [s], and a progress report every `every` samples.
+    pub(crate) duration: f64,
+    pub(crate) every: usize,
+    pub(crate) count: usize,
+    /// The run ended on a stop request, at the sample at `last_t` [s].
+    pub(crate) stopped: bool,
+    pub(crate) last_t: f64,
 }
 
 impl<R: Recorder> Recorder for Monitor<'_, R> {

@@ -42,6 +42,16 @@ pub fn status(error: Option<&SimError>) -> RunStatus {
     }
 }
 
+/// The `error_kind` of a summary: `input`, `run`, `io` or `interrupted`.
+pub fn error_kind_name(error: &SimError) -> &'static str {
+    match error.kind() {
+        ErrorKind::Input => "input",
+        ErrorKind::Run => "run",
+        ErrorKind::Io => "io",
+        ErrorKind::Interrupted => "interrupted",
+    }
+}
+
 /// Running statistics of one channel over the whole run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ChannelStats {
@@ -137,15 +147,7 @@ impl Summary {
     pub fn ended(&mut self, error: Option<&SimError>) {
         self.status = status(error);
         self.error = error.map(|e| e.to_string());
-        self.error_kind = error.map(|e| {
-            match e.kind() {
-                ErrorKind::Input => "input",
-                ErrorKind::Run => "run",
-                ErrorKind::Io => "io",
-                ErrorKind::Interrupted => "interrupted",
-            }
-            .to_string()
-        });
+        self.error_kind = error.map(|e| error_kind_name(e).to_string());
     }
 
     /// Sets a model section.

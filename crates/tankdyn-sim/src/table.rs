@@ -72,6 +72,9 @@ impl TimeSource {
 /// strictly increasing, 2 rows at least, at most 1 GiB). Sampling that is not uniform is
 /// handled by [`to_uniform`] (a note says so). Errors name the file, line, column and rule.
 pub fn read_table(path: &Path, names: &[String], time: &TimeSource) -> Result<Table> {
+    // A FIFO or a device (`/dev/zero`) would block or never end.
+    tankdyn_spec::check_regular_file(path, DEFAULT_MAX_BYTES)
+        .map_err(|e| SimError::input(e.to_string()))?;
     let file = std::fs::File::open(path)
         .map_err(|e| SimError::input(format!("cannot open {}: {e}", path.display())))?;
     let key = match time {

@@ -167,6 +167,7 @@ fn a_mechanism_file_is_a_simulation_with_the_samples_of_mbd_run() {
         &file,
         tankdyn_sim::mechanism::Analysis::Dynamics,
         &out,
+        &Stop::new(),
     )
     .unwrap();
     assert!(o.error.is_none());

@@ -14,9 +14,10 @@ use crate::{Problem, Resolver};
 /// not a description written by hand.
 pub const MAX_FILE_BYTES: u64 = 4 << 20;
 
-/// Largest data file read (a measured profile, a speed or drive table) [bytes]: a measured
-/// profile at the terrain's limit of 2·10⁷ nodes is about 0.5 GB of CSV.
-pub const MAX_DATA_BYTES: u64 = 1 << 30;
+/// Largest data file read (a measured profile, a speed or drive table) [bytes]: the table
+/// reader's limit (a measured profile at the terrain's limit of 2·10⁷ nodes is about 0.5 GB
+/// of CSV).
+pub const MAX_DATA_BYTES: u64 = tankdyn_core::table::DEFAULT_MAX_BYTES;
 
 /// Why a file could not be read: the file (and the line, for text that is not UTF-8) and the
 /// reason.
@@ -75,31 +76,10 @@ pub fn read_text_file(path: &Path, max_bytes: u64) -> Result<String, ReadError> 
         line,
         reason,
     };
-    // `metadata` follows links and opens nothing: a pipe would block on open, a device would
-    // never end.
-    let meta = std::fs::metadata(path).map_err(|e| err(None, format!("cannot read it: {e}")))?;
-    if !meta.is_file() {
-        let kind = if meta.is_dir() {
-            "a directory"
-        } else {
-            "a device, pipe or socket"
-        };
-        return Err(err(None, format!("is {kind}, not a regular file")));
-    }
-    let too_big = |n: u64| {
-        err(
-            None,
-            format!(
-                "is {n} bytes, more than the {} MiB a file of its kind may have",
-                max_bytes >> 20
-            ),
-        )
-    };
-    if meta.len() > max_bytes {
-        return Err(too_big(meta.len()));
-    }
+    let len = check_regular_file(path, max_bytes)?;
+    let too_big = |n: u64| err(None, too_big_reason(n, max_bytes));
     let file = std::fs::File::open(path).map_err(|e| err(None, format!("cannot read it: {e}")))?;
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    let mut bytes = Vec::with_capacity(len as usize);
     // The file may grow between the check and the read: never read past the limit.
     file.take(max_bytes + 1)
         .read_to_end(&mut bytes)
@@ -108,6 +88,37 @@ pub fn read_text_file(path: &Path, max_bytes: u64) -> Result<String, ReadError> 
         return Err(too_big(bytes.len() as u64));
     }
     text_from_bytes(bytes).map_err(|(line, reason)| err(Some(line), reason))
+}
+
+/// Checks, before anything opens it, that `path` is a regular file of at most `max_bytes`
+/// (a pipe would block on open, a device would never end); its length [bytes].
+pub fn check_regular_file(path: &Path, max_bytes: u64) -> Result<u64, ReadError> {
+    let err = |reason: String| ReadError {
+        file: path.display().to_string(),
+        line: None,
+        reason,
+    };
+    // `metadata` follows links and opens nothing.
+    let meta = std::fs::metadata(path).map_err(|e| err(format!("cannot read it: {e}")))?;
+    if !meta.is_file() {
+        let kind = if meta.is_dir() {
+            "a directory"
+        } else {
+            "a device, pipe or socket"
+        };
+        return Err(err(format!("is {kind}, not a regular file")));
+    }
+    if meta.len() > max_bytes {
+        return Err(err(too_big_reason(meta.len(), max_bytes)));
+    }
+    Ok(meta.len())
+}
+
+fn too_big_reason(n: u64, max_bytes: u64) -> String {
+    format!(
+        "is {n} bytes, more than the {} MiB a file of its kind may have",
+        max_bytes >> 20
+    )
 }
 
 /// UTF-8 text from bytes, or the line of the first byte that is not UTF-8 and the reason.

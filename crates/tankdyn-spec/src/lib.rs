@@ -14,7 +14,9 @@ mod scenario;
 mod source;
 mod vehicle;
 
-pub use files::{FsResolver, MAX_DATA_BYTES, MAX_FILE_BYTES, ReadError, read_text_file};
+pub use files::{
+    FsResolver, MAX_DATA_BYTES, MAX_FILE_BYTES, ReadError, check_regular_file, read_text_file,
+};
 pub use multibody_vehicle::*;
 pub use scenario::*;
 pub use source::{
@@ -36,10 +38,12 @@ pub struct Problem {
 
 impl std::fmt::Display for Problem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.key.is_empty() {
-            write!(f, "{}: {}", self.origin, self.rule)
-        } else {
-            write!(f, "{}: key `{}` {}", self.origin, self.key, self.rule)
+        match (self.origin.is_empty(), self.key.is_empty()) {
+            // A message that carries its own location (a file that cannot be read).
+            (true, true) => write!(f, "{}", self.rule),
+            (true, false) => write!(f, "key `{}` {}", self.key, self.rule),
+            (false, true) => write!(f, "{}: {}", self.origin, self.rule),
+            (false, false) => write!(f, "{}: key `{}` {}", self.origin, self.key, self.rule),
         }
     }
 }
@@ -82,10 +86,22 @@ pub fn load_vehicle(
     resolver: &dyn Resolver,
     sets: &[String],
 ) -> Result<LoadedVehicle, SpecError> {
+    let sets: Vec<(String, String)> = sets.iter().map(|s| (s.clone(), s.clone())).collect();
+    load_vehicle_as(file, text, resolver, &sets)
+}
+
+/// [`load_vehicle`] with each override as (path relative to the vehicle = value, as the user
+/// wrote it).
+fn load_vehicle_as(
+    file: &str,
+    text: &str,
+    resolver: &dyn Resolver,
+    sets: &[(String, String)],
+) -> Result<LoadedVehicle, SpecError> {
     let mut doc = Document::load(file, text, resolver)?;
     let mut problems = Vec::new();
-    for s in sets {
-        if let Err(p) = doc.set(s) {
+    for (s, written) in sets {
+        if let Err(p) = doc.set_as(s, written) {
             problems.push(p);
         }
     }
@@ -256,9 +272,9 @@ pub fn load_scenario(
         .iter()
         .cloned()
         .partition(|s| s.trim_start().starts_with("vehicle."));
-    let vehicle_sets: Vec<String> = vehicle_sets
+    let vehicle_sets: Vec<(String, String)> = vehicle_sets
         .into_iter()
-        .map(|s| s.trim_start()["vehicle.".len()..].to_string())
+        .map(|s| (s.trim_start()["vehicle.".len()..].to_string(), s))
         .collect();
     let mut problems = Vec::new();
     for s in &scenario_sets {
@@ -309,7 +325,7 @@ pub fn load_scenario(
         None => None,
     };
     let vehicle = if let Some((name, text)) = builtin_vehicle {
-        load_vehicle(
+        load_vehicle_as(
             &source::builtin_name(name),
             text,
             &builtin::BuiltinResolver,
@@ -317,7 +333,7 @@ pub fn load_scenario(
         )
     } else {
         match resolver.read(file, &spec.vehicle) {
-            Ok((name, text)) => load_vehicle(&name, &text, resolver, &vehicle_sets),
+            Ok((name, text)) => load_vehicle_as(&name, &text, resolver, &vehicle_sets),
             Err(e) => Err(SpecError {
                 problems: vec![doc.problem(
                     "vehicle",

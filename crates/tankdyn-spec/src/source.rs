@@ -110,12 +110,7 @@ impl Document {
 
     /// Drops the provenance of `path` and of everything under it (a value replaced).
     fn forget_provenance(&mut self, path: &str) {
-        let under = |k: &str| {
-            k == path
-                || k.strip_prefix(path)
-                    .is_some_and(|r| r.starts_with('.') || r.starts_with('['))
-        };
-        self.provenance.retain(|k, _| !under(k));
+        self.provenance.retain(|k, _| !is_under(k, path));
     }
 
     /// A problem located at `path`.
@@ -129,8 +124,14 @@ impl Document {
 
     /// Applies `path=value` (the text of one `--set`).
     pub fn set(&mut self, assignment: &str) -> Result<(), Problem> {
+        self.set_as(assignment, assignment)
+    }
+
+    /// Applies `path=value`, which the user wrote as `written` (a scenario's
+    /// `vehicle.hull.mass=1` is the vehicle's `hull.mass=1`): messages quote `written`.
+    pub fn set_as(&mut self, assignment: &str, written: &str) -> Result<(), Problem> {
         let bad = |rule: &str| Problem {
-            origin: format!("--set {assignment}"),
+            origin: format!("--set {written}"),
             key: assignment
                 .split('=')
                 .next()
@@ -148,6 +149,9 @@ impl Document {
         let value =
             parse_value(raw).map_err(|x| bad(&format!("must be a finite number (got {x})")))?;
         let mut node = &mut self.tree;
+        // Tables the override creates are written by it (an unknown key names the --set).
+        let mut here = String::new();
+        let mut created = Vec::new();
         for (i, seg) in segments.iter().enumerate() {
             let last = i + 1 == segments.len();
             node = match seg {
@@ -158,6 +162,10 @@ impl Document {
                     if last {
                         obj.insert(k.clone(), value.clone());
                         break;
+                    }
+                    here = join(&here, k);
+                    if !obj.contains_key(k) {
+                        created.push(here.clone());
                     }
                     obj.entry(k.clone())
                         .or_insert_with(|| Value::Object(Map::new()))
@@ -176,12 +184,18 @@ impl Document {
                         *slot = value.clone();
                         break;
                     }
+                    here = format!("{here}[{n}]");
                     slot
                 }
             };
         }
+        for c in created {
+            self.origins.insert(c, Origin::Set(written.to_string()));
+        }
+        // The value replaces what the file wrote there, elements and subkeys included.
+        self.origins.retain(|k, _| !is_under(k, path));
         self.origins
-            .insert(path.to_string(), Origin::Set(assignment.to_string()));
+            .insert(path.to_string(), Origin::Set(written.to_string()));
         self.forget_provenance(path);
         self.provenance.insert(
             path.to_string(),
@@ -212,11 +226,91 @@ impl Document {
                         }
                     }
                 }
+                // Inside a table read as a tagged choice (`[[force]]` with `type = …`) serde
+                // names only the table: find the one value under it that the complaint is
+                // about.
+                if let Some(p) = self.offending_value(&path, &msg) {
+                    path = p;
+                }
                 Err(SpecError {
                     problems: vec![self.problem(&path, humanise(&msg))],
                 })
             }
         }
+    }
+}
+
+impl Document {
+    /// The path of the single value under the table at `path` that serde's complaint `msg`
+    /// ("invalid type: string \"x\", expected f64") quotes, when `path` is a table.
+    fn offending_value(&self, path: &str, msg: &str) -> Option<String> {
+        let what = msg
+            .strip_prefix("invalid type: ")
+            .or_else(|| msg.strip_prefix("invalid value: "))?
+            .split(", expected")
+            .next()?;
+        let matches = |v: &Value| -> bool {
+            if let Some(q) = what.strip_prefix("string ") {
+                return v.as_str().is_some_and(|s| format!("{s:?}") == q);
+            }
+            let num = |p: &str| what.strip_prefix(p).map(|n| n.trim_matches('`'));
+            if let Some(n) = num("integer ") {
+                return (v.is_i64() || v.is_u64()) && v.to_string() == n;
+            }
+            if let Some(n) = num("floating point ") {
+                return v.as_f64().zip(n.parse::<f64>().ok()).is_some_and(|(a, b)| a == b)
+                    && v.is_f64();
+            }
+            if let Some(b) = num("boolean ") {
+                return v.as_bool().is_some_and(|x| x.to_string() == b);
+            }
+            match what {
+                "sequence" => v.is_array(),
+                "map" => v.is_object(),
+                _ => false,
+            }
+        };
+        let mut node = &self.tree;
+        if !path.is_empty() {
+            for seg in parse_path(path)? {
+                node = match seg {
+                    Seg::Key(k) => node.get(&k)?,
+                    Seg::Index(i) => node.get(i)?,
+                };
+            }
+        }
+        node.as_object()?;
+        let mut found = Vec::new();
+        leaves_where(node, path, &matches, &mut found);
+        (found.len() == 1).then(|| found.remove(0))
+    }
+}
+
+/// The paths of the values under `v` (at `path`) for which `pred` holds, tables searched
+/// through.
+fn leaves_where(v: &Value, path: &str, pred: &dyn Fn(&Value) -> bool, out: &mut Vec<String>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                let p = join(path, k);
+                if pred(x) {
+                    out.push(p);
+                } else {
+                    leaves_where(x, &p, pred, out);
+                }
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                let p = format!("{path}[{i}]");
+                if pred(x) {
+                    out.push(p);
+                } else {
+                    leaves_where(x, &p, pred, out);
+                }
+            }
+        }
+        _ => {}
     }
 }
 
@@ -234,6 +328,13 @@ pub(crate) fn humanise(msg: &str) -> String {
         .replace("invalid type: boolean", "wrong type: true/false")
         .replace("invalid type: map", "wrong type: a table")
         .replace("invalid type: sequence", "wrong type: a list")
+}
+
+/// Whether the key path `k` is `path` or lies under it (`path.x`, `path[2]`).
+fn is_under(k: &str, path: &str) -> bool {
+    k == path
+        || k.strip_prefix(path)
+            .is_some_and(|r| r.starts_with('.') || r.starts_with('['))
 }
 
 fn join(parent: &str, key: &str) -> String {

@@ -49,6 +49,12 @@ pub struct Args {
     pub sets: Vec<String>,
 }
 
+/// Most frequencies of one response (issue 11: `--points` had no cap, and a huge count ran
+/// until memory ran out): each is a complex solve of the ride model and a CSV row, and 10⁵
+/// log-spaced points between 0.01 Hz and 100 Hz are 0.0001 decades apart, far finer than any
+/// resonance of a vehicle.
+const MAX_POINTS: usize = 100_000;
+
 pub fn run(a: &Args) -> anyhow::Result<()> {
     if !(a.fmin > 0.0 && a.fmax > a.fmin && a.fmax.is_finite()) {
         return Err(input(format!(
@@ -56,8 +62,11 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             a.fmin, a.fmax
         )));
     }
-    if a.points < 2 {
-        return Err(input("--points: need at least 2"));
+    if !(2..=MAX_POINTS).contains(&a.points) {
+        return Err(input(format!(
+            "--points: must lie in [2, {MAX_POINTS}] (got {})",
+            a.points
+        )));
     }
     let input_kind = match a.speed {
         Some(v) if !(v > 0.0 && v.is_finite()) => {

@@ -69,7 +69,8 @@ fn run_model(a: &RunArgs) -> anyhow::Result<()> {
         Analysis::Statics => mechanism::Analysis::Statics,
         Analysis::Modes => mechanism::Analysis::Modes,
     };
-    let o = mechanism::execute(&model, &a.model, analysis, &out)?;
+    let stop = crate::progress::stop_on_signals();
+    let o = mechanism::execute(&model, &a.model, analysis, &out, &stop)?;
     println!(
         "{}: {} bodies, {} constraint equations, {} DOF; {} samples, {:.3} s simulated in {:.3} s wall",
         model.name,
