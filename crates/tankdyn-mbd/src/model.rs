@@ -298,6 +298,8 @@ impl MechanismSpec {
         for (k, g) in self.gravity.iter().enumerate() {
             ck.finite(&format!("gravity[{k}]"), *g);
         }
+        // Start positions and speeds must lie within the run's state guard.
+        let guard = crate::StateBounds::default();
         // --- bodies
         let mut body_index: HashMap<String, BodyId> = HashMap::new();
         let mut bodies = Vec::with_capacity(self.bodies.len());
@@ -323,10 +325,37 @@ impl MechanismSpec {
             for k in 0..3 {
                 ck.positive(&format!("{p}.inertia[{k}]"), b.inertia[k]);
                 ck.finite(&format!("{p}.products[{k}]"), b.products[k]);
-                ck.finite(&format!("{p}.position[{k}]"), b.position[k]);
+                if ck.finite(&format!("{p}.position[{k}]"), b.position[k])
+                    && b.position[k].abs() > guard.position
+                {
+                    ck.push(
+                        format!("{p}.position[{k}]"),
+                        format!(
+                            "must lie within ±{:e} m, the run's state guard (got {:e}): the run would stop at its first step",
+                            guard.position, b.position[k]
+                        ),
+                    );
+                }
                 ck.finite(&format!("{p}.orientation[{k}]"), b.orientation[k]);
                 ck.finite(&format!("{p}.velocity[{k}]"), b.velocity[k]);
                 ck.finite(&format!("{p}.angular_velocity[{k}]"), b.angular_velocity[k]);
+            }
+            // The start state within the run-time guard (StateBounds), which would stop the
+            // run at its first step (issue 11: a body at -1e308 m was a singular start).
+            let norm = |v: [f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            for (key, v, max, unit) in [
+                ("velocity", b.velocity, guard.speed, "m/s"),
+                ("angular_velocity", b.angular_velocity, guard.angular_speed, "rad/s"),
+            ] {
+                let n = norm(v);
+                if n.is_finite() && n > max {
+                    ck.push(
+                        format!("{p}.{key}"),
+                        format!(
+                            "has magnitude {n:e} {unit}, above the run's state guard of {max:e} {unit}: the run would stop at its first step"
+                        ),
+                    );
+                }
             }
             let [ixx, iyy, izz] = b.inertia;
             let [ixy, ixz, iyz] = b.products;
@@ -583,6 +612,17 @@ impl MechanismSpec {
                     let at = v3(at);
                     if !at.iter().all(|x| x.is_finite()) {
                         ck.push(format!("{p}.at"), "must be finite");
+                        continue;
+                    }
+                    if at.amax() > guard.position {
+                        ck.push(
+                            format!("{p}.at"),
+                            format!(
+                                "must lie within ±{:e} m, the run's state guard (got {:e} m)",
+                                guard.position,
+                                at.amax()
+                            ),
+                        );
                         continue;
                     }
                     let needs_axis = !matches!(js.kind, JointKind::Spherical | JointKind::Fixed);

@@ -482,3 +482,34 @@ fn the_step_floor_is_checked_and_honoured() {
     assert!(steps > 2 * n, "the error control must have cut the steps");
     assert!(shortest >= min_step * (1.0 - 1e-12), "a step of {shortest} s");
 }
+
+/// Issue 11: a body placed or launched beyond the run-time state guard (StateBounds: 1e5 m,
+/// 1e3 m/s, 1e4 rad/s) loaded and then failed at its first step ("singular mass/constraint
+/// matrix" for a position of -1e308 m); now each is refused at load, naming the key.
+#[test]
+fn start_states_beyond_the_state_guard_are_refused_at_load() {
+    let text = BASE
+        .replace(
+            "inertia = [1.0, 1.0, 1.0]",
+            "inertia = [1.0, 1.0, 1.0]\nposition = [-1e308, 0.0, 0.0]\n\
+             velocity = [800.0, 800.0, 0.0]\nangular_velocity = [0.0, 2e4, 0.0]",
+        )
+        .replace("at = [0.0, 0.0, 0.0]", "at = [0.0, 2e5, 0.0]");
+    let p = problems(load_mechanism_with(&text, None).unwrap_err());
+    let paths: Vec<&str> = p.iter().map(|p| p.path.as_str()).collect();
+    for key in [
+        "body[0].position[0]",
+        "body[0].velocity",
+        "body[0].angular_velocity",
+        "joint[0].at",
+    ] {
+        assert!(paths.contains(&key), "{key} missing from {p:?}");
+    }
+    assert!(p.iter().all(|p| p.rule.contains("state guard")), "{p:?}");
+    // at the guard's bounds themselves the file loads
+    let ok = BASE.replace(
+        "inertia = [1.0, 1.0, 1.0]",
+        "inertia = [1.0, 1.0, 1.0]\nvelocity = [600.0, 800.0, 0.0]",
+    );
+    load_mechanism_with(&ok, None).unwrap();
+}
