@@ -438,6 +438,31 @@ fn results_folders_never_mix_runs_or_overwrite_the_users_files() {
     );
 }
 
+/// A kinematic analysis of a mechanism that is not fully driven is a usage error (exit 2,
+/// naming the option), found by the fuzz test (it was a failed run, exit 1).
+#[test]
+fn kinematics_of_an_undriven_mechanism_is_a_usage_error() {
+    let d = tmp("issue11", "kinematics");
+    std::fs::write(d.join("p.toml"), repo_file("examples/mbd/pendulum.toml")).unwrap();
+    let o = within(
+        30,
+        &d,
+        &[
+            "mbd",
+            "run",
+            "p.toml",
+            "--out",
+            "k",
+            "--analysis",
+            "kinematics",
+        ],
+    );
+    assert_bad_input(
+        &o,
+        &["--analysis kinematics", "p.toml has 1 degrees of freedom"],
+    );
+}
+
 /// Usage errors name the option: `frf --fmin -1` was "unexpected argument '-1'".
 #[test]
 fn negative_option_values_are_values_not_flags() {

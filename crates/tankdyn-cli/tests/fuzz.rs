@@ -14,7 +14,9 @@
 //!   line and the key (for a command line: the `--set` and its key, or the argument; for a
 //!   CSV table: the table and the line). A file that is not UTF-8 is located by file and line
 //!   only (nothing can be parsed to find a key); a syntax error on a line that has no key says
-//!   so; a rule on a table as a whole (fewer than 2 rows) names the table only.
+//!   so; a rule on a table as a whole (fewer than 2 rows) names the table only; a command-line
+//!   choice the file cannot satisfy (`--analysis kinematics` of an undriven mechanism) names
+//!   the option.
 //!
 //! The base files are shortened first (ride scenarios 0.3 s, multibody 0.05 s, mechanisms
 //! 0.05 s) so that a case that loads ends quickly; each of these shortened files is also run
@@ -1092,7 +1094,16 @@ fn names_file_and_line(text: &str, file: &str) -> bool {
 }
 
 /// Why an exit-2 message is not located as the case requires, if it is not.
-fn unlocated(stderr: &str, expect: &Expect) -> Option<String> {
+fn unlocated(stderr: &str, expect: &Expect, args: &[String]) -> Option<String> {
+    // A choice made on the command line that the file cannot satisfy (`--analysis
+    // kinematics` of an undriven mechanism) is located at that option.
+    let option = stderr
+        .strip_prefix("error: ")
+        .and_then(|r| r.split(|c: char| c == ':' || c == ' ').next())
+        .filter(|o| o.starts_with("--"));
+    if option.is_some_and(|o| args.iter().any(|a| a == o)) {
+        return None;
+    }
     let has_key = stderr.contains("key `") || stderr.matches('`').count() >= 2;
     match expect {
         Expect::File(files) => {
@@ -1209,7 +1220,7 @@ fn malformed_inputs_are_refused_with_their_location_never_a_panic_or_hang() {
                 failures.push(fail(format!("the control failed ({end:?})")))
             }
             End::Exit(2) => {
-                if let Some(why) = unlocated(stderr, &c.expect) {
+                if let Some(why) = unlocated(stderr, &c.expect, &c.args) {
                     failures.push(fail(format!("exit 2 but the message {why}")));
                 }
             }

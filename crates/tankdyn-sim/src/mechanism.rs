@@ -155,6 +155,14 @@ pub fn execute(
     out: &Path,
     stop: &Stop,
 ) -> Result<Outcome> {
+    // A choice the file cannot satisfy is bad input, refused before anything is written.
+    if analysis == Analysis::Kinematics && model.dof() != 0 {
+        return Err(SimError::input(format!(
+            "--analysis kinematics: {} has {} degrees of freedom; a kinematic analysis needs every one driven (DOF 0), else use dynamics",
+            file.display(),
+            model.dof()
+        )));
+    }
     let model_json = json!({
         "file": file.display().to_string(),
         "name": model.name,
