@@ -168,6 +168,56 @@ fn vehicle_show_json_has_ride3() {
     assert!(v["provenance"]["hull.mass"]["status"] == "DERIVED");
 }
 
+/// The text view lists the vehicle file's multibody parameters with their provenance: a value
+/// set on the command line as USER with its assignment, a plain number in a user's file as
+/// having none.
+#[test]
+fn vehicle_show_lists_the_multibody_parameters_with_provenance() {
+    let d = tmp("cli", "show_mb");
+    let out_of = |args: &[&str]| {
+        let o = tankdyn(&d, args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let line = |out: &str, key: &str| {
+        out.lines()
+            .find(|l| l.trim_start().starts_with(&format!("{key} = ")))
+            .unwrap_or_else(|| panic!("{key} missing:\n{out}"))
+            .to_string()
+    };
+    let out = out_of(&[
+        "vehicle",
+        "show",
+        "t72",
+        "--set",
+        "multibody.rollers.radius=0.13",
+    ]);
+    assert!(out.contains("multibody parameters"), "{out}");
+    assert!(out.contains("1 USER"), "{out}");
+    assert!(
+        line(&out, "multibody.bushing.stiffness")
+            .contains("50000000.0  EST  inside the 10⁷–10⁸ N/m"),
+        "{out}"
+    );
+    assert!(line(&out, "multibody.sprocket.teeth").contains("14  EST"), "{out}");
+    assert!(
+        line(&out, "multibody.rollers.radius")
+            .contains("0.13  USER  --set multibody.rollers.radius=0.13"),
+        "{out}"
+    );
+    std::fs::write(
+        d.join("user.toml"),
+        "include = \"builtin:t72\"\n\n[multibody.rollers]\nradius = 0.13\n",
+    )
+    .unwrap();
+    let user = d.join("user.toml");
+    let out = out_of(&["vehicle", "show", user.to_str().unwrap()]);
+    assert!(
+        line(&out, "multibody.rollers.radius").contains("0.13  (no provenance)"),
+        "{out}"
+    );
+}
+
 #[test]
 fn frf_writes_csv() {
     let d = tmp("cli", "frf");

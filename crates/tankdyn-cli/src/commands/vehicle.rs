@@ -120,20 +120,57 @@ fn show(a: &ShowArgs) -> anyhow::Result<()> {
                     w.label, rw.x, rw.y, rw.k, rw.c, f
                 );
             }
-            let counts = v.doc.provenance.values().fold([0usize; 4], |mut acc, p| {
+            // one count per tankdyn_core::Status, in its order
+            let counts = v.doc.provenance.values().fold([0usize; 5], |mut acc, p| {
                 acc[p.status as usize] += 1;
                 acc
             });
             println!(
-                "  provenance: {} FIRM, {} EST, {} CALIBRATED, {} DERIVED",
-                counts[0], counts[1], counts[2], counts[3]
+                "  provenance: {} FIRM, {} EST, {} CALIBRATED, {} DERIVED, {} USER",
+                counts[0], counts[1], counts[2], counts[3], counts[4]
             );
             for (k, p) in &v.doc.provenance {
                 if p.status == tankdyn_core::Status::Calibrated {
                     println!("    CALIBRATED {k}: {}", p.source);
                 }
             }
+            if let Some(mb) = v.doc.tree.get("multibody") {
+                println!("  multibody parameters ([multibody]; the multibody model's running gear):");
+                print_with_provenance(mb, "multibody", &v.doc.provenance);
+            }
         }
     }
     Ok(())
+}
+
+/// Each value under `tree` (a table of the vehicle file, at `path`) as `key = value  STATUS
+/// source` (USER and the assignment for a `--set`); a number without provenance (a plain
+/// number in a user's file) says so.
+fn print_with_provenance(
+    tree: &serde_json::Value,
+    path: &str,
+    provenance: &std::collections::BTreeMap<String, tankdyn_core::Provenance>,
+) {
+    match tree.as_object() {
+        Some(o) => {
+            for (k, x) in o {
+                print_with_provenance(x, &format!("{path}.{k}"), provenance);
+            }
+        }
+        None => {
+            let status = match provenance.get(path) {
+                Some(p) => format!(
+                    "{}  {}",
+                    serde_json::to_value(p.status)
+                        .ok()
+                        .and_then(|s| s.as_str().map(str::to_string))
+                        .unwrap_or_default(),
+                    p.source
+                ),
+                None if tree.is_number() || tree.is_array() => "(no provenance)".to_string(),
+                None => String::new(),
+            };
+            println!("    {path} = {tree}  {status}");
+        }
+    }
 }
