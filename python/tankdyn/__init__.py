@@ -7,7 +7,9 @@ The same library as the ``tankdyn`` command (Rust, called with the GIL released)
 * the hull ride model: :func:`modes`, :func:`frf`;
 * signal analysis with SciPy's conventions: :func:`psd`, :func:`csd`, :func:`coherence`;
   ride comfort (ISO 2631-1): :func:`ride_comfort`, :func:`weighted`;
-* any mechanism file on the multibody engine: :func:`run_mechanism`;
+* a simulation run or stepped from Python (:class:`Simulation`: ``run``, ``step_to``,
+  ``values``, ``set_input``, ``snapshot``/``restore``; the GIL released while it steps) of a
+  scenario or of any mechanism file on the multibody engine (:func:`run_mechanism`);
 * results folders of ``tankdyn run``: :func:`read_results` (a DataFrame with units),
   :class:`Results` (numpy arrays with units);
 * errors by kind: :class:`InputError` (file, line, key, rule), :class:`SimulationError`.
@@ -28,7 +30,7 @@ from .model import (
     load_vehicle,
     modes,
 )
-from .mechanism import run_mechanism
+from .simulation import Channel, Simulation, Snapshot, run_mechanism
 from .results import Results, read_results, read_summary
 from .signal import ComfortReport, coherence, csd, psd, ride_comfort, weighted
 
@@ -53,6 +55,9 @@ __all__ = [
     "ride_comfort",
     "weighted",
     "ComfortReport",
+    "Simulation",
+    "Snapshot",
+    "Channel",
     "run_mechanism",
     "Results",
     "read_results",

@@ -103,7 +103,55 @@ def modes(vehicle: Vehicle) -> list[dict[str, Any]]: ...
 def frf(
     vehicle: Vehicle, frequency: NDArray[np.float64], speed: Optional[float], tracks: str
 ) -> dict[str, Any]: ...
-def run_mechanism(
-    path: str, progress: Optional[Callable[[float, float], object]] = None
-) -> dict[str, Any]:
-    """``{"time": (n,), "data": (n, channels), "channels": [(name, unit, description)]}``."""
+Channel = tuple[str, str, str]
+"""``(name, unit, description)``."""
+
+Raw = dict[str, Any]
+"""``{"time": (n,), "data": (n, channels), "channels": [(name, unit, description)]}``."""
+
+class Snapshot:
+    """The run state of a :class:`Simulation` at one time."""
+
+    @property
+    def time(self) -> float:
+        """Run time of the snapshot [s]."""
+
+class Simulation:
+    """``tankdyn_sim::Simulation``: a prepared run (public wrapper: ``tankdyn.Simulation``).
+    Every call that steps releases the GIL; long calls notice Ctrl-C."""
+
+    def __init__(
+        self,
+        scenario: Optional[str | Scenario] = None,
+        overrides: Optional[Mapping[str, Any]] = None,
+    ) -> None: ...
+    @staticmethod
+    def mechanism(path: str) -> "Simulation": ...
+    @property
+    def kind(self) -> str:
+        """``ride3``, ``multibody`` or ``mechanism``."""
+    @property
+    def source(self) -> str: ...
+    @property
+    def time(self) -> float:
+        """Run time of the current values [s]."""
+    @property
+    def duration(self) -> float: ...
+    @property
+    def interval(self) -> float:
+        """Output interval [s]."""
+    @property
+    def finished(self) -> bool: ...
+    def outputs(self) -> list[Channel]: ...
+    def inputs(self) -> list[Channel]: ...
+    def values(self) -> list[float]:
+        """In the order of ``outputs()``."""
+    def value(self, name: str) -> float: ...
+    def set_input(self, name: str, value: float) -> None: ...
+    def settle(self) -> None: ...
+    def step(self) -> None: ...
+    def step_to(self, t: float) -> None: ...
+    def snapshot(self) -> Snapshot: ...
+    def restore(self, snapshot: Snapshot) -> None: ...
+    def run(self, progress: Optional[Callable[[float, float], object]] = None) -> Raw: ...
+    def armament_summary(self) -> Optional[dict[str, Any]]: ...

@@ -4,12 +4,12 @@
 //! docstrings, `__repr__`) and instantiated from here; this module only gathers the fields from
 //! the library's structured errors.
 
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList};
 use tankdyn_signal::SignalError;
-use tankdyn_spec::SpecError;
+use tankdyn_sim::SimError;
 
 /// One located problem, as `tankdyn.errors.Problem` receives it.
 pub struct ProblemFields {
@@ -113,27 +113,21 @@ pub fn input_error(py: Python<'_>, problems: Vec<ProblemFields>) -> PyErr {
     })
 }
 
-/// `tankdyn.errors.SimulationError`: the run stopped at `time` [s] because `quantity` of
-/// `element` became `value` (`reason` says what happened); `partial` holds the samples up to
-/// the last good step (turned into `Results` by the Python wrapper).
-#[allow(clippy::too_many_arguments)]
-pub fn simulation_error(
+/// `tankdyn.errors.SimulationError`: the run stopped at `failure.time` [s] because
+/// `failure.quantity` of `failure.element` went bad (NaN, "" when unknown); `partial` holds
+/// the samples up to the last good step (turned into `Results` by the Python wrapper).
+fn simulation_error(
     py: Python<'_>,
-    message: String,
-    time: f64,
-    element: &str,
-    quantity: &str,
-    value: f64,
-    reason: &str,
+    failure: &tankdyn_sim::RunFailure,
     partial: Option<Bound<'_, PyDict>>,
 ) -> PyErr {
+    let message = failure.message.clone();
     let build = || -> PyResult<PyErr> {
         let kw = PyDict::new(py);
-        kw.set_item("time", time)?;
-        kw.set_item("element", element)?;
-        kw.set_item("quantity", quantity)?;
-        kw.set_item("value", value)?;
-        kw.set_item("reason", reason)?;
+        kw.set_item("time", failure.time.unwrap_or(f64::NAN))?;
+        kw.set_item("element", failure.element.as_deref().unwrap_or(""))?;
+        kw.set_item("quantity", failure.quantity.as_deref().unwrap_or(""))?;
+        kw.set_item("reason", &failure.message)?;
         kw.set_item("results", partial)?;
         let e = errors_module(py)?
             .getattr("SimulationError")?
@@ -147,12 +141,22 @@ pub fn simulation_error(
     })
 }
 
-/// A spec error (vehicle or scenario description) as `InputError`.
-pub fn spec_error(py: Python<'_>, e: &SpecError) -> PyErr {
-    input_error(
-        py,
-        e.problems.iter().map(ProblemFields::from_spec).collect(),
-    )
+/// An error of the application layer as the Python exception of its kind
+/// ([`tankdyn_sim::ErrorKind`]): bad input → `InputError` (file, line, key, rule of every
+/// problem); a failed run → `SimulationError` (time, element, quantity; `partial` holds the
+/// samples up to the failure); reading or writing a file → `OSError`; a stop request →
+/// `KeyboardInterrupt`.
+pub fn sim_error(py: Python<'_>, e: &SimError, partial: Option<Bound<'_, PyDict>>) -> PyErr {
+    match e {
+        SimError::Input(i) => input_error(
+            py,
+            i.problems.iter().map(ProblemFields::from_spec).collect(),
+        ),
+        SimError::Run(f) => simulation_error(py, f, partial),
+        SimError::Interrupted { .. } => PyKeyboardInterrupt::new_err(e.to_string()),
+        SimError::Io { .. } => PyOSError::new_err(e.to_string()),
+        _ => PyRuntimeError::new_err(e.to_string()),
+    }
 }
 
 /// A signal-analysis error as `InputError`; `signals` names the arrays in argument order

@@ -1,6 +1,7 @@
 //! The `tankdyn._tankdyn` extension module: the Rust half of the `tankdyn` Python package
 //! (`python/tankdyn/`). The Python half gives the public, SciPy-like signatures, docstrings,
-//! result classes and exceptions; this half calls the library crates with the GIL released.
+//! result classes and exceptions; this half calls the application layer (`tankdyn-sim`, the
+//! library under the command line) with the GIL released.
 //!
 //! Built by maturin (`pip install .` at the repository root, see the README); not a Rust
 //! library for other crates.
@@ -9,10 +10,9 @@ use pyo3::prelude::*;
 
 mod conv;
 mod errors;
-mod files;
-mod mbd;
 mod record;
 mod ride;
+mod sim;
 mod signal;
 mod spec;
 
@@ -32,6 +32,7 @@ fn _tankdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(signal::ride_comfort, m)?)?;
     m.add_function(wrap_pyfunction!(ride::modes, m)?)?;
     m.add_function(wrap_pyfunction!(ride::frf, m)?)?;
-    m.add_function(wrap_pyfunction!(mbd::run_mechanism, m)?)?;
+    m.add_class::<sim::Simulation>()?;
+    m.add_class::<sim::Snapshot>()?;
     Ok(())
 }

@@ -1,13 +1,14 @@
-//! Vehicles and scenarios, read through `tankdyn_spec` exactly as the command line reads them
-//! (includes, provenance, `--set` overrides, every problem located).
+//! Vehicles and scenarios, read through `tankdyn_sim::files` (the command line's one door:
+//! built-in names or files, includes, provenance, `--set` overrides, every problem located).
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use tankdyn_spec::{LoadedScenario, LoadedVehicle, builtin};
 
 use crate::conv::{overrides, to_py};
-use crate::errors::{ProblemFields, input_error, spec_error};
-use crate::files::{self, FsResolver};
+use tankdyn_sim::files;
+
+use crate::errors::sim_error;
 
 /// A vehicle description, validated (`tankdyn.load_vehicle`).
 #[pyclass(frozen, module = "tankdyn._tankdyn")]
@@ -140,20 +141,6 @@ impl Scenario {
     }
 }
 
-/// A file that cannot be read, as an input error on that file.
-fn unreadable(py: Python<'_>, name: &str, why: String) -> PyErr {
-    input_error(
-        py,
-        vec![ProblemFields {
-            file: Some(name.to_string()),
-            line: None,
-            key: String::new(),
-            rule: why,
-            overridden_by: None,
-        }],
-    )
-}
-
 /// Reads and validates a vehicle: a built-in name or a file path, with overrides.
 #[pyfunction]
 #[pyo3(signature = (source, overrides=None))]
@@ -163,10 +150,9 @@ pub fn load_vehicle(
     overrides: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Vehicle> {
     let sets = self::overrides(overrides)?;
-    let (file, text) = files::vehicle_source(source).map_err(|e| unreadable(py, source, e))?;
     let loaded = py
-        .detach(|| tankdyn_spec::load_vehicle(&file, &text, &FsResolver, &sets))
-        .map_err(|e| spec_error(py, &e))?;
+        .detach(|| files::vehicle(source, &sets))
+        .map_err(|e| sim_error(py, &e, None))?;
     Ok(Vehicle { loaded, sets })
 }
 
@@ -180,11 +166,9 @@ pub fn load_scenario(
     overrides: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Scenario> {
     let sets = self::overrides(overrides)?;
-    let source = source.unwrap_or(files::DEFAULT_SCENARIO);
-    let (file, text) = files::scenario_source(source).map_err(|e| unreadable(py, source, e))?;
     let loaded = py
-        .detach(|| tankdyn_spec::load_scenario(&file, &text, &FsResolver, &sets))
-        .map_err(|e| spec_error(py, &e))?;
+        .detach(|| files::scenario(source, &sets))
+        .map_err(|e| sim_error(py, &e, None))?;
     Ok(Scenario { loaded, sets })
 }
 

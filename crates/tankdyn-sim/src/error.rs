@@ -88,6 +88,22 @@ impl SimError {
         })
     }
 
+    /// A description file that cannot be read, located at the file (and the line of the first
+    /// byte that is not UTF-8): the message is [`tankdyn_spec::ReadError::describe`]'s, with
+    /// `; hint` after it when given.
+    pub fn unreadable(e: &tankdyn_spec::ReadError, what: &str, hint: Option<&str>) -> Self {
+        let mut p = Problem::from(e.clone());
+        if e.line.is_none() {
+            let text = e.describe(what);
+            let rule = text.strip_prefix(&format!("{}: ", e.file)).unwrap_or(&text);
+            p.rule = match hint {
+                Some(h) => format!("{rule}; {h}"),
+                None => rule.to_string(),
+            };
+        }
+        SimError::Input(InputError { problems: vec![p] })
+    }
+
     /// Bad input at key `key` of `doc`, located by the document's origin map.
     pub fn at(doc: &Document, key: &str, rule: impl std::fmt::Display) -> Self {
         SimError::Input(InputError {

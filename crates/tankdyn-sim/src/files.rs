@@ -103,12 +103,8 @@ pub const DEFAULT_SCENARIO: &str = "t72_class_d_20kmh";
 /// The text of a description file named on the command line, or the message: the file and
 /// the reason (with the line of the first byte that is not UTF-8), then `hint`.
 fn description_text(name: &str, what: &str, hint: &str) -> Result<String> {
-    read_text_file(Path::new(name), MAX_FILE_BYTES).map_err(|e| {
-        SimError::input(match e.line {
-            Some(_) => e.to_string(),
-            None => format!("{}; {hint}", e.describe(what)),
-        })
-    })
+    read_text_file(Path::new(name), MAX_FILE_BYTES)
+        .map_err(|e| SimError::unreadable(&e, what, Some(hint)))
 }
 
 fn spec_error(e: SpecError) -> SimError {

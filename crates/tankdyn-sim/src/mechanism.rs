@@ -30,7 +30,13 @@ pub enum Analysis {
 /// The engine's error located in the mechanism file.
 pub(crate) fn mbd_error(file: &Path, e: MbdError) -> SimError {
     if e.is_bad_input() {
-        SimError::input(format!("{}: {e}", file.display()))
+        SimError::Input(crate::InputError {
+            problems: vec![tankdyn_spec::Problem {
+                origin: file.display().to_string(),
+                key: String::new(),
+                rule: e.to_string(),
+            }],
+        })
     } else {
         SimError::from(e).context(file.display())
     }
@@ -45,7 +51,7 @@ pub fn load(path: &Path) -> Result<Model> {
     use tankdyn_spec::{Document, SpecError};
     let file = path.display().to_string();
     let text = tankdyn_spec::read_text_file(path, tankdyn_spec::MAX_FILE_BYTES)
-        .map_err(|e| SimError::input(e.describe("mechanism")))?;
+        .map_err(|e| SimError::unreadable(&e, "mechanism", None))?;
     let doc = Document::load(&file, &text, &tankdyn_spec::FsResolver)?;
     let spec: MechanismSpec = doc.parse()?;
     let located = |problems: Vec<tankdyn_spec::Problem>| SimError::from(SpecError { problems });
