@@ -1,11 +1,9 @@
-"""The README's "From Python" example runs as written (after the README's first command,
-whose results folder it reads)."""
+"""The README's "From Python" example runs as written and prints what its comments say."""
 
 from __future__ import annotations
 
 import contextlib
 import io
-import os
 import re
 
 import tankdyn as td
@@ -19,21 +17,15 @@ def readme_example(root) -> str:
     return blocks[0]
 
 
-def test_readme_from_python_example_runs(root, run_cli, tmp_path):
-    # `cargo run --release -- run` writes results/t72_class_d_20kmh/ below the working folder.
-    run_cli("run", cwd=tmp_path)
-    assert (tmp_path / "results" / "t72_class_d_20kmh" / "summary.json").is_file()
+def test_readme_from_python_example_runs(root):
     out = io.StringIO()
-    cwd = os.getcwd()
-    os.chdir(tmp_path)
-    try:
-        with contextlib.redirect_stdout(out):
-            exec(compile(readme_example(root), "README.md (From Python)", "exec"), {})
-    finally:
-        os.chdir(cwd)
+    with contextlib.redirect_stdout(out):
+        exec(compile(readme_example(root), "README.md (From Python)", "exec"), {})
     lines = out.getvalue().splitlines()
-    # Three modes, the unit, the spectral peak, the comfort figure, then the input error.
-    assert [l.split()[0] for l in lines[:3]] == [m.dominant for m in td.modes("t72", {"hull.mass": 25000})]
-    assert lines[3] == "m/s^2"
-    assert lines[4].startswith("PSD peak at ") and lines[5].startswith("Wk-weighted RMS ")
-    assert lines[6] == "speed.kmh must be >= 0 (got -5)"
+    assert lines[0] == "rad"
+    # The gunner's 10 mrad/s for the last second raises the gun by about 10 mrad.
+    m = re.fullmatch(r"gun raised (\S+) mrad", lines[1])
+    assert m and 8.0 < float(m[1]) < 12.0, lines[1]
+    assert lines[2].startswith("PSD peak at ")
+    assert lines[3] == "speed.kmh must be >= 0 (got -5)"
+    assert len(lines) == 4
