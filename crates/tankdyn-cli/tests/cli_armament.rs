@@ -63,29 +63,164 @@ fn class_d_stabiliser_off_on_and_feedforward() {
     }
 }
 
+/// Columns of a `timeseries.csv` by header cell (`name [unit]`), each as the text written.
+fn csv_columns(path: &Path) -> Vec<(String, Vec<String>)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let mut cols: Vec<(String, Vec<String>)> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|h| (h.to_string(), Vec::new()))
+        .collect();
+    for l in lines {
+        let cells: Vec<&str> = l.split(',').collect();
+        assert_eq!(cells.len(), cols.len(), "row {l}");
+        for (c, x) in cols.iter_mut().zip(cells) {
+            c.1.push(x.to_string());
+        }
+    }
+    cols
+}
+
+/// The armament is driven one-way by the hull: `--set armament.enabled=false` drops the
+/// armament and leaves every ride channel of the default run (T-72, class D, 20 km/h; 4 s, on
+/// the road for most of them) the same bit for bit, through the whole command
+/// (`timeseries.csv` and the summary's statistics).
 #[test]
 fn armament_can_be_disabled_and_the_ride_run_is_unchanged() {
     let d = tmp("arm", "disabled");
+    let go = |out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--quiet",
+            "--out",
+            out,
+            "--set",
+            "duration=4",
+            "--set",
+            "outputs.plots=false",
+        ];
+        args.extend_from_slice(extra);
+        let o = tankdyn(&d, &args);
+        assert!(o.status.success(), "{out}: {}", stderr(&o));
+        (summary(&d.join(out)), csv_columns(&d.join(out).join("timeseries.csv")))
+    };
+    let (s_on, with) = go("with", &[]);
+    let (s_off, without) = go("without", &["--set", "armament.enabled=false"]);
+    assert!(s_off["armament"].is_null());
+    assert!(!s_on["armament"].is_null(), "the default run has the armament");
+    assert!(!without.iter().any(|(h, _)| h.starts_with("gun_")));
+    // the run with the armament has the armament's channels, and it moved the gun
+    let e = with
+        .iter()
+        .find(|(h, _)| h.starts_with("gun_elev_error_mrad"))
+        .expect("gun elevation error in the run with the armament");
+    assert!(
+        e.1.iter().any(|x| x.parse::<f64>().unwrap().abs() > 1e-3),
+        "the armament ran"
+    );
+    // every column of the ride run, in the same place and with the same text (the CSV writes
+    // f64 in its shortest round-trip form: equal text is equal bits)
+    assert!(without.len() > 10 && with.len() > without.len());
+    // the hull rides on the road for most of the run (after the lead-in)
+    let z = &without.iter().find(|(h, _)| h.starts_with("hull.z ")).unwrap().1;
+    let moving = z.iter().filter(|x| x.parse::<f64>().unwrap() != 0.0).count();
+    assert!(moving > 2000, "hull.z moves in {moving} of {} samples", z.len());
+    for (k, (h, col)) in without.iter().enumerate() {
+        assert_eq!(&with[k].0, h, "column {k}");
+        assert_eq!(col.len(), 4001, "{h}: 4 s at 1 kHz");
+        for (i, (a, b)) in col.iter().zip(&with[k].1).enumerate() {
+            let (x, y) = (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap());
+            assert!(x.to_bits() == y.to_bits() && a == b, "{h} row {i}: {a} without, {b} with the armament");
+        }
+        if h.starts_with("time") {
+            continue;
+        }
+        let name = h.split(" [").next().unwrap();
+        assert!(s_off["statistics"][name]["rms"].is_number(), "{name} in the summary");
+        assert_eq!(
+            s_off["statistics"][name], s_on["statistics"][name],
+            "summary statistics of {name}"
+        );
+    }
+}
+
+/// S0.13's figures are those of the written error channels: the summary's RMS, mean, peak and
+/// share within the threshold of every error channel equal the same statistics computed here
+/// from `timeseries.csv` over the samples at t ≥ `settle`, and the stabilisation ratio is the
+/// ratio of the two RMS values (a channel mixed up, a wrong window or threshold fails).
+#[test]
+fn armament_summary_is_the_statistics_of_the_written_error_channels() {
+    let d = tmp("arm", "stats");
     let o = tankdyn(
         &d,
         &[
             "run",
+            "t72_stab_class_d_on",
             "--quiet",
             "--out",
             "res",
             "--set",
-            "duration=2",
+            "duration=4",
             "--set",
             "outputs.plots=false",
             "--set",
-            "armament.enabled=false",
+            "armament.error_threshold_mrad=0.5",
         ],
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let s = summary(&d.join("res"));
-    assert!(s["armament"].is_null());
-    let csv = std::fs::read_to_string(d.join("res/timeseries.csv")).unwrap();
-    assert!(!csv.lines().next().unwrap().contains("gun_"));
+    let a = &s["armament"]["summary"];
+    let (settle, th) = (a["settle"].as_f64().unwrap(), a["threshold_mrad"].as_f64().unwrap());
+    assert_eq!(th, 0.5);
+    let cols = csv_columns(&d.join("res/timeseries.csv"));
+    let col = |name: &str| -> Vec<f64> {
+        cols.iter()
+            .find(|(h, _)| h.split(" [").next() == Some(name))
+            .unwrap_or_else(|| panic!("no column {name}"))
+            .1
+            .iter()
+            .map(|x| x.parse().unwrap())
+            .collect()
+    };
+    let t = col("time");
+    // serde_json's float parser may be 1 ulp off the written value; the sums differ from the
+    // stepper's running sums in rounding only
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y.abs().max(1e-300);
+    let mut separates = false;
+    for ch in [
+        "gun_elev_error_mrad",
+        "gun_azim_error_mrad",
+        "muzzle_elev_error_mrad",
+        "muzzle_azim_error_mrad",
+        "hull_pitch_at_gun_mrad",
+    ] {
+        let x: Vec<f64> = col(ch)
+            .into_iter()
+            .zip(&t)
+            .filter(|(_, t)| **t >= settle)
+            .map(|(x, _)| x)
+            .collect();
+        let n = x.len() as f64;
+        let rms = (x.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
+        let mean = x.iter().sum::<f64>() / n;
+        let peak = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let within = x.iter().filter(|v| v.abs() <= th).count() as f64 / n;
+        let st = &a[ch];
+        eprintln!("{ch}: {} samples, RMS {rms:.4}, mean {mean:.4}, peak {peak:.4}, within {within:.3}", x.len());
+        assert_eq!(st["samples"].as_u64().unwrap(), x.len() as u64, "{ch} samples");
+        assert!(close(st["rms"].as_f64().unwrap(), rms), "{ch} RMS {} vs {rms}", st["rms"]);
+        assert!(close(st["mean"].as_f64().unwrap(), mean), "{ch} mean {} vs {mean}", st["mean"]);
+        assert!(close(st["peak"].as_f64().unwrap(), peak), "{ch} peak {} vs {peak}", st["peak"]);
+        assert!(close(st["within"].as_f64().unwrap(), within), "{ch} within {} vs {within}", st["within"]);
+        assert!(rms > 0.0, "{ch}");
+        separates |= within > 0.0 && within < 1.0;
+    }
+    assert!(separates, "the threshold splits some channel's samples");
+    let ratio = a["hull_pitch_at_gun_mrad"]["rms"].as_f64().unwrap()
+        / a["gun_elev_error_mrad"]["rms"].as_f64().unwrap();
+    assert!(close(a["elevation_ratio"].as_f64().unwrap(), ratio));
 }
 
 #[test]

@@ -113,24 +113,29 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
         "--set multibody.bushing.rot_damping=60",
         "{prov}"
     );
-    // At least the topology of docs/tracked.md: 2 × 98 shoes, 2 × 6 arms and wheels,
-    // sprockets, idlers and cranks, rollers, hull, turret, gun (235 bodies); 12 contact
-    // elements per shoe (6 wheels, 3 rollers, idler, sprocket, ground).
+    // The topology of docs/tracked.md: 2 × 98 shoes, 2 × 6 arms and wheels, sprockets,
+    // idlers and cranks, 6 rollers, hull, turret, gun, elevation cylinder and piston (237
+    // bodies); 12 contact elements per shoe (6 wheels, 3 rollers, idler, sprocket, ground)
+    // and the trunnion friction (2 353); the DOF of the seed, S1.3 (the speed-driven
+    // sprockets are constraints).
     let bodies = s["model"]["bodies"].as_u64().unwrap();
-    assert!(bodies >= 235, "{bodies} bodies");
+    assert_eq!(bodies, 196 + 24 + 6 + 6 + 5, "{bodies} bodies");
     assert!(
         out.contains(&format!("model multibody: {bodies} bodies")),
         "{out}"
     );
-    assert!(s["model"]["contact_elements"].as_u64().unwrap() >= 2 * 98 * 12);
-    assert!(s["model"]["dof"].as_i64().unwrap() > 1000);
+    assert_eq!(s["model"]["contact_elements"].as_u64().unwrap(), 2 * 98 * 12 + 1);
+    assert_eq!(s["model"]["dof"].as_i64().unwrap(), 1217);
     assert_eq!(s["run"]["steps"], 1000, "1 s at the default 1 ms step");
     assert!(s["run"]["newton_iterations"].as_u64().unwrap() >= 1000);
     assert!(s["run"]["real_time_factor"].as_f64().unwrap() > 0.0);
     assert!(s["settle"]["time"].as_f64().unwrap() == 0.5);
 
     // Moved as driven: the distance is the track laid by the sprocket, ∫ v_target dt =
-    // 1.5 m/s · (1 s − 0.5 s ramp / 2) = 1.125 m, less slip (~2 %, docs/tracked.md).
+    // 1.5 m/s · (1 s − 0.5 s ramp / 2) = 1.125 m. Measured 1.151 m (+2.3 %: a 1 s run ends in
+    // the hull's surge on the track's compliance after the ramp; over 3 s at constant
+    // sprocket speed the hull travels the track laid within 4·10⁻⁴, tests/vehicle.rs of
+    // tankdyn-tracked); bounded at about twice the measured offset.
     let ix = header.iter().position(|h| h == "hull.x").unwrap();
     let dist = rows.last().unwrap()[ix] - rows[0][ix];
     assert!(
@@ -574,9 +579,9 @@ fn verify_reduced_runs_two_speeds_in_parallel_and_reports_the_resolution() {
 /// geometric, read from the scenario's own platform and the vehicle's wheel stations, not
 /// earlier output: the nose-up extreme while a road wheel is on the up-ramp (hull origin
 /// between the ramp foot − half the wheelbase and the ramp top + half the wheelbase), the
-/// nose-down extreme while one is on the down-ramp, both of the order of
-/// atan(height / wheelbase) (bounded at 0.5–2.5× that: the suspension's dynamics amplify it);
-/// with every wheel on top the hull is level and `height` higher; level and back down after.
+/// nose-down extreme while one is on the down-ramp, each between the geometric pitch
+/// atan(height / wheelbase) and its ramp's slope (bounds below); with every wheel on top the
+/// hull is level and `height` higher; level and back down after.
 #[test]
 fn platform_scenario_pitch_history_has_the_fig5_shape() {
     use tankdyn_spec::builtin::{self, BuiltinResolver};
@@ -649,10 +654,19 @@ fn platform_scenario_pitch_history_has_the_fig5_shape() {
         "nose up {up:.2}° at t = {:.2} s (hull x {:.2} m), nose down {down:.2}° at t = {:.2} s (x {:.2} m); atan(h/wheelbase) = {geometric:.2}°",
         t[i_up], x[i_up], t[i_down], x[i_down]
     );
-    for (name, e) in [("nose-up", up), ("nose-down", down)] {
+    // Bounds from the geometry, not from earlier output. Quasi-statically the hull on its
+    // wheel springs takes the pitch of the stiffness-weighted least-squares line through the
+    // heights under the stations, a positively weighted mean of the slopes between pairs of
+    // stations: never steeper than the ramp (upper bound), and for these six stations 1.13×
+    // (up-ramp) and 1.21× (down-ramp) the geometric value atan(h/wheelbase) (equal rates,
+    // sharp corners), which is the lower bound with 12–17 % to spare for the corner blends.
+    // At 1 m/s the dynamics add little. Measured (2026-12-17): nose up 5.61° (1.29×, ramp
+    // 6.34°), nose down 5.53° (1.27×, ramp 10.0°); atan(h/wheelbase) 4.34°.
+    for (name, e, ramp) in [("nose-up", up, ramp_up), ("nose-down", down, ramp_down)] {
+        let slope = (height / ramp).atan().to_degrees();
         assert!(
-            (0.5 * geometric..2.5 * geometric).contains(&e),
-            "{name} extreme {e:.2}° vs atan(h/wheelbase) = {geometric:.2}°"
+            (geometric..slope).contains(&e),
+            "{name} extreme {e:.2}° outside atan(h/wheelbase) = {geometric:.2}° .. ramp slope {slope:.2}°"
         );
     }
     assert!(
@@ -728,7 +742,7 @@ fn bench_multibody_reports_cost_and_sane_physics() {
     );
     assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(v["bodies"].as_u64().unwrap() >= 235, "{v}");
+    assert_eq!(v["bodies"].as_u64().unwrap(), 237, "{v}");
     assert!(v["contact_elements"].as_u64().unwrap() > 2000);
     assert!(v["ms_per_step_wall"].as_f64().unwrap() > 0.0);
     assert!(v["real_time_factor_wall"].as_f64().unwrap() > 0.0);

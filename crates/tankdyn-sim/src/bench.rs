@@ -102,13 +102,21 @@ pub fn ride(a: &RideArgs) -> Result<(serde_json::Value, String)> {
     let samples = (spec.duration * spec.output_rate) as usize + 1;
     let mut times = Vec::with_capacity(a.repeat);
     let mut rec = MemoryRecorder::with_capacity(samples);
+    // Thread CPU time is summed over the timed runs only: the kernel updates it at scheduler
+    // ticks (4 ms here, about one 60 s run), so one run cannot be timed by it, their sum can.
+    let mut cpu_sum = Some(0.0);
     for _ in 0..a.repeat {
         rec = MemoryRecorder::with_capacity(samples);
         let mut road = CourseInput::new(Arc::clone(course), Arc::clone(speed), ride, start);
+        let cpu0 = tankdyn_core::thread_cpu_seconds();
         let t0 = Instant::now();
         tankdyn_ride::simulate(&model, &mut road, &opts, &mut rec)?;
         times.push(t0.elapsed().as_secs_f64());
+        cpu_sum = cpu_sum
+            .zip(tankdyn_core::thread_cpu_seconds().zip(cpu0))
+            .map(|(s, (b, a))| s + (b - a));
     }
+    let cpu = cpu_sum.map(|c| c / a.repeat as f64);
     let wall = median(&mut times.clone());
     let min = times.iter().copied().fold(f64::INFINITY, f64::min);
     let steps = (spec.duration * spec.output_rate).round() * opts.substeps as f64;
@@ -126,6 +134,8 @@ pub fn ride(a: &RideArgs) -> Result<(serde_json::Value, String)> {
         "repeats": a.repeat,
         "real_time_factor": spec.duration / wall,
         "ns_per_step": wall / steps * 1e9,
+        "cpu_time_mean": cpu,
+        "real_time_factor_cpu": cpu.map(|c| spec.duration / c),
     });
     if let Some(dir) = &a.export {
         std::fs::create_dir_all(dir)
@@ -180,6 +190,15 @@ pub fn ride(a: &RideArgs) -> Result<(serde_json::Value, String)> {
             wall / steps * 1e9,
             setup * 1e3
         );
+        if let Some(c) = cpu {
+            let _ = writeln!(
+                text,
+                "  mean thread CPU {:.3} ms per run over the {} runs: real-time factor {:.0} on one core",
+                c * 1e3,
+                a.repeat,
+                spec.duration / c
+            );
+        }
     }
     Ok((result, text))
 }
