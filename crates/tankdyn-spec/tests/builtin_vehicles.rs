@@ -1,4 +1,5 @@
-//! The built-in vehicles load, are physical, and carry provenance for every number.
+//! The built-in vehicles load, are physical, and carry provenance for every number; the
+//! shipped scenarios carry it for every physics input.
 
 use tankdyn_ride::{Motion, RideModel};
 use tankdyn_spec::builtin::{self, BuiltinResolver};
@@ -136,6 +137,80 @@ fn a_number_without_provenance_is_found() {
     );
     assert!(v.doc.provenance.contains_key("multibody.rollers.z"));
     assert_eq!(v.spec.multibody.unwrap().rollers.unwrap().radius, 0.13);
+}
+
+/// Scenario numbers that are run conditions or numerical settings chosen by the scenario (what
+/// is run, for how long, how finely, from when statistics count), not physics inputs with a
+/// source: exempt from provenance. Everything else in a shipped scenario — the road's contact
+/// filter, obstacle and platform dimensions, the hull-yaw model — must carry one.
+const SCENARIO_RUN_CONDITIONS: &[&str] = &[
+    "duration",
+    "output_rate",
+    "speed",
+    "speed.kmh",
+    "start",
+    "course.length",
+    "course.lead_in",
+    "course.resolution",
+    "course.feature.at",
+    "course.surface.seed",
+    // the sine road of t72_sine_roll: a chosen test input (amplitude, wavelength, phase)
+    "course.surface.amplitude",
+    "course.surface.wavelength",
+    "course.surface.right_phase",
+    "armament.settle",
+    "armament.error_threshold_mrad",
+    "armament.ratio.",
+    "armament.reference.",
+    "armament.hull_yaw.random.seed",
+    "armament.hull_yaw.random.components",
+    "multibody.settle_time",
+    "multibody.analysis_start",
+    "multibody.drive.ramp",
+];
+
+fn shipped_scenarios() -> Vec<(String, String)> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut v: Vec<(String, String)> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            (name, std::fs::read_to_string(&p).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// Every physics input of a shipped scenario (numbers other than its run conditions) has a
+/// provenance entry.
+#[test]
+fn every_physics_input_of_the_shipped_scenarios_has_provenance() {
+    let all = shipped_scenarios();
+    assert!(all.len() >= 16, "{} scenarios", all.len());
+    for (name, text) in &all {
+        let sc = tankdyn_spec::load_scenario(name, text, &BuiltinResolver, &[])
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let missing = numbers_without_provenance(&sc.doc, SCENARIO_RUN_CONDITIONS);
+        assert!(missing.is_empty(), "{name}: physics inputs without provenance: {missing:?}");
+    }
+}
+
+/// The scenario check finds a physics input written without provenance, and leaves the run
+/// conditions alone.
+#[test]
+fn a_scenario_input_without_provenance_is_found() {
+    let text = "name = \"x\"\nduration = 2.0\nspeed = 1.0\n\n[course]\nlead_in = 5.0\ncontact_filter = 0.3\n\n[[course.feature]]\ntype = \"half_round\"\nat = 10.0\nheight = 0.1\n";
+    let sc = tankdyn_spec::load_scenario("user.toml", text, &BuiltinResolver, &[]).unwrap();
+    assert_eq!(
+        numbers_without_provenance(&sc.doc, SCENARIO_RUN_CONDITIONS),
+        vec![
+            "course.contact_filter".to_string(),
+            "course.feature[0].height".to_string()
+        ]
+    );
 }
 
 #[test]
