@@ -87,23 +87,18 @@ pub fn frf<'py>(
     }
     let m = model(py, vehicle)?;
     let spec = &vehicle.loaded.spec;
-    let (_, cg, _) = spec.sprung_body();
-    let n_points = spec.points.len();
     let (hull, points) = py.detach(|| {
+        let response = tankdyn_sim::modes::FrequencyResponse::new(&m, spec);
         let mut hull = vec![Vec::with_capacity(f.len()); 3];
-        let mut points = vec![Vec::with_capacity(f.len()); n_points];
+        let mut points = vec![Vec::with_capacity(f.len()); spec.points.len()];
+        let mut az = Vec::new();
         for &fi in &f {
-            let h = m.frequency_response(fi, input);
-            for (k, c) in h.iter().enumerate() {
-                hull[k].push(Complex64::new(c.re, c.im));
+            let h = response.at(fi, input, &mut az);
+            for (out, c) in hull.iter_mut().zip(h.iter()) {
+                out.push(Complex64::new(c.re, c.im));
             }
-            // A hull point (x, y) from the CG moves by z − x·θ + y·φ (MODEL.md §2.1);
-            // its acceleration is −ω² times that.
-            let w2 = (2.0 * std::f64::consts::PI * fi).powi(2);
-            for (p, out) in spec.points.iter().zip(points.iter_mut()) {
-                let (x, y) = (p.at[0] - cg[0], p.at[1] - cg[1]);
-                let az = (h[0] - h[1] * x + h[2] * y) * (-w2);
-                out.push(Complex64::new(az.re, az.im));
+            for (out, c) in points.iter_mut().zip(&az) {
+                out.push(Complex64::new(c.re, c.im));
             }
         }
         (hull, points)

@@ -89,8 +89,9 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     };
     let v = load::vehicle(&a.vehicle, &a.sets)?;
     let (ride, _) = v.spec.ride3();
-    let (_, cg, _) = v.spec.sprung_body();
     let model = RideModel::new(ride)?;
+    let response = tankdyn_sim::modes::FrequencyResponse::new(&model, &v.spec);
+    let mut points = Vec::new();
     let mut text =
         String::from("frequency,z_mag,z_phase,pitch_mag,pitch_phase,roll_mag,roll_phase");
     for p in &v.spec.points {
@@ -100,16 +101,10 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let r = (a.fmax / a.fmin).ln();
     for i in 0..a.points {
         let f = a.fmin * (r * i as f64 / (a.points - 1) as f64).exp();
-        let h = model.frequency_response(f, input_kind);
+        let h = response.at(f, input_kind, &mut points);
         text.push_str(&format!("{f}"));
-        for c in h.iter() {
+        for c in h.iter().chain(&points) {
             text.push_str(&format!(",{:e},{:e}", c.norm(), c.arg()));
-        }
-        let w2 = (2.0 * std::f64::consts::PI * f).powi(2);
-        for p in &v.spec.points {
-            let (x, y) = (p.at[0] - cg[0], p.at[1] - cg[1]);
-            let az = (h[0] - h[1] * x + h[2] * y) * (-w2);
-            text.push_str(&format!(",{:e},{:e}", az.norm(), az.arg()));
         }
         text.push('\n');
     }
