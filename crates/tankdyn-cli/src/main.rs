@@ -37,6 +37,10 @@ enum Command {
     Mbd(commands::mbd::MbdCommand),
     /// Parameter study: run a scenario over every combination of varied parameters.
     Sweep(commands::sweep::Args),
+    /// Design studies from a study file: grid, zip, Latin hypercube, Monte Carlo over road
+    /// seeds; shards for job arrays, resume, Parquet tables (docs/studies.md).
+    #[command(subcommand)]
+    Study(commands::study::StudyCommand),
     /// Welch power spectral density of columns of a CSV file.
     Psd(commands::psd::Args),
     /// Test versus simulation: peak, RMS, natural frequency with errors; overlay plots.
@@ -74,6 +78,7 @@ fn main() {
         Command::Frf(a) => commands::frf::run(a),
         Command::Bench(c) => commands::bench::run(c),
         Command::Sweep(a) => commands::sweep::run(a),
+        Command::Study(c) => commands::study::run(c),
         Command::Mbd(c) => commands::mbd::run(c),
         Command::Psd(a) => commands::psd::run(a),
         Command::Compare(a) => commands::compare::run(a),

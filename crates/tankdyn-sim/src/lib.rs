@@ -49,14 +49,16 @@ pub mod files;
 pub mod mechanism;
 pub mod modes;
 pub mod multibody;
+mod parquet_table;
 pub mod progress;
 pub mod results;
 pub mod ride;
 pub mod simulation;
 pub mod stepper;
+pub mod study;
 pub mod summary;
-pub mod table;
 pub mod sweep;
+pub mod table;
 pub mod verify;
 
 pub use simulation::{Simulation, Snapshot, prepare, prepare_mechanism};

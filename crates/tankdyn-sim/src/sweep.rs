@@ -116,6 +116,44 @@ fn factor(v: &str) -> Option<&str> {
     v.strip_prefix('x').or_else(|| v.strip_prefix('×'))
 }
 
+/// True when `v` is written as a factor of the files' value (`x0.5`).
+pub(crate) fn is_factor(v: &str) -> bool {
+    factor(v).is_some_and(|f| f.trim().parse::<f64>().is_ok())
+}
+
+/// The number of design points of axes with `lens` values (product, or zipped: the common
+/// length); `None` above [`MAX_CASES`].
+pub(crate) fn count_combinations(lens: &[usize], zip: bool) -> Option<usize> {
+    if zip {
+        return lens.first().copied().filter(|&n| n <= MAX_CASES);
+    }
+    lens.iter()
+        .try_fold(1usize, |t, &n| t.checked_mul(n))
+        .filter(|&t| t <= MAX_CASES)
+}
+
+/// The value indices of every design point: row-major over the axes, or zipped.
+pub(crate) fn combinations(lens: &[usize], zip: bool) -> Vec<Vec<usize>> {
+    if zip {
+        let n = lens.first().copied().unwrap_or(0);
+        return (0..n).map(|i| vec![i; lens.len()]).collect();
+    }
+    let mut c = vec![Vec::new()];
+    for &n in lens {
+        c = c
+            .into_iter()
+            .flat_map(|c| {
+                (0..n).map(move |i| {
+                    let mut c = c.clone();
+                    c.push(i);
+                    c
+                })
+            })
+            .collect();
+    }
+    c
+}
+
 /// The value at a dotted path with `[i]` indices in a document tree.
 fn lookup<'a>(tree: &'a Value, path: &str) -> Option<&'a Value> {
     let mut v = tree;
@@ -178,18 +216,23 @@ fn expand(sc: &LoadedScenario, path: &str) -> Result<Vec<String>> {
 }
 
 /// The `--set` assignments of one axis value on the base scenario `sc`.
-fn assignments(sc: &LoadedScenario, axis: &Axis, value: &str) -> Result<Vec<String>> {
+pub(crate) fn assignments(sc: &LoadedScenario, axis: &Axis, value: &str) -> Result<Vec<String>> {
     let mut out = Vec::new();
     for p in expand(sc, &axis.path)? {
         match factor(value) {
             None => out.push(format!("{p}={value}")),
             Some(f) => {
-                let f: f64 = f.trim().parse().ok().filter(|f: &f64| f.is_finite()).ok_or_else(|| {
-                    SimError::input(format!(
-                        "--vary {}: factor `{value}` is not x<finite number>",
-                        axis.path
-                    ))
-                })?;
+                let f: f64 = f
+                    .trim()
+                    .parse()
+                    .ok()
+                    .filter(|f: &f64| f.is_finite())
+                    .ok_or_else(|| {
+                        SimError::input(format!(
+                            "--vary {}: factor `{value}` is not x<finite number>",
+                            axis.path
+                        ))
+                    })?;
                 let (tree, inner) = match p.strip_prefix("vehicle.") {
                     Some(q) => (&sc.vehicle.doc.tree, q),
                     None => (&sc.doc.tree, p.as_str()),
@@ -234,8 +277,9 @@ impl Study {
             return Err(SimError::input("--vary: at least one varied parameter"));
         }
         let base = files::scenario(self.scenario.as_deref(), &self.fixed)?;
-        let combos: Vec<Vec<usize>> = if self.zip {
-            let n = self.axes[0].values.len();
+        let lens: Vec<usize> = self.axes.iter().map(|a| a.values.len()).collect();
+        if self.zip {
+            let n = lens[0];
             if let Some(a) = self.axes.iter().find(|a| a.values.len() != n) {
                 return Err(SimError::input(format!(
                     "--zip: every --vary needs the same number of values ({} has {}, {} has {n})",
@@ -244,34 +288,13 @@ impl Study {
                     self.axes[0].path
                 )));
             }
-            (0..n).map(|i| vec![i; self.axes.len()]).collect()
-        } else {
-            let total = self
-                .axes
-                .iter()
-                .try_fold(1usize, |t, a| t.checked_mul(a.values.len()))
-                .filter(|&t| t <= MAX_CASES)
-                .ok_or_else(|| {
-                    SimError::input(format!(
-                        "--vary: more than {MAX_CASES} combinations; vary fewer values"
-                    ))
-                })?;
-            let mut c = vec![Vec::new()];
-            for a in &self.axes {
-                c = c
-                    .into_iter()
-                    .flat_map(|c| {
-                        (0..a.values.len()).map(move |i| {
-                            let mut c = c.clone();
-                            c.push(i);
-                            c
-                        })
-                    })
-                    .collect();
-            }
-            debug_assert_eq!(c.len(), total);
-            c
-        };
+        }
+        count_combinations(&lens, self.zip).ok_or_else(|| {
+            SimError::input(format!(
+                "--vary: more than {MAX_CASES} combinations; vary fewer values"
+            ))
+        })?;
+        let combos = combinations(&lens, self.zip);
         let mut cases = Vec::with_capacity(combos.len());
         let mut loaded = Vec::with_capacity(combos.len());
         for idx in combos {
@@ -299,6 +322,9 @@ pub struct Row {
     pub error: Option<String>,
     /// Figure name → value (modes, RMS and peaks, armament errors, multibody figures).
     pub figures: std::collections::BTreeMap<String, f64>,
+    /// Figure name → unit, for the figures that have one.
+    #[serde(skip)]
+    pub units: std::collections::BTreeMap<String, String>,
 }
 
 /// The default channels tabulated for a scenario's model.
@@ -322,14 +348,21 @@ fn default_channels(sc: &LoadedScenario) -> Vec<String> {
     }
 }
 
-/// Runs one case in memory and returns its figures.
-fn run_case(
+/// A case's figures (name → value) and the units of those that have one.
+pub(crate) type Figures = (
+    std::collections::BTreeMap<String, f64>,
+    std::collections::BTreeMap<String, String>,
+);
+
+/// Runs one case (ride in memory; multibody into `dir`) and returns its figures with units.
+pub(crate) fn run_case(
     sc: &LoadedScenario,
     channels: &[String],
     dir: &std::path::Path,
     stop: &Stop,
-) -> Result<std::collections::BTreeMap<String, f64>> {
+) -> Result<Figures> {
     let mut f = std::collections::BTreeMap::new();
+    let mut units: std::collections::BTreeMap<String, String> = std::collections::BTreeMap::new();
     let channels = if channels.is_empty() {
         default_channels(sc)
     } else {
@@ -352,11 +385,23 @@ fn run_case(
                 return Err(e);
             }
             let a = &o.analysis;
+            for (n, u) in [
+                ("speed_mean", "m/s"),
+                ("above_wheel_1.az_window_rms", "m/s^2"),
+                ("bounce_psd_hz", "Hz"),
+                ("pitch_psd_hz", "Hz"),
+                ("above_wheel_1.az_psd_hz", "Hz"),
+            ] {
+                units.insert(n.into(), u.into());
+            }
             f.insert("speed_mean".into(), a.speed_mean);
             if let Some(s) = a.slip {
                 f.insert("slip".into(), s);
             }
-            f.insert("ground_force_over_weight".into(), a.ground_force_over_weight);
+            f.insert(
+                "ground_force_over_weight".into(),
+                a.ground_force_over_weight,
+            );
             f.insert("above_wheel_1.az_window_rms".into(), a.above_wheel1_acc.rms);
             for (n, p) in [
                 ("bounce_psd_hz", &a.bounce_psd),
@@ -370,7 +415,7 @@ fn run_case(
             o.summary
                 .statistics
                 .iter()
-                .map(|(k, v)| (k.clone(), (v.rms, v.peak)))
+                .map(|(k, v)| (k.clone(), (v.rms, v.peak, v.unit.clone())))
                 .collect::<std::collections::BTreeMap<_, _>>()
         }
         _ => {
@@ -379,6 +424,7 @@ fn run_case(
                 return Err(e);
             }
             for m in &r.modes {
+                units.insert(format!("{}_hz", m.dominant.name()), "Hz".into());
                 f.insert(format!("{}_hz", m.dominant.name()), m.undamped_hz);
                 f.insert(format!("{}_zeta", m.dominant.name()), m.damping_ratio);
             }
@@ -392,18 +438,20 @@ fn run_case(
                 ] {
                     f.insert(format!("{n}_rms"), e.rms);
                     f.insert(format!("{n}_peak"), e.peak);
+                    units.insert(format!("{n}_rms"), "mrad".into());
+                    units.insert(format!("{n}_peak"), "mrad".into());
                 }
                 f.insert("stabilisation_ratio".into(), s.elevation_ratio);
             }
             r.channels
                 .iter()
                 .zip(&r.stats)
-                .map(|(c, s)| (c.name.clone(), (s.rms(), s.peak())))
+                .map(|(c, s)| (c.name.clone(), (s.rms(), s.peak(), c.unit.clone())))
                 .collect()
         }
     };
     for ch in &channels {
-        let (rms, peak) = stats.get(ch).ok_or_else(|| {
+        let (rms, peak, unit) = stats.get(ch).ok_or_else(|| {
             SimError::input(format!(
                 "--channels: no channel `{ch}` (channels: {})",
                 stats.keys().cloned().collect::<Vec<_>>().join(", ")
@@ -411,8 +459,31 @@ fn run_case(
         })?;
         f.insert(format!("{ch}_rms"), *rms);
         f.insert(format!("{ch}_peak"), *peak);
+        if !unit.is_empty() {
+            units.insert(format!("{ch}_rms"), unit.clone());
+            units.insert(format!("{ch}_peak"), unit.clone());
+        }
     }
-    Ok(f)
+    Ok((f, units))
+}
+
+/// The table row of a case's result: `completed` with its figures, or the error's status.
+pub(crate) fn row(values: Vec<String>, r: Result<Figures>) -> Row {
+    let (status, error, (figures, units)) = match r {
+        Ok(f) => ("completed", None, f),
+        Err(e) => (
+            crate::summary::status(Some(&e)).name(),
+            Some(e.to_string()),
+            Default::default(),
+        ),
+    };
+    Row {
+        values,
+        status: status.to_string(),
+        error,
+        figures,
+        units,
+    }
 }
 
 /// Runs every case on `jobs` threads (0: all cores). Multibody cases write their results
@@ -450,20 +521,7 @@ pub fn run(
                 if let Ok(mut p) = progress.lock() {
                     p.update(n as f64, total, None);
                 }
-                let (status, error, figures) = match r {
-                    Ok(f) => ("completed", None, f),
-                    Err(e) => (
-                        crate::summary::status(Some(&e)).name(),
-                        Some(e.to_string()),
-                        Default::default(),
-                    ),
-                };
-                Row {
-                    values: case.values.clone(),
-                    status: status.to_string(),
-                    error,
-                    figures,
-                }
+                row(case.values.clone(), r)
             })
             .collect()
     });
@@ -499,10 +557,12 @@ pub fn to_csv(study: &Study, rows: &[Row]) -> String {
         let mut rec: Vec<String> = r.values.clone();
         rec.push(r.status.clone());
         rec.push(r.error.clone().unwrap_or_default());
-        rec.extend(
-            cols.iter()
-                .map(|c| r.figures.get(c).map(|v| format!("{v:?}")).unwrap_or_default()),
-        );
+        rec.extend(cols.iter().map(|c| {
+            r.figures
+                .get(c)
+                .map(|v| format!("{v:?}"))
+                .unwrap_or_default()
+        }));
         let _ = w.write_record(&rec);
     }
     String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()

@@ -9,6 +9,7 @@ pub mod plot;
 pub mod psd;
 pub mod run;
 pub mod run_multibody;
+pub mod study;
 pub mod sweep;
 pub mod vehicle;
 pub mod verify;
