@@ -12,6 +12,8 @@ The same library as the ``tankdyn`` command (Rust, called with the GIL released)
   scenario or of any mechanism file on the multibody engine (:func:`run_mechanism`);
 * results folders of ``tankdyn run``: :func:`read_results` (a DataFrame with units),
   :class:`Results` (numpy arrays with units);
+* design studies (docs/studies.md) run here or on a Dask cluster into one table:
+  :class:`Study`;
 * errors by kind: :class:`InputError` (file, line, key, rule), :class:`SimulationError`.
 
 Units are SI, angles in radians, axes ISO 8855 (X forward, Y left, Z up).
@@ -33,6 +35,7 @@ from .model import (
 from .simulation import Channel, Simulation, Snapshot, run_mechanism
 from .results import Results, read_results, read_summary
 from .signal import ComfortReport, coherence, csd, psd, ride_comfort, weighted
+from .study import Study
 
 __all__ = [
     "__version__",
@@ -56,6 +59,7 @@ __all__ = [
     "weighted",
     "ComfortReport",
     "Simulation",
+    "Study",
     "Snapshot",
     "Channel",
     "run_mechanism",

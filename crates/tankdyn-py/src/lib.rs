@@ -15,6 +15,7 @@ mod ride;
 mod sim;
 mod signal;
 mod spec;
+mod study;
 
 #[pymodule]
 fn _tankdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -34,5 +35,6 @@ fn _tankdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ride::frf, m)?)?;
     m.add_class::<sim::Simulation>()?;
     m.add_class::<sim::Snapshot>()?;
+    m.add_class::<study::Study>()?;
     Ok(())
 }

@@ -583,7 +583,7 @@ pub fn run(
                 folder.display()
             )));
         }
-        prepare_study_folder(&folder, opts.force)?;
+        prepare_folder(&folder, opts.force)?;
         Vec::new()
     };
     let finished: std::collections::BTreeSet<usize> = done.iter().map(|r| r.case).collect();
@@ -684,6 +684,20 @@ pub fn run(
     })
 }
 
+/// Runs case `index` of the plan on this thread (a front end that distributes cases itself,
+/// as Python's Dask runner does); a multibody case writes its folder under `folder/cases/`.
+/// Panics if `index` is not a case of the plan (check [`Plan::cases`]' length first).
+pub fn run_case(plan: &Plan, index: usize, folder: &Path, stop: &Stop) -> StudyRow {
+    run_one(plan, &plan.cases[index], folder, stop)
+}
+
+/// Writes the study's tables (study.csv, study.parquet, study_stats.csv, plots) and a
+/// `completed` study.json into `folder` from every case's row, in case order.
+pub fn write_results(plan: &Plan, folder: &Path, rows: &[StudyRow]) -> Result<()> {
+    write_tables(plan, folder, rows)?;
+    write_status(plan, folder, &RunOptions::default(), "completed", rows.len(), Some(rows))
+}
+
 /// Runs one case (its scenario loaded here, in the worker, and dropped after).
 fn run_one(plan: &Plan, c: &PlannedCase, folder: &Path, stop: &Stop) -> StudyRow {
     let dir = folder.join("cases").join(format!("{:05}", c.index));
@@ -714,7 +728,7 @@ fn run_one(plan: &Plan, c: &PlannedCase, folder: &Path, stop: &Stop) -> StudyRow
 
 /// A study's folder: created, or emptied of an earlier study's files; a foreign non-empty
 /// folder needs `force`.
-fn prepare_study_folder(folder: &Path, force: bool) -> Result<()> {
+pub fn prepare_folder(folder: &Path, force: bool) -> Result<()> {
     if folder.exists() && !folder.is_dir() {
         return Err(SimError::input(format!(
             "{}: the results folder is a file, not a folder (choose another --out)",
@@ -841,15 +855,7 @@ pub fn merge(plan: &Plan, out: &Path) -> Result<Vec<StudyRow>> {
         )));
     }
     let rows: Vec<StudyRow> = rows.into_values().collect();
-    write_tables(plan, out, &rows)?;
-    write_status(
-        plan,
-        out,
-        &RunOptions::default(),
-        "completed",
-        rows.len(),
-        Some(&rows),
-    )?;
+    write_results(plan, out, &rows)?;
     Ok(rows)
 }
 
