@@ -86,6 +86,39 @@ pub fn euler_zyx(r: &M3) -> [f64; 3] {
     [psi, theta, phi]
 }
 
+/// Z-Y-X Euler angles `[ψ, θ, φ]` with their first and second time derivatives, from a body's
+/// rotation `r` (body → world), its angular velocity `w` and angular acceleration `wd`, both
+/// in **body** axes (the engine's `Data::vel`/`Data::acc` layout) [rad, rad/s, rad/s²].
+///
+/// With R = Rz(ψ)·Ry(θ)·Rx(φ) the body-axis angular velocity is ω = E·[φ̇, θ̇, ψ̇]:
+/// ω_x = φ̇ − ψ̇ sin θ, ω_y = θ̇ cos φ + ψ̇ cos θ sin φ, ω_z = −θ̇ sin φ + ψ̇ cos θ cos φ, so
+/// θ̇ = ω_y cos φ − ω_z sin φ, ψ̇ = (ω_y sin φ + ω_z cos φ)/cos θ, φ̇ = ω_x + ψ̇ sin θ.
+/// Differentiating ω = E·ė gives ω̇ = E·ë + c(e, ė) with
+/// c_x = −ψ̇ θ̇ cos θ,
+/// c_y = −θ̇ φ̇ sin φ − ψ̇ θ̇ sin θ sin φ + ψ̇ φ̇ cos θ cos φ,
+/// c_z = −θ̇ φ̇ cos φ − ψ̇ θ̇ sin θ cos φ − ψ̇ φ̇ cos θ sin φ,
+/// so ë is the same inverse of E applied to ω̇ − c. Singular at θ = ±π/2 (gimbal lock).
+/// Returns `[angles, rates, accelerations]`, each `[ψ, θ, φ]`.
+pub fn euler_zyx_derivatives(r: &M3, w: &V3, wd: &V3) -> [[f64; 3]; 3] {
+    let e = euler_zyx(r);
+    let [_, th, ph] = e;
+    let (st, ct) = th.sin_cos();
+    let (sp, cp) = ph.sin_cos();
+    // [φ̇, θ̇, ψ̇] = E⁻¹·v
+    let inv = |v: &V3| {
+        let psi_d = (v.y * sp + v.z * cp) / ct;
+        [v.x + psi_d * st, v.y * cp - v.z * sp, psi_d]
+    };
+    let [phd, thd, psd] = inv(w);
+    let c = V3::new(
+        -psd * thd * ct,
+        -thd * phd * sp - psd * thd * st * sp + psd * phd * ct * cp,
+        -thd * phd * cp - psd * thd * st * cp - psd * phd * ct * sp,
+    );
+    let [phdd, thdd, psdd] = inv(&(wd - c));
+    [e, [psd, thd, phd], [psdd, thdd, phdd]]
+}
+
 /// Re-orthonormalises a rotation matrix (polar decomposition by one Newton step).
 pub fn orthonormalize(r: &mut M3) {
     let rt_inv = r.transpose().try_inverse().unwrap_or_else(M3::identity);

@@ -152,3 +152,51 @@ fn reported_euler_angles_of_free_rotations_match_the_closed_form() {
     }
     assert!(worst < 1e-9, "spin about the yawed y axis: {worst:e} rad");
 }
+
+/// The Euler angles' rates and accelerations from a body's angular velocity and acceleration
+/// (`math::euler_zyx_derivatives`, which the multibody hull's `hull.pitch_rate` … channels
+/// use), against a rotation R(t) = Rz(ψ(t))·Ry(θ(t))·Rx(φ(t)) built from the hand matrices
+/// with angles known in closed form: ω and ω̇ in body axes come from R(t) alone, by central
+/// differences of skew(ω) = Rᵀ·Ṙ (no use of the E matrix under test), large angles included.
+#[test]
+fn euler_rates_and_accelerations_from_body_rates_match_the_closed_form() {
+    use tankdyn_mbd::math::euler_zyx_derivatives;
+    // ψ, θ, φ and their derivatives: a + b·sin(ω t + c)
+    let law = [(0.3, 0.9, 1.7, 0.2), (-0.2, 0.6, 2.3, 1.0), (0.1, 1.1, 3.1, -0.4)];
+    let ang = |t: f64, d: u32| -> [f64; 3] {
+        law.map(|(a, b, w, c): (f64, f64, f64, f64)| {
+            let x = w * t + c;
+            match d {
+                0 => a + b * x.sin(),
+                1 => b * w * x.cos(),
+                _ => -b * w * w * x.sin(),
+            }
+        })
+    };
+    let rot = |t: f64| {
+        let e = ang(t, 0);
+        rz(e[0]) * ry(e[1]) * rx(e[2])
+    };
+    let omega = |t: f64| {
+        let h = 1e-5;
+        let s = rot(t).transpose() * (rot(t + h) - rot(t - h)) / (2.0 * h);
+        V3::new(s[(2, 1)] - s[(1, 2)], s[(0, 2)] - s[(2, 0)], s[(1, 0)] - s[(0, 1)]) * 0.5
+    };
+    let mut worst = [0.0f64; 3];
+    for k in 0..40 {
+        let t = 0.137 * k as f64;
+        let h = 1e-3;
+        let wd = (omega(t + h) - omega(t - h)) / (2.0 * h);
+        let [e, ed, edd] = euler_zyx_derivatives(&rot(t), &omega(t), &wd);
+        let (e0, e1, e2) = (ang(t, 0), ang(t, 1), ang(t, 2));
+        for i in 0..3 {
+            worst[0] = worst[0].max(dang(e[i], e0[i]).abs());
+            worst[1] = worst[1].max((ed[i] - e1[i]).abs());
+            worst[2] = worst[2].max((edd[i] - e2[i]).abs());
+        }
+    }
+    // rates of order 2 rad/s, accelerations of order 6 rad/s²
+    assert!(worst[0] < 1e-12, "angles off by {:e} rad", worst[0]);
+    assert!(worst[1] < 1e-7, "rates off by {:e} rad/s", worst[1]);
+    assert!(worst[2] < 1e-4, "accelerations off by {:e} rad/s²", worst[2]);
+}

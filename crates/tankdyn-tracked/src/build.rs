@@ -248,6 +248,9 @@ pub struct TrackedModel {
     pub pitch: f64,
     /// Named hull points (hull frame) for outputs.
     pub points: Vec<(String, V3)>,
+    /// CG of the sprung mass (hull, turret, gun of the vehicle file), hull frame [m]: the
+    /// point of `hull.z_acc` ([`crate::run::HullMotion`]).
+    pub sprung_cg: V3,
     /// Input index of the drive torque (driver), if any.
     pub(crate) torque_input: Option<usize>,
     pub(crate) settled: bool,
@@ -1189,6 +1192,7 @@ pub fn build(
         total_mass,
         pitch,
         points,
+        sprung_cg: V3::from(vehicle.sprung_body().1),
         torque_input,
         settled: false,
         driver_integral: 0.0,

@@ -24,4 +24,4 @@ pub use build::{
 pub use contact::Side;
 pub use modes::{HullDof, HullMode, HullModeReport, hull_modes};
 pub use params::{Tensioner, TrackedParams};
-pub use run::{Outputs, RunReport, SettleReport, TrackedState};
+pub use run::{HullMotion, Outputs, RunReport, SettleReport, TrackedState};

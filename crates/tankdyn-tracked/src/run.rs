@@ -125,6 +125,9 @@ pub struct Outputs {
     /// road wheel's axle [m/s²] (left side).
     pub acc_above_wheel1: f64,
     pub acc_wheel1: f64,
+    /// The hull body's attitude motion and the sprung-mass CG's vertical acceleration, the
+    /// hull motion the armament reads ([`HullMotion`]).
+    pub hull: HullMotion,
     /// Sprocket speed relative to the hull per side [rad/s].
     pub sprocket_speed: Vec<f64>,
     /// Road-wheel loads per side, front first: normal force of the wheel on the shoes [N].
@@ -141,7 +144,75 @@ pub struct Outputs {
     pub active_contacts: usize,
 }
 
+/// The hull body's motion in the quantities of the ride model's hull channels (ISO 8855,
+/// `docs/channels.md`): Z-Y-X Euler angles of the hull body against the world (yaw ψ about Z,
+/// positive nose left; pitch θ about the new Y, positive nose down; roll φ about the new X,
+/// positive left side up), their exact first and second time derivatives
+/// ([`tankdyn_mbd::math::euler_zyx_derivatives`] of the engine's body-axis angular velocity
+/// and of the **solved** angular acceleration of the last accepted step, `Data::acc`, not a
+/// finite difference), and the world-vertical acceleration of the sprung-mass CG (hull,
+/// turret and gun of the vehicle file; a point fixed on the hull body, the turret being
+/// welded and the gun held by its locked cylinder): a_cg + ω̇ × s + ω × (ω × s) of the hull
+/// body [rad, rad/s, rad/s², m/s²].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HullMotion {
+    pub roll: f64,
+    pub roll_rate: f64,
+    pub roll_acc: f64,
+    pub pitch: f64,
+    pub pitch_rate: f64,
+    pub pitch_acc: f64,
+    pub yaw: f64,
+    pub yaw_rate: f64,
+    pub yaw_acc: f64,
+    pub z_acc: f64,
+}
+
+/// The channels of [`HullMotion`], in the order [`TrackedModel::output`] writes them (after
+/// `hull.pitch`, which is the same θ).
+const HULL_MOTION_CHANNELS: [(&str, &str, &str); 9] = [
+    ("hull.pitch_rate", "rad/s", "d/dt hull.pitch (Euler theta rate of the hull body)"),
+    ("hull.pitch_acc", "rad/s^2", "d²/dt² hull.pitch, from the solved angular acceleration"),
+    ("hull.roll", "rad", "hull roll (Euler phi, + left side up)"),
+    ("hull.roll_rate", "rad/s", "d/dt hull.roll"),
+    ("hull.roll_acc", "rad/s^2", "d²/dt² hull.roll, from the solved angular acceleration"),
+    ("hull.yaw", "rad", "hull yaw (Euler psi, + nose left) against the course's x axis"),
+    ("hull.yaw_rate", "rad/s", "d/dt hull.yaw"),
+    ("hull.yaw_acc", "rad/s^2", "d²/dt² hull.yaw, from the solved angular acceleration"),
+    (
+        "hull.z_acc",
+        "m/s^2",
+        "vertical acceleration of the sprung-mass CG (hull, turret, gun), Z up",
+    ),
+];
+
 impl TrackedModel {
+    /// The hull body's motion now ([`HullMotion`]).
+    pub fn hull_motion(&self) -> HullMotion {
+        let d = &self.data;
+        let h = self.hull;
+        let k = 6 * h.idx();
+        let r = d.rotation(h);
+        let w = V3::new(d.vel[k + 3], d.vel[k + 4], d.vel[k + 5]);
+        let wd = V3::new(d.acc[k + 3], d.acc[k + 4], d.acc[k + 5]);
+        let [e, ed, edd] = tankdyn_mbd::math::euler_zyx_derivatives(&r, &w, &wd);
+        // the sprung CG from the hull body's CG, body axes (= hull axes: no initial rotation)
+        let s = self.sprung_cg - (self.model.bodies[h.idx()].x0 - self.origin);
+        let a = V3::new(d.acc[k], d.acc[k + 1], d.acc[k + 2]) + r * (wd.cross(&s) + w.cross(&w.cross(&s)));
+        HullMotion {
+            yaw: e[0],
+            pitch: e[1],
+            roll: e[2],
+            yaw_rate: ed[0],
+            pitch_rate: ed[1],
+            roll_rate: ed[2],
+            yaw_acc: edd[0],
+            pitch_acc: edd[1],
+            roll_acc: edd[2],
+            z_acc: a.z,
+        }
+    }
+
     /// Forces of every contact element now: (what it is, sum of its forces on the shoe [N]).
     pub fn contact_forces(&self) -> Vec<(ContactInfo, V3)> {
         let mut buf: Vec<ContactForce> = Vec::with_capacity(16);
@@ -254,6 +325,7 @@ impl TrackedModel {
             speed: (r.transpose() * v).x,
             pitch: e[1],
             acc_above_wheel1: a_p.z,
+            hull: self.hull_motion(),
             ..Default::default()
         };
         if let Some(s0) = self.sides.first() {
@@ -305,6 +377,11 @@ impl TrackedModel {
                 "vertical acceleration, axle of road wheel 1 (left)",
             ),
         ];
+        c.extend(
+            HULL_MOTION_CHANNELS
+                .iter()
+                .map(|(n, u, d)| Channel::new(n, u, d)),
+        );
         for sm in &self.sides {
             let p = sm.side.prefix();
             c.push(Channel::new(
@@ -352,6 +429,18 @@ impl TrackedModel {
             o.pitch,
             o.acc_above_wheel1,
             o.acc_wheel1,
+        ]);
+        let m = &o.hull;
+        out.extend_from_slice(&[
+            m.pitch_rate,
+            m.pitch_acc,
+            m.roll,
+            m.roll_rate,
+            m.roll_acc,
+            m.yaw,
+            m.yaw_rate,
+            m.yaw_acc,
+            m.z_acc,
         ]);
         for k in 0..self.sides.len() {
             out.push(o.sprocket_speed[k]);
