@@ -96,3 +96,38 @@ pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<Armame
         run,
     }))
 }
+
+/// The `armament` section of a run's `summary.json` (the same for both hull models): the
+/// stabilisation summary, the spec and settings, the derived constants, and the
+/// stabilisation ratio versus frequency when the scenario asks for it (computed here, on
+/// hull-pitch sines, independent of the hull model). Returns the section and the ratio.
+pub fn summary_section(
+    arm: &ArmamentSetup,
+    summary: Option<&tankdyn_armament::StabilisationSummary>,
+) -> Result<(serde_json::Value, Option<Vec<tankdyn_armament::RatioPoint>>)> {
+    let ratio = match &arm.run.ratio {
+        Some(rs) => Some(
+            tankdyn_armament::stabilisation_ratio(&arm.model, &arm.run, rs)
+                .map_err(|e| SimError::run(format!("stabilisation ratio: {e}")))?,
+        ),
+        None => None,
+    };
+    let m = &arm.model;
+    let json = serde_json::json!({
+        "summary": summary,
+        "spec": m.spec,
+        "settings": arm.run,
+        "derived": {
+            "J_T": m.j_turret, "J_SR_i2": m.j_drive, "J_G": m.j_gun,
+            "K_ax": m.k_ax, "K_NW": m.k_nw, "T_NW": m.t_nw, "K_ay": m.k_ay, "K_az": m.k_az,
+            "l_n": m.l_n, "phi_o": m.phi_o, "barrel_modes": m.modes,
+            "trunnion_from_cg": [
+                m.ring_from_cg[0] + m.trunnion_from_ring[0],
+                m.ring_from_cg[1] + m.trunnion_from_ring[1],
+                m.ring_from_cg[2] + m.trunnion_from_ring[2],
+            ],
+        },
+        "stabilisation_ratio": ratio,
+    });
+    Ok((json, ratio))
+}

@@ -77,6 +77,18 @@ pub const SCENARIOS: &[(&str, &str)] = &[
         "t72_mb_sprocket_speed",
         include_str!("../../../scenarios/t72_mb_sprocket_speed.toml"),
     ),
+    (
+        "t72_mb_stab_class_d_off",
+        include_str!("../../../scenarios/t72_mb_stab_class_d_off.toml"),
+    ),
+    (
+        "t72_mb_stab_class_d_on",
+        include_str!("../../../scenarios/t72_mb_stab_class_d_on.toml"),
+    ),
+    (
+        "t72_mb_stab_class_d_ff",
+        include_str!("../../../scenarios/t72_mb_stab_class_d_ff.toml"),
+    ),
 ];
 
 /// Data files named by built-in scenarios (embedded; found by name from a built-in scenario).

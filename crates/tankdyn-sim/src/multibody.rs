@@ -1,7 +1,8 @@
 //! `tankdyn run` for `model = "multibody"`: the multibody tracked vehicle of seed 001
-//! (`tankdyn-tracked`). Scenario → course and drive → `tankdyn_tracked::build` → `settle` →
-//! `run` with a progress bar, `timeseries.csv` streamed, `summary.json` (also after a thrown
-//! track or a divergence, with the results so far), plots.
+//! (`tankdyn-tracked`). Scenario → course and drive → `tankdyn_tracked::build` → a
+//! [`TrackedStepper`] (carrying the armament when the scenario has an `[armament]` table) →
+//! settle → run with a progress bar, `timeseries.csv` streamed, `summary.json` (also after a
+//! thrown track or a divergence, with the results so far), plots.
 
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -20,6 +21,7 @@ use crate::error::{Result, SimError};
 use crate::files::ScenarioFiles;
 use crate::progress::{Progress, Stop};
 use crate::results::{CsvRecorder, write_json};
+use crate::stepper::TrackedStepper;
 
 /// Frequency band searched for the hull's natural frequencies [Hz].
 pub const MODE_BAND: (f64, f64) = (0.5, 5.0);
@@ -504,10 +506,24 @@ pub fn analyse(
     a
 }
 
+/// The armament a multibody scenario carries: the vehicle's `[armament]` with the scenario's
+/// settings, when the scenario has an `[armament]` table (and does not set `enabled =
+/// false`). Unlike a ride run, a multibody run without the table runs the hull alone: the
+/// S1.13 runs and `verify` keep their channels and cost. Problems are located (exit code 2).
+pub fn armament_setup(sc: &LoadedScenario) -> Result<Option<crate::armament::ArmamentSetup>> {
+    if sc.spec.armament.is_none() {
+        return Ok(None);
+    }
+    crate::armament::armament_setup(sc)
+}
+
 /// What one multibody run gave.
 pub struct MbOutcome {
     pub summary: crate::summary::Summary,
     pub analysis: Analysis,
+    /// The stabilisation summary and ratio, when the run carried the armament.
+    pub armament: Option<tankdyn_armament::StabilisationSummary>,
+    pub ratio: Option<Vec<tankdyn_armament::RatioPoint>>,
     /// The failure (thrown track, divergence, I/O) if the run did not complete.
     pub error: Option<SimError>,
     /// The run stopped because a track was thrown.
@@ -565,7 +581,8 @@ pub fn execute(
 ) -> Result<MbOutcome> {
     let vehicle = &sc.vehicle.spec;
     let t_all = Instant::now();
-    let mut tm = build(sc, s)?;
+    let armament = armament_setup(sc)?;
+    let tm = build(sc, s)?;
     let build_wall = t_all.elapsed().as_secs_f64();
     let weight = tm.total_mass * STANDARD_GRAVITY;
     let model_json = json!({
@@ -606,13 +623,14 @@ pub fn execute(
         },
     );
     write_json(&out.join("summary.json"), &summary)?;
+    let mut stepper = TrackedStepper::new(tm, armament.as_ref(), s.output_interval)?;
     let mut csv = CsvRecorder::create(out, false)?;
     progress.phase("settling");
-    let settle = tm.settle(false);
+    let settle = stepper.settle();
     let settle_json = match &settle {
-        Ok(r) => json!({"time": r.time, "wall_seconds": r.wall_seconds, "sink": r.sink,
+        Ok(Some(r)) => json!({"time": r.time, "wall_seconds": r.wall_seconds, "sink": r.sink,
                         "final_speed": r.final_speed}),
-        Err(_) => serde_json::Value::Null,
+        _ => serde_json::Value::Null,
     };
     let mut rec = MbRecorder {
         csv: &mut csv,
@@ -628,24 +646,30 @@ pub fn execute(
     let mut thrown = false;
     let mut report = None;
     match settle {
-        Err(e) => error = Some(run_error(e).context("settling failed")),
+        Err(e) => error = Some(e),
         Ok(_) => {
             progress.phase("running");
-            let mut on_progress = |p: tankdyn_tracked::run::Progress| {
-                progress.update(p.sim_time, p.duration, Some(p.real_time_factor));
-            };
-            let opts = tankdyn_tracked::run::RunOptions {
-                output_interval: s.output_interval,
-                progress: Some(&mut on_progress),
-                progress_interval: 0.25,
-            };
-            match tm.run(s.duration, &mut rec, opts) {
-                Ok(r) => report = Some(r),
-                Err(e) => {
-                    thrown = matches!(e, tankdyn_tracked::run::RunError::ThrownTrack { .. });
-                    error = Some(run_error(e))
+            let start = Instant::now();
+            rec.begin(stepper.channels());
+            let mut flow = rec.record(stepper.time(), stepper.sample());
+            let mut last = 0.0;
+            while flow.is_continue() && stepper.time() < s.duration - 0.5 * s.output_interval {
+                match stepper.step() {
+                    Ok(t) => flow = rec.record(t, stepper.sample()),
+                    Err(e) => {
+                        thrown = stepper.thrown_track();
+                        error = Some(e);
+                        break;
+                    }
+                }
+                let wall = start.elapsed().as_secs_f64();
+                if wall - last >= 0.25 {
+                    last = wall;
+                    let t = stepper.time();
+                    progress.update(t, s.duration, Some(t / wall.max(1e-9)));
                 }
             }
+            report = Some(stepper.report(start.elapsed().as_secs_f64()));
         }
     }
     progress.finish();
@@ -706,11 +730,22 @@ pub fn execute(
     summary.section("settle", &settle_json);
     summary.section("run", report.as_ref().map(report_json));
     summary.section("analysis", &analysis);
+    let arm_summary = stepper.armament_summary().cloned();
+    let (armament_json, ratio) = match &armament {
+        Some(arm) => {
+            let (j, r) = crate::armament::summary_section(arm, arm_summary.as_ref())?;
+            (Some(j), r)
+        }
+        None => (None, None),
+    };
+    summary.section("armament", &armament_json);
     summary.section("notes", &notes);
     write_json(&out.join("summary.json"), &summary)?;
     Ok(MbOutcome {
         summary,
         analysis,
+        armament: arm_summary,
+        ratio,
         error,
         thrown_track: thrown,
     })

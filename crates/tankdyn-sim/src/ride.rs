@@ -197,30 +197,13 @@ pub fn execute(
     let wall = t0.elapsed().as_secs_f64();
     rec.progress.finish();
     let stopped = rec.stopped.then_some(rec.last_t);
-    let ratio = match &armament {
-        Some(arm) => match &arm.run.ratio {
-            Some(rs) => Some(
-                tankdyn_armament::stabilisation_ratio(&arm.model, &arm.run, rs)
-                    .map_err(|e| SimError::run(format!("stabilisation ratio: {e}")))?,
-            ),
-            None => None,
-        },
-        None => None,
+    let (armament_json, ratio) = match &armament {
+        Some(arm) => {
+            let (j, r) = crate::armament::summary_section(arm, arm_summary.as_ref())?;
+            (Some(j), r)
+        }
+        None => (None, None),
     };
-    let armament_json = armament.as_ref().map(|arm| {
-        let m = &arm.model;
-        json!({
-            "summary": arm_summary,
-            "spec": m.spec,
-            "settings": arm.run,
-            "derived": {
-                "J_T": m.j_turret, "J_SR_i2": m.j_drive, "J_G": m.j_gun,
-                "K_ax": m.k_ax, "K_NW": m.k_nw, "T_NW": m.t_nw, "K_ay": m.k_ay, "K_az": m.k_az,
-                "l_n": m.l_n, "phi_o": m.phi_o, "barrel_modes": m.modes,
-            },
-            "stabilisation_ratio": ratio,
-        })
-    });
     let io = csv.finish();
     let (analysis, plot_notes) = match &csv.keep {
         Some(mem) if mem.time.len() > 16 => {

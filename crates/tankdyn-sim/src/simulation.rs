@@ -8,8 +8,9 @@
 //!
 //! It is a façade over the steppers of the model kinds: [`RideStepper`] (the 3-DOF ride model
 //! of seed 000 and the armament it carries — the one ride–armament coupling),
-//! [`TrackedModel`] (the multibody tracked vehicle of seed 001: engine state, contact history
-//! such as the ground-friction stick anchors, the driver), and the multibody engine's `Model`
+//! [`TrackedStepper`] (the multibody tracked vehicle of seed 001 — engine state, contact
+//! history such as the ground-friction stick anchors, the driver — and the armament it
+//! carries when the scenario has an `[armament]` table, by the same coupling), and the multibody engine's `Model`
 //! and `Data` for any mechanism file ([`prepare_mechanism`]; the samples of `tankdyn mbd run`).
 //!
 //! Time is the run's time [s]: 0 at the first output sample (for the multibody vehicle, after
@@ -37,11 +38,11 @@ use std::sync::Arc;
 
 use tankdyn_core::{Channel, Recorder};
 use tankdyn_spec::{LoadedScenario, ModelKind};
-use tankdyn_tracked::{TrackedModel, TrackedState};
+use tankdyn_tracked::TrackedModel;
 
 use crate::error::{Result, SimError};
 use crate::progress::{Progress, Stop};
-use crate::stepper::{RideSnapshot, RideStepper};
+use crate::stepper::{RideSnapshot, RideStepper, TrackedSnapshot, TrackedStepper};
 
 /// A prepared run of one scenario (see the module documentation).
 pub struct Simulation {
@@ -54,7 +55,7 @@ pub struct Simulation {
 
 enum Engine {
     Ride(Box<RideStepper>),
-    Multibody(Box<Multibody>),
+    Multibody(Box<TrackedStepper>),
     Mechanism(Box<Mechanism>),
 }
 
@@ -69,14 +70,6 @@ struct Mechanism {
     n_steps: usize,
 }
 
-struct Multibody {
-    tm: TrackedModel,
-    /// Engine time at the run's t = 0 (the end of settling) [s]; `None` before settling.
-    t0: Option<f64>,
-    values: Vec<f64>,
-    time: f64,
-}
-
 /// The run state of a [`Simulation`] at one time: restoring it repeats the same outputs bit
 /// for bit.
 #[derive(Clone)]
@@ -87,12 +80,7 @@ pub struct Snapshot {
 #[derive(Clone)]
 enum State {
     Ride(Box<RideSnapshot>, f64),
-    Multibody {
-        state: Box<TrackedState>,
-        t0: Option<f64>,
-        values: Vec<f64>,
-        time: f64,
-    },
+    Multibody(Box<TrackedSnapshot>, f64),
     Mechanism {
         data: Box<tankdyn_mbd::Data>,
         values: Vec<f64>,
@@ -105,7 +93,7 @@ impl Snapshot {
     pub fn time(&self) -> f64 {
         match &self.state {
             State::Ride(_, t) => *t,
-            State::Multibody { time, .. } => *time,
+            State::Multibody(_, t) => *t,
             State::Mechanism { data, .. } => data.time,
         }
     }
@@ -118,19 +106,15 @@ pub fn prepare(sc: &LoadedScenario) -> Result<Simulation> {
     match sc.spec.model {
         ModelKind::Multibody => {
             let setup = crate::multibody::setup(sc)?;
+            let armament = crate::multibody::armament_setup(sc)?;
             let tm = crate::multibody::build(sc, &setup)?;
-            let outputs = tm.channels();
+            let stepper = TrackedStepper::new(tm, armament.as_ref(), setup.output_interval)?;
             Ok(Simulation {
-                engine: Engine::Multibody(Box::new(Multibody {
-                    values: vec![f64::NAN; outputs.len()],
-                    tm,
-                    t0: None,
-                    time: 0.0,
-                })),
-                inputs: Vec::new(),
-                outputs,
+                outputs: stepper.channels().to_vec(),
+                inputs: stepper.inputs(),
                 duration: setup.duration,
                 interval: setup.output_interval,
+                engine: Engine::Multibody(Box::new(stepper)),
             })
         }
         _ => {
@@ -196,7 +180,7 @@ impl Simulation {
     pub fn finished(&self) -> bool {
         match &self.engine {
             Engine::Ride(r) => r.intervals() >= r.run_intervals(),
-            Engine::Multibody(m) => m.time >= self.duration - 0.5 * self.interval,
+            Engine::Multibody(m) => m.time() >= self.duration - 0.5 * self.interval,
             Engine::Mechanism(m) => m.k >= m.n_steps,
         }
     }
@@ -208,7 +192,7 @@ impl Simulation {
 
     /// The inputs a caller may set between steps ([`Self::set_input`]): with the armament, the
     /// gunner's reference rates and (under `armament.control = "external"`) the drive
-    /// commands; none for the hull alone or the multibody vehicle.
+    /// commands; none for the hull alone (either model) or a mechanism without inputs.
     pub fn inputs(&self) -> &[Channel] {
         &self.inputs
     }
@@ -218,7 +202,7 @@ impl Simulation {
     pub fn values(&self) -> &[f64] {
         match &self.engine {
             Engine::Ride(r) => r.sample(),
-            Engine::Multibody(m) => &m.values,
+            Engine::Multibody(m) => m.sample(),
             Engine::Mechanism(m) => &m.values,
         }
     }
@@ -236,7 +220,7 @@ impl Simulation {
     pub fn time(&self) -> f64 {
         match &self.engine {
             Engine::Ride(r) => r.time(),
-            Engine::Multibody(m) => m.time,
+            Engine::Multibody(m) => m.time(),
             Engine::Mechanism(m) => m.data.time,
         }
     }
@@ -257,12 +241,7 @@ impl Simulation {
     /// this was not called.
     pub fn settle(&mut self) -> Result<()> {
         if let Engine::Multibody(m) = &mut self.engine {
-            if m.t0.is_none() {
-                m.tm.settle(false)
-                    .map_err(|e| crate::multibody::run_error(e).context("settling failed"))?;
-                m.t0 = Some(m.tm.data.time);
-                m.sample();
-            }
+            m.settle()?;
         }
         Ok(())
     }
@@ -275,15 +254,7 @@ impl Simulation {
                 r.step()?;
             }
             Engine::Multibody(m) => {
-                // The engine's fixed step up to the next output time, then the thrown-track
-                // check and the sample — the sampling rule of `TrackedModel::run`.
-                let t_end = m.t0.unwrap_or(0.0) + m.time + self.interval;
-                let h = m.tm.params.step;
-                while m.tm.data.time < t_end - 0.5 * h {
-                    m.tm.step().map_err(crate::multibody::run_error)?;
-                }
-                m.tm.check_thrown().map_err(crate::multibody::run_error)?;
-                m.sample();
+                m.step()?;
             }
             Engine::Mechanism(m) => m.step()?,
         }
@@ -307,9 +278,9 @@ impl Simulation {
             Engine::Ride(r) => r
                 .set_input(name, value)
                 .map_err(|e| SimError::input(format!("input `{name}`: {e}"))),
-            Engine::Multibody(_) => Err(SimError::input(format!(
-                "input `{name}`: the multibody vehicle declares no inputs"
-            ))),
+            Engine::Multibody(m) => m
+                .set_input(name, value)
+                .map_err(|e| SimError::input(format!("input `{name}`: {e}"))),
             Engine::Mechanism(m) => {
                 let i = m.model.inputs.iter().position(|n| n == name).ok_or_else(|| {
                     SimError::input(format!(
@@ -333,12 +304,7 @@ impl Simulation {
         Snapshot {
             state: match &self.engine {
                 Engine::Ride(r) => State::Ride(Box::new(r.snapshot()), r.time()),
-                Engine::Multibody(m) => State::Multibody {
-                    state: Box::new(m.tm.snapshot()),
-                    t0: m.t0,
-                    values: m.values.clone(),
-                    time: m.time,
-                },
+                Engine::Multibody(m) => State::Multibody(Box::new(m.snapshot()), m.time()),
                 Engine::Mechanism(m) => State::Mechanism {
                     data: Box::new(m.data.clone()),
                     values: m.values.clone(),
@@ -353,21 +319,7 @@ impl Simulation {
     pub fn restore(&mut self, s: &Snapshot) -> Result<()> {
         match (&mut self.engine, &s.state) {
             (Engine::Ride(r), State::Ride(snap, _)) => Ok(r.restore(snap)?),
-            (
-                Engine::Multibody(m),
-                State::Multibody {
-                    state,
-                    t0,
-                    values,
-                    time,
-                },
-            ) if values.len() == m.values.len() => {
-                m.tm.restore(state);
-                m.t0 = *t0;
-                m.values.copy_from_slice(values);
-                m.time = *time;
-                Ok(())
-            }
+            (Engine::Multibody(m), State::Multibody(snap, _)) => Ok(m.restore(snap)?),
             (Engine::Mechanism(m), State::Mechanism { data, values, k })
                 if values.len() == m.values.len() =>
             {
@@ -436,7 +388,8 @@ impl Simulation {
     pub fn armament_summary(&self) -> Option<&tankdyn_armament::StabilisationSummary> {
         match &self.engine {
             Engine::Ride(r) => r.armament_summary(),
-            _ => None,
+            Engine::Multibody(m) => m.armament_summary(),
+            Engine::Mechanism(_) => None,
         }
     }
 
@@ -451,7 +404,7 @@ impl Simulation {
     /// The multibody vehicle, for inspection (None for the ride model).
     pub fn multibody(&self) -> Option<&TrackedModel> {
         match &self.engine {
-            Engine::Multibody(m) => Some(&m.tm),
+            Engine::Multibody(m) => Some(m.vehicle()),
             _ => None,
         }
     }
@@ -472,15 +425,6 @@ impl Mechanism {
             }
         }
         Ok(())
-    }
-}
-
-impl Multibody {
-    fn sample(&mut self) {
-        let mut buf = std::mem::take(&mut self.values);
-        self.tm.output(&mut buf);
-        self.values = buf;
-        self.time = self.tm.data.time - self.t0.unwrap_or(0.0);
     }
 }
 

@@ -1,11 +1,12 @@
-//! The ride model and the armament it carries as one stepper: the one place where the two are
-//! coupled (one-way: the hull steps one output interval, then the armament follows it to the
-//! same time on the hull's sample).
+//! The hull models and the armament they carry as steppers: the one place where a hull model
+//! and the armament are coupled (one-way: the hull steps one output interval, then the
+//! armament follows it to the same time on the hull's sample — [`Carried`], used by both).
 //!
-//! [`RideStepper`] owns everything of a run (the ride model, the road, the armament, their
-//! states), so it is `Send + 'static`: a caller steps it, reads the sample, sets the declared
-//! inputs between steps, takes [`RideStepper::snapshot`]s and restores them.
-//! [`crate::ride::simulate`] is a `RideStepper` driven to the end into a recorder.
+//! [`RideStepper`] (the 3-DOF ride model) and [`TrackedStepper`] (the multibody tracked
+//! vehicle) own everything of a run (model, road, armament, their states), so they are
+//! `Send + 'static`: a caller steps them, reads the sample, sets the declared inputs between
+//! steps, takes snapshots and restores them. [`crate::ride::simulate`] is a `RideStepper`
+//! driven to the end into a recorder; [`crate::multibody::execute`] drives a `TrackedStepper`.
 
 use std::ops::ControlFlow;
 use std::sync::Arc;
@@ -81,12 +82,64 @@ impl From<StepError> for crate::SimError {
     }
 }
 
-/// The armament riding on the hull: its stepper and where its hull quantities sit in the
-/// ride model's sample.
+/// The armament riding on a hull model (either kind): its stepper, where the hull quantities
+/// it reads sit in the hull model's sample, and where its own channels start (after the hull
+/// model's, [`tankdyn_armament::coupled_channels`]).
 #[derive(Clone)]
 struct Carried {
     stepper: ArmamentStepper,
     hull: HullChannels,
+    n_hull: usize,
+}
+
+impl Carried {
+    /// The armament of `a` on a hull model with the channels `hull` (which must include the
+    /// hull motion of [`HullChannels::find`]), and the channels of the coupled sample.
+    fn new(hull: &[Channel], a: &ArmamentSetup) -> Result<(Self, Vec<Channel>), ArmamentError> {
+        let found = HullChannels::find(hull)?;
+        let stepper = ArmamentStepper::new(Arc::clone(&a.model), &a.run)?;
+        let c = Self {
+            stepper,
+            hull: found,
+            n_hull: hull.len(),
+        };
+        Ok((c, tankdyn_armament::coupled_channels(hull)))
+    }
+
+    /// The armament follows the hull sample now in `sample[..n_hull]` to time `t` [s] and
+    /// writes its channels into the rest of `sample`.
+    #[inline]
+    fn follow(&mut self, t: f64, sample: &mut [f64]) -> Result<(), ArmamentError> {
+        let (hull, out) = sample.split_at_mut(self.n_hull);
+        self.stepper.advance(t, &self.hull.sample(hull), out)
+    }
+
+    /// The inputs of a run carrying `arm` (none without the armament).
+    fn inputs(arm: Option<&Self>) -> Vec<Channel> {
+        arm.map(|c| c.stepper.inputs()).unwrap_or_default()
+    }
+
+    /// Sets the input `name` of a run carrying `arm`.
+    fn set_input(arm: Option<&mut Self>, name: &str, value: f64) -> Result<(), StepError> {
+        let known = Self::inputs(arm.as_deref());
+        if let (Some(i), Some(c)) = (Input::from_name(name), arm) {
+            return Ok(c.stepper.set_input(i, value)?);
+        }
+        let known: Vec<String> = known.into_iter().map(|c| c.name).collect();
+        Err(StepError::UnknownInput {
+            name: name.to_string(),
+            known: if known.is_empty() {
+                "none".to_string()
+            } else {
+                known.join(", ")
+            },
+        })
+    }
+
+    /// The value input `name` holds now.
+    fn input(arm: Option<&Self>, name: &str) -> Option<f64> {
+        Some(arm?.stepper.sim().input(Input::from_name(name)?))
+    }
 }
 
 /// One ride-model run, with the armament when the scenario has one, stepped one output
@@ -123,12 +176,8 @@ impl RideStepper {
         let n_ride = ride.channels().len();
         let (arm, channels) = match armament {
             Some(a) => {
-                let hull = HullChannels::find(ride.channels())?;
-                let stepper = ArmamentStepper::new(Arc::clone(&a.model), &a.run)?;
-                (
-                    Some(Carried { stepper, hull }),
-                    tankdyn_armament::coupled_channels(ride.channels()),
-                )
+                let (c, channels) = Carried::new(ride.channels(), a)?;
+                (Some(c), channels)
             }
             None => (None, ride.channels().to_vec()),
         };
@@ -148,8 +197,7 @@ impl RideStepper {
     #[inline]
     fn follow(&mut self, t: f64) -> Result<(), StepError> {
         if let Some(c) = &mut self.arm {
-            let (hull, out) = self.sample.split_at_mut(self.n_ride);
-            c.stepper.advance(t, &c.hull.sample(hull), out)?;
+            c.follow(t, &mut self.sample)?;
         }
         Ok(())
     }
@@ -221,32 +269,17 @@ impl RideStepper {
     /// rates and, under `control = "external"`, the drive commands), with units. None for the
     /// hull alone.
     pub fn inputs(&self) -> Vec<Channel> {
-        self.arm
-            .as_ref()
-            .map(|c| c.stepper.inputs())
-            .unwrap_or_default()
+        Carried::inputs(self.arm.as_ref())
     }
 
     /// Sets the input `name` to `value` (held from the current time until set again).
     pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), StepError> {
-        if let (Some(i), Some(c)) = (Input::from_name(name), &mut self.arm) {
-            return Ok(c.stepper.set_input(i, value)?);
-        }
-        let known: Vec<String> = self.inputs().into_iter().map(|c| c.name).collect();
-        Err(StepError::UnknownInput {
-            name: name.to_string(),
-            known: if known.is_empty() {
-                "none".to_string()
-            } else {
-                known.join(", ")
-            },
-        })
+        Carried::set_input(self.arm.as_mut(), name, value)
     }
 
     /// The value input `name` holds now, if there is such an input.
     pub fn input(&self, name: &str) -> Option<f64> {
-        let c = self.arm.as_ref()?;
-        Some(c.stepper.sim().input(Input::from_name(name)?))
+        Carried::input(self.arm.as_ref(), name)
     }
 
     /// The run state now (a copy; allocates).
@@ -293,6 +326,235 @@ impl RideStepper {
     }
 }
 
+/// Counts of a multibody run so far (for its [`tankdyn_tracked::RunReport`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct TrackedCounts {
+    steps: usize,
+    iterations: usize,
+    rejected: usize,
+    factorizations: usize,
+    active_sum: f64,
+    samples: usize,
+}
+
+/// One run of the multibody tracked vehicle, with the armament when the scenario carries one,
+/// stepped one output interval at a time: the engine's fixed step up to the next output time,
+/// the thrown-track check, the sample (the sampling rule of `TrackedModel::run`), then the
+/// armament follows on that sample ([`Carried`], the coupling the ride model uses).
+///
+/// Time is the run's: 0 at the end of settling ([`TrackedStepper::settle`], which stepping
+/// does first when not called). The sample is the vehicle's channels
+/// (`TrackedModel::channels`), then the armament's. `Send + 'static`.
+pub struct TrackedStepper {
+    tm: tankdyn_tracked::TrackedModel,
+    arm: Option<Carried>,
+    channels: Vec<Channel>,
+    sample: Vec<f64>,
+    hull_buf: Vec<f64>,
+    interval: f64,
+    /// Engine time at the run's t = 0 (the end of settling) [s]; `None` before settling.
+    t0: Option<f64>,
+    time: f64,
+    counts: TrackedCounts,
+    /// The last step stopped on a thrown track.
+    thrown: bool,
+}
+
+/// A snapshot of a [`TrackedStepper`] (the engine's state with the contacts' history, the
+/// driver, the armament's state and statistics, the current sample).
+#[derive(Clone)]
+pub struct TrackedSnapshot {
+    state: tankdyn_tracked::TrackedState,
+    arm: Option<ArmamentStepper>,
+    sample: Vec<f64>,
+    t0: Option<f64>,
+    time: f64,
+    counts: TrackedCounts,
+}
+
+impl TrackedStepper {
+    /// The run of a built (not yet settled) vehicle, sampled every `interval` [s], carrying
+    /// `armament` when given. The sample is NaN until settled.
+    pub fn new(
+        tm: tankdyn_tracked::TrackedModel,
+        armament: Option<&ArmamentSetup>,
+        interval: f64,
+    ) -> Result<Self, StepError> {
+        let hull = tm.channels();
+        let (arm, channels) = match armament {
+            Some(a) => {
+                let (c, channels) = Carried::new(&hull, a)?;
+                (Some(c), channels)
+            }
+            None => (None, hull.clone()),
+        };
+        Ok(Self {
+            sample: vec![f64::NAN; channels.len()],
+            hull_buf: Vec::with_capacity(hull.len()),
+            channels,
+            tm,
+            arm,
+            interval,
+            t0: None,
+            time: 0.0,
+            counts: TrackedCounts::default(),
+            thrown: false,
+        })
+    }
+
+    /// Settles the vehicle (the scenario's `multibody.settle_time`, drive held), takes the
+    /// first sample and starts the armament on it; `None` when already settled.
+    pub fn settle(&mut self) -> crate::Result<Option<tankdyn_tracked::SettleReport>> {
+        if self.t0.is_some() {
+            return Ok(None);
+        }
+        let r = self
+            .tm
+            .settle(false)
+            .map_err(|e| crate::multibody::run_error(e).context("settling failed"))?;
+        self.t0 = Some(self.tm.data.time);
+        self.take_sample()?;
+        Ok(Some(r))
+    }
+
+    /// The vehicle's sample now, then the armament's on it.
+    fn take_sample(&mut self) -> crate::Result<()> {
+        self.counts.active_sum += self.tm.output(&mut self.hull_buf) as f64;
+        self.counts.samples += 1;
+        let k = self.hull_buf.len();
+        self.sample[..k].copy_from_slice(&self.hull_buf);
+        self.time = self.tm.data.time - self.t0.unwrap_or(0.0);
+        if let Some(c) = &mut self.arm {
+            c.follow(self.time, &mut self.sample)
+                .map_err(|e| crate::SimError::from(StepError::Armament(e)))?;
+        }
+        Ok(())
+    }
+
+    /// Advances one output interval; returns the new run time [s]. On an error the run
+    /// cannot go on (restore a snapshot to continue from before it).
+    pub fn step(&mut self) -> crate::Result<f64> {
+        self.settle()?;
+        let t_end = self.t0.unwrap_or(0.0) + self.time + self.interval;
+        let h = self.tm.params.step;
+        while self.tm.data.time < t_end - 0.5 * h {
+            let st = self.tm.step().map_err(crate::multibody::run_error)?;
+            let c = &mut self.counts;
+            c.steps += 1;
+            c.iterations += st.iterations;
+            c.rejected += st.rejected;
+            c.factorizations += st.factorizations;
+        }
+        if let Err(e) = self.tm.check_thrown() {
+            self.thrown = true;
+            return Err(crate::multibody::run_error(e));
+        }
+        self.take_sample()?;
+        Ok(self.time)
+    }
+
+    /// The output channels, in the order of [`TrackedStepper::sample`].
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    /// The sample at the current time (NaN before settling).
+    pub fn sample(&self) -> &[f64] {
+        &self.sample
+    }
+
+    /// The run time [s] (0 at the end of settling).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Output interval [s].
+    pub fn output_interval(&self) -> f64 {
+        self.interval
+    }
+
+    /// The armament's inputs (the gunner's reference rates; under `control = "external"` the
+    /// drive commands); none without the armament.
+    pub fn inputs(&self) -> Vec<Channel> {
+        Carried::inputs(self.arm.as_ref())
+    }
+
+    /// Sets the input `name` to `value` (held from now until set again).
+    pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), StepError> {
+        Carried::set_input(self.arm.as_mut(), name, value)
+    }
+
+    /// The value input `name` holds now, if there is such an input.
+    pub fn input(&self, name: &str) -> Option<f64> {
+        Carried::input(self.arm.as_ref(), name)
+    }
+
+    /// The run state now (a copy; allocates).
+    pub fn snapshot(&self) -> TrackedSnapshot {
+        TrackedSnapshot {
+            state: self.tm.snapshot(),
+            arm: self.arm.as_ref().map(|c| c.stepper.clone()),
+            sample: self.sample.clone(),
+            t0: self.t0,
+            time: self.time,
+            counts: self.counts,
+        }
+    }
+
+    /// Puts the run back to `snap`, taken from this run or another prepared from the same
+    /// scenario: the next steps give the samples that followed the snapshot, bit for bit.
+    pub fn restore(&mut self, snap: &TrackedSnapshot) -> Result<(), StepError> {
+        if snap.sample.len() != self.sample.len() || snap.arm.is_some() != self.arm.is_some() {
+            return Err(StepError::ForeignSnapshot);
+        }
+        self.tm.restore(&snap.state);
+        if let (Some(c), Some(a)) = (&mut self.arm, &snap.arm) {
+            c.stepper.clone_from(a);
+        }
+        self.sample.copy_from_slice(&snap.sample);
+        self.t0 = snap.t0;
+        self.time = snap.time;
+        self.counts = snap.counts;
+        Ok(())
+    }
+
+    /// What the engine did since settling, for `wall_seconds` of wall time.
+    pub fn report(&self, wall_seconds: f64) -> tankdyn_tracked::RunReport {
+        let c = &self.counts;
+        tankdyn_tracked::RunReport {
+            duration: self.time,
+            steps: c.steps,
+            newton_iterations: c.iterations,
+            rejected_steps: c.rejected,
+            factorizations: c.factorizations,
+            wall_seconds,
+            cost_per_second: wall_seconds / self.time.max(1e-12),
+            mean_active_contacts: c.active_sum / c.samples.max(1) as f64,
+            stopped_by_recorder: false,
+        }
+    }
+
+    /// The stabilisation summary so far, when the armament runs.
+    pub fn armament_summary(&self) -> Option<&StabilisationSummary> {
+        self.arm.as_ref().map(|c| c.stepper.summary())
+    }
+
+    /// The armament's stepper, when it runs.
+    pub fn armament(&self) -> Option<&ArmamentStepper> {
+        self.arm.as_ref().map(|c| &c.stepper)
+    }
+
+    /// The last [`TrackedStepper::step`] failed on a thrown track.
+    pub fn thrown_track(&self) -> bool {
+        self.thrown
+    }
+
+    /// The multibody vehicle (model and engine state).
+    pub fn vehicle(&self) -> &tankdyn_tracked::TrackedModel {
+        &self.tm
+    }
+}
+
 /// Copies each sample into the stepper's current sample and passes it on.
 struct Tee<'a, R: Recorder + ?Sized> {
     sample: &'a mut [f64],
@@ -317,5 +579,7 @@ mod tests {
         fn send_static<T: Send + 'static>() {}
         send_static::<super::RideStepper>();
         send_static::<super::RideSnapshot>();
+        send_static::<super::TrackedStepper>();
+        send_static::<super::TrackedSnapshot>();
     }
 }

@@ -144,7 +144,7 @@ fn print_ride(sc: &tankdyn_spec::LoadedScenario, title: &str, o: &tankdyn_sim::r
 }
 
 /// The stabilisation summary lines of `tankdyn run`.
-fn print_armament(
+pub(crate) fn print_armament(
     s: &tankdyn_armament::StabilisationSummary,
     ratio: Option<&[tankdyn_armament::RatioPoint]>,
 ) {

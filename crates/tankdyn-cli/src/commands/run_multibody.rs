@@ -28,11 +28,6 @@ pub fn run(
     stop: &Stop,
 ) -> anyhow::Result<()> {
     let s = setup(sc)?;
-    if sc.spec.armament.is_some() {
-        eprintln!(
-            "note: the [armament] settings are not used by model = \"multibody\" (the gun is a body held by its locked elevation drive)"
-        );
-    }
     let mut bar = crate::progress::bar(quiet, s.duration, "multibody");
     let o = execute(sc, &s, out, bar.as_mut(), stop, sets, None)?;
     let sm = &serde_json::to_value(&o.summary)?;
@@ -101,6 +96,9 @@ pub fn run(
         "  above_wheel_1.az PSD peak:     {}",
         fmt_peak(&a.above_wheel1_psd)
     );
+    if let Some(arm) = &o.armament {
+        super::run::print_armament(arm, o.ratio.as_deref());
+    }
     if let Some(n) = sm["notes"].as_array() {
         for x in n {
             println!("  note: {}", x.as_str().unwrap_or(""));
