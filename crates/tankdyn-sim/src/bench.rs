@@ -9,7 +9,7 @@ use std::time::Instant;
 use std::fmt::Write as _;
 
 use serde_json::json;
-use tankdyn_core::MemoryRecorder;
+use tankdyn_core::{MemoryRecorder, Recorder};
 use tankdyn_ride::{CourseInput, SimOptions};
 
 use crate::error::{Result, SimError};
@@ -399,30 +399,59 @@ pub fn multibody(a: &MultibodyArgs) -> Result<(serde_json::Value, String)> {
             ramp + 1.0
         )));
     }
+    let armament = crate::multibody::armament_setup(&sc)?;
     let (mut walls, mut cpus, mut runs) = (Vec::new(), Vec::new(), Vec::new());
+    let mut arm_cpus = Vec::new();
     for rep in 0..a.repeat {
-        let mut tm = tankdyn_tracked::build(&sc.vehicle.spec, &s.course, s.build.clone())
+        let tm = tankdyn_tracked::build(&sc.vehicle.spec, &s.course, s.build.clone())
             .map_err(|e| SimError::run(format!("building the multibody model: {e}")))?;
-        let settle = tm
-            .settle(false)
-            .map_err(|e| crate::multibody::run_error(e).context("settling"))?;
+        // the run of `tankdyn run`: the vehicle (and the armament, when the scenario carries
+        // it) stepped one output interval at a time
+        let mut st =
+            crate::stepper::TrackedStepper::new(tm, armament.as_ref(), s.output_interval)?;
+        let settle = st
+            .settle()
+            .map_err(|e| e.context("settling"))?
+            .expect("a fresh model settles");
         let mut rec = MemoryRecorder::default();
+        rec.begin(st.channels());
         let cpu0 = tankdyn_core::thread_cpu_seconds();
         let t0 = Instant::now();
-        let rep_run = tm
-            .run(
-                a.duration,
-                &mut rec,
-                tankdyn_tracked::run::RunOptions {
-                    output_interval: s.output_interval,
-                    ..Default::default()
-                },
-            )
-            .map_err(|e| crate::multibody::run_error(e).context(format!("timed run {}", rep + 1)))?;
+        let _ = rec.record(st.time(), st.sample());
+        while st.time() < a.duration - 0.5 * s.output_interval {
+            let t = st
+                .step()
+                .map_err(|e| e.context(format!("timed run {}", rep + 1)))?;
+            let _ = rec.record(t, st.sample());
+        }
         let wall = t0.elapsed().as_secs_f64();
         let cpu = tankdyn_core::thread_cpu_seconds()
             .zip(cpu0)
             .map(|(b, a)| b - a);
+        let rep_run = st.report(wall);
+        // The armament's share, side by side: the same hull samples replayed through a fresh
+        // armament alone (what the coupled run spent in it).
+        if let Some(arm) = &armament {
+            let hull = st.vehicle().channels();
+            let hc = tankdyn_armament::HullChannels::find(&hull)
+                .map_err(|e| SimError::run(e.to_string()))?;
+            let mut follower =
+                tankdyn_armament::ArmamentStepper::new(Arc::clone(&arm.model), &arm.run)
+                    .map_err(|e| SimError::run(e.to_string()))?;
+            let mut out = vec![0.0; tankdyn_armament::CHANNELS.len()];
+            let nc = rec.channels.len();
+            let c0 = tankdyn_core::thread_cpu_seconds();
+            for (k, t) in rec.time.iter().enumerate() {
+                let v = &rec.data[k * nc..k * nc + hull.len()];
+                follower
+                    .advance(*t, &hc.sample(v), &mut out)
+                    .map_err(|e| SimError::run(e.to_string()))?;
+            }
+            if let Some(c) = tankdyn_core::thread_cpu_seconds().zip(c0).map(|(b, a)| b - a) {
+                arm_cpus.push(c);
+            }
+        }
+        let tm = st.vehicle();
         // sanity: settled, on the ground, moving as driven
         let weight = tm.total_mass * tankdyn_core::STANDARD_GRAVITY;
         let t = rec.time.clone();
@@ -486,6 +515,7 @@ pub fn multibody(a: &MultibodyArgs) -> Result<(serde_json::Value, String)> {
     let steps = r.steps.max(1) as f64;
     let wall = median(&mut walls.clone());
     let cpu = (!cpus.is_empty()).then(|| median(&mut cpus.clone()));
+    let arm_cpu = (!arm_cpus.is_empty()).then(|| median(&mut arm_cpus.clone()));
     let result = json!({
         "scenario": sc.spec.name,
         "bodies": bodies, "dof": dof, "contact_elements": contacts,
@@ -503,6 +533,11 @@ pub fn multibody(a: &MultibodyArgs) -> Result<(serde_json::Value, String)> {
         "mean_active_contact_forces": r.mean_active_contacts,
         "sanity": {"ground_force_mean_over_weight": g_mean, "ground_force_min_over_weight": g_min,
                    "mean_speed": u_mean, "sprocket_implied_speed": u_target},
+        "armament": arm_cpu.map(|c| json!({
+            "cpu_seconds_median": c,
+            "share_of_the_coupled_run_cpu": cpu.map(|r| c / r),
+            "method": "the coupled run's hull samples replayed through a fresh armament alone, thread CPU time, same process",
+        })),
     });
     let mut text = String::new();
     let _ = writeln!(text, "multibody benchmark: {}", sc.spec.name);
@@ -539,5 +574,13 @@ pub fn multibody(a: &MultibodyArgs) -> Result<(serde_json::Value, String)> {
         text,
         "  sane: ground force mean {g_mean:.3}·W (min {g_min:.3}·W), speed {u_mean:.3} m/s (sprocket-implied {u_target:.3})"
     );
+    if let (Some(c), Some(r)) = (arm_cpu, cpu) {
+        let _ = writeln!(
+            text,
+            "  armament (carried): median thread CPU {c:.3} s for the run's {} hull samples replayed alone = {:.2} % of the coupled run's CPU",
+            (a.duration / s.output_interval).round() + 1.0,
+            100.0 * c / r
+        );
+    }
     Ok((result, text))
 }

@@ -669,7 +669,11 @@ pub fn execute(
                     progress.update(t, s.duration, Some(t / wall.max(1e-9)));
                 }
             }
-            report = Some(stepper.report(start.elapsed().as_secs_f64()));
+            // the solver's report of a run that ended (completed or stopped by request); a
+            // failed run has none (its error says where it stopped)
+            if error.is_none() {
+                report = Some(stepper.report(start.elapsed().as_secs_f64()));
+            }
         }
     }
     progress.finish();
