@@ -27,7 +27,7 @@ import numpy as np
 from scipy.signal import welch
 
 SPEED = 20.0 / 3.6  # m/s, the scenarios' speed
-BANDS = [(0.1, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 4.0), (4.0, 10.0), (10.0, 50.0), (50.0, 500.0)]
+BANDS = [(0.2, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 4.0), (4.0, 10.0), (10.0, 50.0), (50.0, 500.0)]
 
 
 def run(tankdyn, scenario, out, sets, reuse):
@@ -50,10 +50,9 @@ def read_csv(path):
 
 def band_rms(x, fs, nperseg):
     f, p = welch(x, fs=fs, nperseg=nperseg, detrend="linear")
-    out = []
-    for lo, hi in BANDS:
-        m = (f >= lo) & (f < hi)
-        out.append(np.sqrt(np.trapezoid(p[m], f[m])) if m.sum() > 1 else float("nan"))
+    df = f[1] - f[0]
+    # the band's power: the sum of its lines times the resolution
+    out = [np.sqrt(p[(f >= lo) & (f < hi)].sum() * df) for lo, hi in BANDS]
     return f, p, out
 
 
@@ -69,8 +68,7 @@ def main():
     # ahead of it (vehicle file), and 1 s of travel behind for the smooth start
     veh = json.loads(subprocess.run([a.tankdyn, "vehicle", "show", "t72", "--format", "json"],
                                     check=True, capture_output=True, text=True).stdout)
-    wheels = [w["centre"][0] for w in veh["wheels"]] if "wheels" in veh else None
-    cg_x = veh["ride3"]["cg"][0] if "ride3" in veh and "cg" in veh["ride3"] else 0.051
+    cg_x = veh["derived"]["sprung_cg"][0]
     ride_start = 8.0 + cg_x - SPEED * 1.0
     runs = {}
     for v in ["off", "on", "ff"]:
