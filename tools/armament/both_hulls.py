@@ -14,8 +14,10 @@ which starts from rest with a 2 s smooth start, is 1 s late; both take statistic
     python3 tools/armament/both_hulls.py [--tankdyn target/release/tankdyn] [--duration 20]
                                          [--out results/both_hulls] [--reuse]
 
-Needs numpy and scipy (Welch spectra). Writes <out>/both_hulls.md (the tables) and
-<out>/pitch_psd.csv (the two hull-pitch-at-gun spectra), prints the tables.
+Needs numpy and scipy (Welch spectra). Writes <out>/both_hulls.md (the tables),
+<out>/pitch_psd.csv (the two hull-pitch-at-gun spectra), <out>/pitch_at_gun.csv (the
+histories over the window) with their spectra by `tankdyn psd` (<out>/pitch_at_gun_psd.csv,
+.png), and prints the tables.
 """
 import argparse
 import json
@@ -143,6 +145,25 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     with open(os.path.join(a.out, "both_hulls.md"), "w") as f:
         f.write(text)
+    # the two hull-pitch-at-gun histories over the window, and their spectra plotted by
+    # tankdyn's own Welch and plot (`tankdyn psd --plot`)
+    cols = {}
+    for hull in ["ride", "multibody"]:
+        d = read_csv(os.path.join(runs[(hull, "on")][1], "timeseries.csv"))
+        m = d["time"] >= settle - 1e-9
+        cols[hull] = (d["time"][m], d["hull_pitch_at_gun_mrad"][m], d["gun_elev_error_mrad"][m])
+    n = min(len(cols["ride"][0]), len(cols["multibody"][0]))
+    both = os.path.join(a.out, "pitch_at_gun.csv")
+    np.savetxt(both, np.column_stack([cols["ride"][0][:n], cols["ride"][1][:n], cols["multibody"][1][:n],
+                                      cols["ride"][2][:n], cols["multibody"][2][:n]]),
+               delimiter=",", comments="",
+               header="time [s],ride.pitch_at_gun [mrad],multibody.pitch_at_gun [mrad],"
+                      "ride.gun_error_on [mrad],multibody.gun_error_on [mrad]")
+    subprocess.run([a.tankdyn, "psd", both, "--column", "ride.pitch_at_gun", "multibody.pitch_at_gun",
+                    "ride.gun_error_on", "multibody.gun_error_on", "--nperseg", "4000",
+                    "--detrend", "linear", "--out", os.path.join(a.out, "pitch_at_gun_psd.csv"),
+                    "--plot", os.path.join(a.out, "pitch_at_gun_psd.png")],
+                   check=True, stdout=subprocess.DEVNULL)
     fr, pr = psd_cols["ride"]
     fm, pm = psd_cols["multibody"]
     n = min(len(fr), len(fm))
