@@ -121,11 +121,15 @@ impl Carried {
 
     /// Sets the input `name` of a run carrying `arm`.
     fn set_input(arm: Option<&mut Self>, name: &str, value: f64) -> Result<(), StepError> {
-        let known = Self::inputs(arm.as_deref());
-        if let (Some(i), Some(c)) = (Input::from_name(name), arm) {
-            return Ok(c.stepper.set_input(i, value)?);
-        }
-        let known: Vec<String> = known.into_iter().map(|c| c.name).collect();
+        let arm = match (Input::from_name(name), arm) {
+            (Some(i), Some(c)) => return Ok(c.stepper.set_input(i, value)?),
+            (_, arm) => arm,
+        };
+        // the error path only: no allocation when a controller sets an input
+        let known: Vec<String> = Self::inputs(arm.as_deref())
+            .into_iter()
+            .map(|c| c.name)
+            .collect();
         Err(StepError::UnknownInput {
             name: name.to_string(),
             known: if known.is_empty() {
