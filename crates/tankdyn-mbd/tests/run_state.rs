@@ -3,17 +3,23 @@
 //! two runs of one shared `Model`, and the run-time state guard.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use tankdyn_mbd::math::V3;
 use tankdyn_mbd::*;
 
-// ---- a counting allocator: counts allocations of this test binary while `COUNTING` is set
+// ---- a counting allocator: counts the allocations of the thread that set `COUNTING` (the
+// other tests of this binary run on other threads at the same time and allocate)
 struct Counting;
-static COUNTING: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    static COUNTING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+fn counting() -> bool {
+    COUNTING.try_with(|c| c.get()).unwrap_or(false)
+}
 unsafe impl std::alloc::GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: std::alloc::Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if counting() {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { std::alloc::System.alloc(l) }
@@ -22,7 +28,7 @@ unsafe impl std::alloc::GlobalAlloc for Counting {
         unsafe { std::alloc::System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: std::alloc::Layout, n: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
+        if counting() {
             ALLOCS.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { std::alloc::System.realloc(p, l, n) }
@@ -174,10 +180,10 @@ fn snapshot_restore_repeats_the_steps_bit_identically_with_the_history() {
     let moved = (d.contact_history(1)[0] - snap.contact_history(1)[0]).abs();
     assert!(moved > 1e-4, "anchor moved by {moved} m");
     // restore into the stepped run (no allocation) and repeat
-    COUNTING.store(true, Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
     ALLOCS.store(0, Ordering::SeqCst);
     d.clone_from(&snap);
-    COUNTING.store(false, Ordering::SeqCst);
+    COUNTING.with(|c| c.set(false));
     assert_eq!(
         ALLOCS.load(Ordering::SeqCst),
         0,
