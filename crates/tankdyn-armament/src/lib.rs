@@ -32,8 +32,8 @@ pub use input::{
 pub use linear::{RatioPoint, check_stability, eigenvalues, stabilisation_ratio};
 pub use model::{ArmamentModel, Geometry};
 pub use sim::{
-    ArmamentSim, ArmamentStepper, Aux, CHANNELS, Control, ErrorStats, Friction,
-    HullChannels, StabilisationSummary, channels, coupled_channels,
+    ArmamentSim, ArmamentStepper, Aux, CHANNELS, Control, ErrorStats, Friction, HullChannels,
+    StabilisationSummary, channels, coupled_channels,
 };
 pub use spec::{ArmamentRunSpec, ArmamentSpec, ControlMode, parse};
 

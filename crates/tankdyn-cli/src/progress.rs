@@ -80,7 +80,9 @@ pub fn stop_on_signals() -> Stop {
         let stop = Stop::new();
         let s = stop.clone();
         if let Err(e) = ctrlc::set_handler(move || s.request()) {
-            eprintln!("note: no Ctrl-C handler ({e}); an interrupted run will not keep its summary");
+            eprintln!(
+                "note: no Ctrl-C handler ({e}); an interrupted run will not keep its summary"
+            );
         }
         stop
     })

@@ -104,12 +104,18 @@ fn armament_can_be_disabled_and_the_ride_run_is_unchanged() {
         args.extend_from_slice(extra);
         let o = tankdyn(&d, &args);
         assert!(o.status.success(), "{out}: {}", stderr(&o));
-        (summary(&d.join(out)), csv_columns(&d.join(out).join("timeseries.csv")))
+        (
+            summary(&d.join(out)),
+            csv_columns(&d.join(out).join("timeseries.csv")),
+        )
     };
     let (s_on, with) = go("with", &[]);
     let (s_off, without) = go("without", &["--set", "armament.enabled=false"]);
     assert!(s_off["armament"].is_null());
-    assert!(!s_on["armament"].is_null(), "the default run has the armament");
+    assert!(
+        !s_on["armament"].is_null(),
+        "the default run has the armament"
+    );
     assert!(!without.iter().any(|(h, _)| h.starts_with("gun_")));
     // the run with the armament has the armament's channels, and it moved the gun
     let e = with
@@ -124,21 +130,38 @@ fn armament_can_be_disabled_and_the_ride_run_is_unchanged() {
     // f64 in its shortest round-trip form: equal text is equal bits)
     assert!(without.len() > 10 && with.len() > without.len());
     // the hull rides on the road for most of the run (after the lead-in)
-    let z = &without.iter().find(|(h, _)| h.starts_with("hull.z ")).unwrap().1;
-    let moving = z.iter().filter(|x| x.parse::<f64>().unwrap() != 0.0).count();
-    assert!(moving > 2000, "hull.z moves in {moving} of {} samples", z.len());
+    let z = &without
+        .iter()
+        .find(|(h, _)| h.starts_with("hull.z "))
+        .unwrap()
+        .1;
+    let moving = z
+        .iter()
+        .filter(|x| x.parse::<f64>().unwrap() != 0.0)
+        .count();
+    assert!(
+        moving > 2000,
+        "hull.z moves in {moving} of {} samples",
+        z.len()
+    );
     for (k, (h, col)) in without.iter().enumerate() {
         assert_eq!(&with[k].0, h, "column {k}");
         assert_eq!(col.len(), 4001, "{h}: 4 s at 1 kHz");
         for (i, (a, b)) in col.iter().zip(&with[k].1).enumerate() {
             let (x, y) = (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap());
-            assert!(x.to_bits() == y.to_bits() && a == b, "{h} row {i}: {a} without, {b} with the armament");
+            assert!(
+                x.to_bits() == y.to_bits() && a == b,
+                "{h} row {i}: {a} without, {b} with the armament"
+            );
         }
         if h.starts_with("time") {
             continue;
         }
         let name = h.split(" [").next().unwrap();
-        assert!(s_off["statistics"][name]["rms"].is_number(), "{name} in the summary");
+        assert!(
+            s_off["statistics"][name]["rms"].is_number(),
+            "{name} in the summary"
+        );
         assert_eq!(
             s_off["statistics"][name], s_on["statistics"][name],
             "summary statistics of {name}"
@@ -172,7 +195,10 @@ fn armament_summary_is_the_statistics_of_the_written_error_channels() {
     assert!(o.status.success(), "{}", stderr(&o));
     let s = summary(&d.join("res"));
     let a = &s["armament"]["summary"];
-    let (settle, th) = (a["settle"].as_f64().unwrap(), a["threshold_mrad"].as_f64().unwrap());
+    let (settle, th) = (
+        a["settle"].as_f64().unwrap(),
+        a["threshold_mrad"].as_f64().unwrap(),
+    );
     assert_eq!(th, 0.5);
     let cols = csv_columns(&d.join("res/timeseries.csv"));
     let col = |name: &str| -> Vec<f64> {
@@ -208,12 +234,35 @@ fn armament_summary_is_the_statistics_of_the_written_error_channels() {
         let peak = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let within = x.iter().filter(|v| v.abs() <= th).count() as f64 / n;
         let st = &a[ch];
-        eprintln!("{ch}: {} samples, RMS {rms:.4}, mean {mean:.4}, peak {peak:.4}, within {within:.3}", x.len());
-        assert_eq!(st["samples"].as_u64().unwrap(), x.len() as u64, "{ch} samples");
-        assert!(close(st["rms"].as_f64().unwrap(), rms), "{ch} RMS {} vs {rms}", st["rms"]);
-        assert!(close(st["mean"].as_f64().unwrap(), mean), "{ch} mean {} vs {mean}", st["mean"]);
-        assert!(close(st["peak"].as_f64().unwrap(), peak), "{ch} peak {} vs {peak}", st["peak"]);
-        assert!(close(st["within"].as_f64().unwrap(), within), "{ch} within {} vs {within}", st["within"]);
+        eprintln!(
+            "{ch}: {} samples, RMS {rms:.4}, mean {mean:.4}, peak {peak:.4}, within {within:.3}",
+            x.len()
+        );
+        assert_eq!(
+            st["samples"].as_u64().unwrap(),
+            x.len() as u64,
+            "{ch} samples"
+        );
+        assert!(
+            close(st["rms"].as_f64().unwrap(), rms),
+            "{ch} RMS {} vs {rms}",
+            st["rms"]
+        );
+        assert!(
+            close(st["mean"].as_f64().unwrap(), mean),
+            "{ch} mean {} vs {mean}",
+            st["mean"]
+        );
+        assert!(
+            close(st["peak"].as_f64().unwrap(), peak),
+            "{ch} peak {} vs {peak}",
+            st["peak"]
+        );
+        assert!(
+            close(st["within"].as_f64().unwrap(), within),
+            "{ch} within {} vs {within}",
+            st["within"]
+        );
         assert!(rms > 0.0, "{ch}");
         separates |= within > 0.0 && within < 1.0;
     }

@@ -106,11 +106,16 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
     assert_eq!(mb["bushing"]["rot_damping"], 60.0, "{mb}");
     assert_eq!(mb["bushing"]["stiffness"], 5.0e7, "{mb}");
     let prov = &s["vehicle"]["multibody_provenance"];
-    assert_eq!(prov["multibody.bushing.stiffness"]["status"], "EST", "{prov}");
-    assert_eq!(prov["multibody.bushing.rot_damping"]["status"], "USER", "{prov}");
     assert_eq!(
-        prov["multibody.bushing.rot_damping"]["source"],
-        "--set multibody.bushing.rot_damping=60",
+        prov["multibody.bushing.stiffness"]["status"], "EST",
+        "{prov}"
+    );
+    assert_eq!(
+        prov["multibody.bushing.rot_damping"]["status"], "USER",
+        "{prov}"
+    );
+    assert_eq!(
+        prov["multibody.bushing.rot_damping"]["source"], "--set multibody.bushing.rot_damping=60",
         "{prov}"
     );
     // The topology of docs/tracked.md: 2 × 98 shoes, 2 × 6 arms and wheels, sprockets,
@@ -124,7 +129,10 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
         out.contains(&format!("model multibody: {bodies} bodies")),
         "{out}"
     );
-    assert_eq!(s["model"]["contact_elements"].as_u64().unwrap(), 2 * 98 * 12 + 1);
+    assert_eq!(
+        s["model"]["contact_elements"].as_u64().unwrap(),
+        2 * 98 * 12 + 1
+    );
     assert_eq!(s["model"]["dof"].as_i64().unwrap(), 1217);
     assert_eq!(s["run"]["steps"], 1000, "1 s at the default 1 ms step");
     assert!(s["run"]["newton_iterations"].as_u64().unwrap() >= 1000);
@@ -631,7 +639,12 @@ fn platform_scenario_pitch_history_has_the_fig5_shape() {
             .unwrap_or_else(|| panic!("no {name}"));
         rows.iter().map(|r| r[k]).collect::<Vec<f64>>()
     };
-    let (t, x, z, pitch) = (col("time"), col("hull.x"), col("hull.height"), col("hull.pitch"));
+    let (t, x, z, pitch) = (
+        col("time"),
+        col("hull.x"),
+        col("hull.height"),
+        col("hull.pitch"),
+    );
     let (p0, z0) = (pitch[0], z[0]);
     let deg = |i: usize| (pitch[i] - p0).to_degrees();
     let top_end = ramp_at + ramp_up + top;

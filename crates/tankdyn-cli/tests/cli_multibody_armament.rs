@@ -25,7 +25,11 @@ fn the_multibody_stabiliser_scenario_runs_from_the_command_line() {
     args.extend(["--set", "armament.settle=0.1"]);
     let o = tankdyn(&d, &args);
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "stderr:\n{}\nstdout:\n{out}", stderr(&o));
+    assert!(
+        o.status.success(),
+        "stderr:\n{}\nstdout:\n{out}",
+        stderr(&o)
+    );
     assert!(out.contains("armament: stabiliser on"), "{out}");
     assert!(out.contains("gun elevation"), "{out}");
     let text = std::fs::read_to_string(d.join("out/timeseries.csv")).unwrap();
@@ -47,7 +51,12 @@ fn the_multibody_stabiliser_scenario_runs_from_the_command_line() {
     assert_eq!(a["stabiliser"], true);
     let n = a["gun_elev_error_mrad"]["samples"].as_u64().unwrap();
     assert_eq!(n, 501, "samples from t = 0.1 s");
-    assert!(a["gun_elev_error_mrad"]["rms"].as_f64().unwrap().is_finite());
+    assert!(
+        a["gun_elev_error_mrad"]["rms"]
+            .as_f64()
+            .unwrap()
+            .is_finite()
+    );
     assert!(s["armament"]["derived"]["J_G"].as_f64().unwrap() > 0.0);
 }
 

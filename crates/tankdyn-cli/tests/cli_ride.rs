@@ -59,7 +59,13 @@ fn default_run_writes_results() {
         );
     }
     // Units in the header, from the channel list (the same as in summary.json).
-    for c in ["time [s]", "hull.z [m]", "hull.pitch [rad]", "hull.z_acc [m/s^2]", "wheel_L1.load [N]"] {
+    for c in [
+        "time [s]",
+        "hull.z [m]",
+        "hull.pitch [rad]",
+        "hull.z_acc [m/s^2]",
+        "wheel_L1.load [N]",
+    ] {
         assert!(header.split(',').any(|h| h == c), "{c} in {header}");
     }
     assert_eq!(csv.lines().count(), 1 + 5001);
@@ -199,7 +205,10 @@ fn vehicle_show_lists_the_multibody_parameters_with_provenance() {
             .contains("50000000.0  EST  inside the 10⁷–10⁸ N/m"),
         "{out}"
     );
-    assert!(line(&out, "multibody.sprocket.teeth").contains("14  EST"), "{out}");
+    assert!(
+        line(&out, "multibody.sprocket.teeth").contains("14  EST"),
+        "{out}"
+    );
     assert!(
         line(&out, "multibody.rollers.radius")
             .contains("0.13  USER  --set multibody.rollers.radius=0.13"),

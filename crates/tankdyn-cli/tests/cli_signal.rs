@@ -364,7 +364,11 @@ fn rounded_time_stamps_are_uniform_and_irregular_sampling_is_resampled() {
     let o = run(&["psd", f.to_str().unwrap(), "--column", "x"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("resampled linearly"), "{}", stderr(&o));
-    assert!(stderr(&o).contains("rate (100.000000 Hz)"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("rate (100.000000 Hz)"),
+        "{}",
+        stderr(&o)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

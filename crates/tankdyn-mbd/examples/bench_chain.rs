@@ -113,7 +113,11 @@ fn main() {
     let repeat: usize = get("--repeat", "3").parse().unwrap();
     let tip_file = get("--tip", "");
     let mut spec = chain(&kind, n, h, t_end, rho);
-    let opt = |k: &str| args.iter().position(|a| a == k).and_then(|i| args.get(i + 1));
+    let opt = |k: &str| {
+        args.iter()
+            .position(|a| a == k)
+            .and_then(|i| args.get(i + 1))
+    };
     if let Some(v) = opt("--reuse") {
         spec.solver.reuse_jacobian = v.parse().expect("--reuse true|false");
     }

@@ -156,10 +156,7 @@ fn attempt(
     // last accepted one, v̇_{n+1} = 2v̇_n − v̇_{n−1} (λ alike); a, v and Δq consistent with it:
     // a_{n+1} = ((1 − α_f)·v̇_{n+1} + α_f·v̇_n − α_m·a_n)/(1 − α_m). Retries start from the
     // constant predictor.
-    let slope = if model.solver.convergence == Convergence::Scaled
-        && allow_reuse
-        && d.h_hist == h
-    {
+    let slope = if model.solver.convergence == Convergence::Scaled && allow_reuse && d.h_hist == h {
         1.0
     } else {
         0.0

@@ -345,7 +345,12 @@ impl MechanismSpec {
             let norm = |v: [f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
             for (key, v, max, unit) in [
                 ("velocity", b.velocity, guard.speed, "m/s"),
-                ("angular_velocity", b.angular_velocity, guard.angular_speed, "rad/s"),
+                (
+                    "angular_velocity",
+                    b.angular_velocity,
+                    guard.angular_speed,
+                    "rad/s",
+                ),
             ] {
                 let n = norm(v);
                 if n.is_finite() && n > max {

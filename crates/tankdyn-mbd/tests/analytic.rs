@@ -577,7 +577,11 @@ fn default_pendulum(theta0: f64, h: f64, t_end: f64, reuse: bool) -> (f64, f64, 
     let mut data = Data::new(&model);
     let mut rec = MemoryRecorder::default();
     let s = run(&model, &mut data, &mut rec, None).unwrap();
-    let ang: Vec<f64> = rec.series("pivot.angle").iter().map(|a| a - theta0).collect();
+    let ang: Vec<f64> = rec
+        .series("pivot.angle")
+        .iter()
+        .map(|a| a - theta0)
+        .collect();
     let cr = up_crossings(&rec.time, &ang);
     assert!(cr.len() >= 3, "crossings {cr:?}");
     let period = (cr[cr.len() - 1] - cr[0]) / (cr.len() - 1) as f64;

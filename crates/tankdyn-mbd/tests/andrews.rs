@@ -299,7 +299,13 @@ fn solve(solver: SolverSpec) -> Solution {
     let first = |n: &str| rec.series(n)[0];
     let q = std::array::from_fn(|k| Q0[k] + last(&format!("{}.angle", JOINTS[k])));
     // joint rates: ω_z of body j minus ω_z of body i (world z = every joint axis)
-    let wz = |b: &str| if b == "ground" { 0.0 } else { last(&format!("{b}.wz")) };
+    let wz = |b: &str| {
+        if b == "ground" {
+            0.0
+        } else {
+            last(&format!("{b}.wz"))
+        }
+    };
     let v = std::array::from_fn(|k| {
         let (bi, bj) = JOINT_BODIES[k];
         wz(bj) - wz(bi)
@@ -452,8 +458,16 @@ fn andrews_at_4_microseconds_with_default_settings_reaches_the_integration_accur
             NAMES[k]
         );
         // and the reused matrix changes the result by less than 1 % of that error
-        assert!(dq.abs() <= 0.01 * rq.abs() + 1e-9, "{}: reuse changes q by {dq:.2e}", NAMES[k]);
-        assert!(dv.abs() <= 0.01 * rv.abs() + 1e-6, "{}: reuse changes v by {dv:.2e}", NAMES[k]);
+        assert!(
+            dq.abs() <= 0.01 * rq.abs() + 1e-9,
+            "{}: reuse changes q by {dq:.2e}",
+            NAMES[k]
+        );
+        assert!(
+            dv.abs() <= 0.01 * rv.abs() + 1e-6,
+            "{}: reuse changes v by {dv:.2e}",
+            NAMES[k]
+        );
     }
     eprintln!(
         "Newton iterations at 4 µs: {} (reused matrix, {} factorisations), {} (fresh matrix)",

@@ -162,7 +162,11 @@ fn reported_euler_angles_of_free_rotations_match_the_closed_form() {
 fn euler_rates_and_accelerations_from_body_rates_match_the_closed_form() {
     use tankdyn_mbd::math::euler_zyx_derivatives;
     // ψ, θ, φ and their derivatives: a + b·sin(ω t + c)
-    let law = [(0.3, 0.9, 1.7, 0.2), (-0.2, 0.6, 2.3, 1.0), (0.1, 1.1, 3.1, -0.4)];
+    let law = [
+        (0.3, 0.9, 1.7, 0.2),
+        (-0.2, 0.6, 2.3, 1.0),
+        (0.1, 1.1, 3.1, -0.4),
+    ];
     let ang = |t: f64, d: u32| -> [f64; 3] {
         law.map(|(a, b, w, c): (f64, f64, f64, f64)| {
             let x = w * t + c;
@@ -180,7 +184,11 @@ fn euler_rates_and_accelerations_from_body_rates_match_the_closed_form() {
     let omega = |t: f64| {
         let h = 1e-5;
         let s = rot(t).transpose() * (rot(t + h) - rot(t - h)) / (2.0 * h);
-        V3::new(s[(2, 1)] - s[(1, 2)], s[(0, 2)] - s[(2, 0)], s[(1, 0)] - s[(0, 1)]) * 0.5
+        V3::new(
+            s[(2, 1)] - s[(1, 2)],
+            s[(0, 2)] - s[(2, 0)],
+            s[(1, 0)] - s[(0, 1)],
+        ) * 0.5
     };
     let mut worst = [0.0f64; 3];
     for k in 0..40 {
@@ -198,5 +206,9 @@ fn euler_rates_and_accelerations_from_body_rates_match_the_closed_form() {
     // rates of order 2 rad/s, accelerations of order 6 rad/s²
     assert!(worst[0] < 1e-12, "angles off by {:e} rad", worst[0]);
     assert!(worst[1] < 1e-7, "rates off by {:e} rad/s", worst[1]);
-    assert!(worst[2] < 1e-4, "accelerations off by {:e} rad/s²", worst[2]);
+    assert!(
+        worst[2] < 1e-4,
+        "accelerations off by {:e} rad/s²",
+        worst[2]
+    );
 }

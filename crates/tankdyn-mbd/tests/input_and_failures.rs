@@ -480,7 +480,10 @@ fn the_step_floor_is_checked_and_honoured() {
     let steps = data.totals.steps;
     eprintln!("{n} output steps, {steps} steps, shortest {shortest:.3e} s");
     assert!(steps > 2 * n, "the error control must have cut the steps");
-    assert!(shortest >= min_step * (1.0 - 1e-12), "a step of {shortest} s");
+    assert!(
+        shortest >= min_step * (1.0 - 1e-12),
+        "a step of {shortest} s"
+    );
 }
 
 /// Issue 11: a body placed or launched beyond the run-time state guard (StateBounds: 1e5 m,

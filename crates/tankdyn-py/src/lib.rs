@@ -12,8 +12,8 @@ mod conv;
 mod errors;
 mod record;
 mod ride;
-mod sim;
 mod signal;
+mod sim;
 mod spec;
 mod study;
 

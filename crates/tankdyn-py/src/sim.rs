@@ -249,7 +249,11 @@ impl Simulation {
     /// Goes back to a snapshot of this simulation: the same steps repeat the same values bit
     /// for bit.
     fn restore(&mut self, py: Python<'_>, snapshot: &Snapshot) -> PyResult<()> {
-        let snap = snapshot.snap.lock().unwrap_or_else(|p| p.into_inner()).clone();
+        let snap = snapshot
+            .snap
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone();
         let r = self.sim().restore(&snap);
         r.map_err(|e| sim_error(py, &e, None))
     }

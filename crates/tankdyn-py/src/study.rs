@@ -96,6 +96,10 @@ impl Study {
     }
 
     fn __repr__(&self) -> String {
-        format!("Study({:?}, {} cases)", self.plan.file, self.plan.cases.len())
+        format!(
+            "Study({:?}, {} cases)",
+            self.plan.file,
+            self.plan.cases.len()
+        )
     }
 }

@@ -239,7 +239,11 @@ pub const HULL_CHANNELS: [(&str, &str, &str); 11] = [
     ("hull.pitch_acc", "rad/s^2", "d²/dt² hull.pitch"),
     ("hull.roll_acc", "rad/s^2", "d²/dt² hull.roll"),
     ("hull.speed", "m/s", "forward speed of the hull"),
-    ("hull.distance", "m", "distance of the hull CG along the course"),
+    (
+        "hull.distance",
+        "m",
+        "distance of the hull CG along the course",
+    ),
 ];
 
 /// The channel list a run with these options records.

@@ -28,10 +28,8 @@ pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<Armame
     };
     let problems = |p: Vec<tankdyn_spec::Problem>| SimError::Input(InputError { problems: p });
     let run: ArmamentRunSpec = match &sc.spec.armament {
-        Some(v) => {
-            tankdyn_armament::parse(v)
-                .map_err(|p| problems(vec![located(&sc.doc, &p.path, &p.message)]))?
-        }
+        Some(v) => tankdyn_armament::parse(v)
+            .map_err(|p| problems(vec![located(&sc.doc, &p.path, &p.message)]))?,
         None => ArmamentRunSpec::default(),
     };
     let found: Vec<tankdyn_spec::Problem> = run
@@ -55,9 +53,8 @@ pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<Armame
     if !run.enabled {
         return Ok(None);
     }
-    let spec: ArmamentSpec =
-        tankdyn_armament::parse(value)
-            .map_err(|p| problems(vec![located(vdoc, &p.path, &p.message)]))?;
+    let spec: ArmamentSpec = tankdyn_armament::parse(value)
+        .map_err(|p| problems(vec![located(vdoc, &p.path, &p.message)]))?;
     let (Some(t), Some(g)) = (&vehicle.turret, &vehicle.gun) else {
         return Err(SimError::input(format!(
             "{}: key `armament`: the armament needs the vehicle's [turret] and [gun] bodies",
@@ -79,11 +76,9 @@ pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<Armame
         sprung_cg: cg,
     };
     let model = ArmamentModel::new(spec, geometry).map_err(|e| match e {
-        ArmamentError::Invalid(v) => problems(
-            v.iter()
-                .map(|x| located(vdoc, &x.path, &x.rule))
-                .collect(),
-        ),
+        ArmamentError::Invalid(v) => {
+            problems(v.iter().map(|x| located(vdoc, &x.path, &x.rule)).collect())
+        }
         other => SimError::input(other.to_string()),
     })?;
     let ctl = tankdyn_armament::Control::new(&model, &run);

@@ -174,7 +174,7 @@ pub fn ride(a: &RideArgs) -> Result<(serde_json::Value, String)> {
     {
         let _ = writeln!(text, "ride benchmark: {}", spec.name);
         let _ = writeln!(
-        text,
+            text,
             "  {:.0} s simulated, {} steps, {} samples; median wall {:.3} ms over {} runs (min {:.3} ms)",
             spec.duration,
             steps,
@@ -184,7 +184,7 @@ pub fn ride(a: &RideArgs) -> Result<(serde_json::Value, String)> {
             min * 1e3
         );
         let _ = writeln!(
-        text,
+            text,
             "  real-time factor {:.0}, {:.0} ns per step; course synthesis {:.1} ms (once per course)",
             spec.duration / wall,
             wall / steps * 1e9,
@@ -325,7 +325,7 @@ pub fn armament(a: &ArmamentArgs) -> Result<(serde_json::Value, String)> {
     {
         let _ = writeln!(text, "armament benchmark: {}", spec.name);
         let _ = writeln!(
-        text,
+            text,
             "  {:.0} s simulated, {} samples, median of {}: ride {:.2} ms (RTF {:.0}), ride + armament {:.2} ms (RTF {:.0}); armament {:.0} ns per sample",
             spec.duration,
             samples,
@@ -337,20 +337,23 @@ pub fn armament(a: &ArmamentArgs) -> Result<(serde_json::Value, String)> {
             (w_both - w_ride) / samples as f64 * 1e9
         );
         let _ = writeln!(
-        text,
+            text,
             "  gun elevation error RMS {:.4} mrad, hull pitch at gun RMS {:.4} mrad",
             summary.gun_elev_error_mrad.rms, summary.hull_pitch_at_gun_mrad.rms
         );
         if !study.is_empty() {
-            let _ = writeln!(text, "  convergence (gyro noise off; deviations from the finest step):");
             let _ = writeln!(
-        text,
+                text,
+                "  convergence (gyro noise off; deviations from the finest step):"
+            );
+            let _ = writeln!(
+                text,
                 "  {:>10} {:>12} {:>12} {:>12} {:>12} {:>12}",
                 "step [s]", "elev RMS", "azim RMS", "max Δ elev", "max Δ azim", "max Δ muzzle"
             );
             for r in &study {
                 let _ = writeln!(
-        text,
+                    text,
                     "  {:>10.3e} {:>12.5} {:>12.5} {:>12.3e} {:>12.3e} {:>12.3e}",
                     r["max_step"].as_f64().unwrap_or(0.0),
                     r["gun_elev_error_rms_mrad"].as_f64().unwrap_or(0.0),
@@ -407,8 +410,7 @@ pub fn multibody(a: &MultibodyArgs) -> Result<(serde_json::Value, String)> {
             .map_err(|e| SimError::run(format!("building the multibody model: {e}")))?;
         // the run of `tankdyn run`: the vehicle (and the armament, when the scenario carries
         // it) stepped one output interval at a time
-        let mut st =
-            crate::stepper::TrackedStepper::new(tm, armament.as_ref(), s.output_interval)?;
+        let mut st = crate::stepper::TrackedStepper::new(tm, armament.as_ref(), s.output_interval)?;
         let settle = st
             .settle()
             .map_err(|e| e.context("settling"))?
@@ -447,7 +449,10 @@ pub fn multibody(a: &MultibodyArgs) -> Result<(serde_json::Value, String)> {
                     .advance(*t, &hc.sample(v), &mut out)
                     .map_err(|e| SimError::run(e.to_string()))?;
             }
-            if let Some(c) = tankdyn_core::thread_cpu_seconds().zip(c0).map(|(b, a)| b - a) {
+            if let Some(c) = tankdyn_core::thread_cpu_seconds()
+                .zip(c0)
+                .map(|(b, a)| b - a)
+            {
                 arm_cpus.push(c);
             }
         }
@@ -555,7 +560,7 @@ pub fn multibody(a: &MultibodyArgs) -> Result<(serde_json::Value, String)> {
     );
     if let Some(c) = cpu {
         let _ = writeln!(
-        text,
+            text,
             "  median thread CPU {:.2} s: {:.3} ms/step, real-time factor {:.3} on one core",
             c,
             1e3 * c / steps,

@@ -106,7 +106,8 @@ pub fn scenario_data(scenario_file: &str, name: &str) -> Result<String, String> 
             return Ok(t.to_string());
         }
     }
-    read_text_file(&FsResolver::path(scenario_file, name), MAX_DATA_BYTES).map_err(|e| e.to_string())
+    read_text_file(&FsResolver::path(scenario_file, name), MAX_DATA_BYTES)
+        .map_err(|e| e.to_string())
 }
 
 /// The scenario `tankdyn run` runs when none is named.

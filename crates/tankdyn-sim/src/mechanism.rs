@@ -126,10 +126,17 @@ fn csv_key(tree: &serde_json::Value, file: &str, at: String) -> Option<String> {
             if let Some(f) = m.get("csv").and_then(|c| c.get("file"))
                 && f.as_str() == Some(file)
             {
-                return Some(format!("{at}{}csv.file", if at.is_empty() { "" } else { "." }));
+                return Some(format!(
+                    "{at}{}csv.file",
+                    if at.is_empty() { "" } else { "." }
+                ));
             }
             m.iter().find_map(|(k, v)| {
-                let p = if at.is_empty() { k.clone() } else { format!("{at}.{k}") };
+                let p = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
                 csv_key(v, file, p)
             })
         }
@@ -240,7 +247,11 @@ pub fn execute(
     let wall = t0.elapsed().as_secs_f64();
     let stopped = rec.stopped.then_some(rec.last_t);
     let io = csv.finish();
-    let report = result.as_ref().ok().cloned().unwrap_or(serde_json::Value::Null);
+    let report = result
+        .as_ref()
+        .ok()
+        .cloned()
+        .unwrap_or(serde_json::Value::Null);
     let error = match (result, stopped, io) {
         (Err(e), _, _) => Some(mbd_error(file, e)),
         (Ok(_), Some(time), _) => Some(SimError::Interrupted { time }),

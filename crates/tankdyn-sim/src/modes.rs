@@ -20,7 +20,6 @@ pub fn modes_json(model: &RideModel) -> serde_json::Value {
         .collect::<Vec<_>>())
 }
 
-
 /// The hull ride model's response to a unit road amplitude (`tankdyn frf`, `tankdyn.frf`) of
 /// a vehicle: the hull's and that of every hull point of the vehicle.
 pub struct FrequencyResponse<'a> {

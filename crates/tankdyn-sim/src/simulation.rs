@@ -138,8 +138,7 @@ pub fn prepare(sc: &LoadedScenario) -> Result<Simulation> {
 pub fn prepare_mechanism(path: &Path) -> Result<Simulation> {
     let model = Arc::new(crate::mechanism::load(path)?);
     let mut data = tankdyn_mbd::Data::new(&model);
-    tankdyn_mbd::initialize(&model, &mut data)
-        .map_err(|e| crate::mechanism::mbd_error(path, e))?;
+    tankdyn_mbd::initialize(&model, &mut data).map_err(|e| crate::mechanism::mbd_error(path, e))?;
     let outputs = tankdyn_mbd::channels(&model);
     let mut values = Vec::with_capacity(outputs.len());
     let first = data.last_step.clone();
@@ -282,12 +281,17 @@ impl Simulation {
                 .set_input(name, value)
                 .map_err(|e| SimError::input(format!("input `{name}`: {e}"))),
             Engine::Mechanism(m) => {
-                let i = m.model.inputs.iter().position(|n| n == name).ok_or_else(|| {
-                    SimError::input(format!(
-                        "no input `{name}` (the file declares: {})",
-                        m.model.inputs.join(", ")
-                    ))
-                })?;
+                let i = m
+                    .model
+                    .inputs
+                    .iter()
+                    .position(|n| n == name)
+                    .ok_or_else(|| {
+                        SimError::input(format!(
+                            "no input `{name}` (the file declares: {})",
+                            m.model.inputs.join(", ")
+                        ))
+                    })?;
                 if !value.is_finite() {
                     return Err(SimError::input(format!(
                         "input `{name}`: must be a finite number (got {value})"

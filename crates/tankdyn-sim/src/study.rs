@@ -695,7 +695,14 @@ pub fn run_case(plan: &Plan, index: usize, folder: &Path, stop: &Stop) -> StudyR
 /// `completed` study.json into `folder` from every case's row, in case order.
 pub fn write_results(plan: &Plan, folder: &Path, rows: &[StudyRow]) -> Result<()> {
     write_tables(plan, folder, rows)?;
-    write_status(plan, folder, &RunOptions::default(), "completed", rows.len(), Some(rows))
+    write_status(
+        plan,
+        folder,
+        &RunOptions::default(),
+        "completed",
+        rows.len(),
+        Some(rows),
+    )
 }
 
 /// Runs one case (its scenario loaded here, in the worker, and dropped after).

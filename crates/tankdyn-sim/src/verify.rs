@@ -805,7 +805,12 @@ pub fn run(
 }
 
 /// Runs the eigen-analysis and the class D runs (in parallel, `--jobs` at a time).
-fn compute(a: &Settings, out: &Path, progress: &dyn ProgressFactory, stop: &Stop) -> Result<Figures> {
+fn compute(
+    a: &Settings,
+    out: &Path,
+    progress: &dyn ProgressFactory,
+    stop: &Stop,
+) -> Result<Figures> {
     let vehicle = files::vehicle(&a.vehicle, &[])?;
     let (ride, _) = vehicle.spec.ride3();
     let rm = tankdyn_ride::RideModel::new(ride).map_err(|e| SimError::input(e.to_string()))?;

@@ -7,7 +7,12 @@ use std::f64::consts::{PI, SQRT_2};
 use tankdyn_core::{Channel, MemoryRecorder, Recorder};
 use tankdyn_sim::multibody;
 
-fn record(fs: f64, duration: f64, channels: &[&str], f: impl Fn(f64) -> Vec<f64>) -> MemoryRecorder {
+fn record(
+    fs: f64,
+    duration: f64,
+    channels: &[&str],
+    f: impl Fn(f64) -> Vec<f64>,
+) -> MemoryRecorder {
     let mut m = MemoryRecorder::default();
     let ch: Vec<Channel> = channels.iter().map(|n| Channel::new(n, "", "")).collect();
     m.begin(&ch);
@@ -53,12 +58,24 @@ fn the_multibody_analysis_finds_known_frequencies_levels_and_means() {
     let w = a.above_wheel1_psd.as_ref().unwrap();
     assert!((b.resolution - fs / 4096.0).abs() < 1e-12);
     for (peak, f) in [(b, 1.5), (p, 1.1), (w, 2.25)] {
-        assert!((peak.frequency - f).abs() < peak.resolution, "{} Hz for {f}", peak.frequency);
+        assert!(
+            (peak.frequency - f).abs() < peak.resolution,
+            "{} Hz for {f}",
+            peak.frequency
+        );
     }
-    assert!((a.above_wheel1_acc.rms - 0.7 / SQRT_2).abs() < 1e-3, "{}", a.above_wheel1_acc.rms);
+    assert!(
+        (a.above_wheel1_acc.rms - 0.7 / SQRT_2).abs() < 1e-3,
+        "{}",
+        a.above_wheel1_acc.rms
+    );
     assert!((a.wheel1_acc.mean - 0.3).abs() < 1e-12);
     assert!((a.pitch.mean - 0.001).abs() < 1e-5, "{}", a.pitch.mean);
-    assert!((a.pitch.rms - 0.002 / SQRT_2).abs() < 1e-5, "{}", a.pitch.rms);
+    assert!(
+        (a.pitch.rms - 0.002 / SQRT_2).abs() < 1e-5,
+        "{}",
+        a.pitch.rms
+    );
     assert!((a.speed_mean - 5.0).abs() < 1e-12);
     // The track is laid 2 % faster than the hull moves: slip 1 − 1/1.02.
     assert!((a.slip.unwrap() - (1.0 - 1.0 / 1.02)).abs() < 1e-12);
@@ -77,13 +94,18 @@ fn too_short_a_window_is_a_note_not_a_figure() {
 #[test]
 fn the_ride_analysis_reports_each_vertical_acceleration() {
     let fs = 500.0;
-    let m = record(fs, 120.0, &["hull.z_acc", "above_wheel_1.az", "hull.pitch"], |t| {
-        vec![
-            0.5 * (2.0 * PI * 1.4 * t).sin(),
-            0.9 * (2.0 * PI * 1.9 * t).sin(),
-            0.01,
-        ]
-    });
+    let m = record(
+        fs,
+        120.0,
+        &["hull.z_acc", "above_wheel_1.az", "hull.pitch"],
+        |t| {
+            vec![
+                0.5 * (2.0 * PI * 1.4 * t).sin(),
+                0.9 * (2.0 * PI * 1.9 * t).sin(),
+                0.01,
+            ]
+        },
+    );
     let out = std::env::temp_dir().join("tankdyn_sim_analysis_ride");
     let (a, _) = tankdyn_sim::analysis::analyse_ride(&m, fs, &out, false);
     let names: Vec<&str> = a.iter().map(|x| x.channel.as_str()).collect();

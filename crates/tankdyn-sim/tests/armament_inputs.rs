@@ -89,10 +89,7 @@ fn a_reference_rate_input_equals_the_same_slew_in_the_scenario() {
             (a[re] - b[re]).abs() < 1e-16,
             "elevation reference at {t} s"
         );
-        assert!(
-            (a[ra] - b[ra]).abs() < 1e-16,
-            "azimuth reference at {t} s"
-        );
+        assert!((a[ra] - b[ra]).abs() < 1e-16, "azimuth reference at {t} s");
         worst[0] = worst[0].max((a[ee] - b[ee]).abs());
         worst[1] = worst[1].max((a[ea] - b[ea]).abs());
     }

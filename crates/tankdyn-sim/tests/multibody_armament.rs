@@ -73,7 +73,8 @@ fn the_multibody_hull_carries_the_stabiliser() {
         let v = s.values().to_vec();
         for (_, every, a) in &mut others {
             if k % *every == 0 {
-                a.advance(s.time(), &hc.sample(&v[..n_hull]), &mut out).unwrap();
+                a.advance(s.time(), &hc.sample(&v[..n_hull]), &mut out)
+                    .unwrap();
             }
         }
         let tm = s.multibody().unwrap();
@@ -98,7 +99,9 @@ fn the_multibody_hull_carries_the_stabiliser() {
             acc += 0.5 * dt * (xd[i - 1] + xd[i]);
             worst = worst.max((acc - x[i]).abs());
         }
-        let span = x[from..].iter().fold(0.0f64, |m, v| m.max((v - x[from]).abs()));
+        let span = x[from..]
+            .iter()
+            .fold(0.0f64, |m, v| m.max((v - x[from]).abs()));
         (worst, span)
     };
     // the second central difference against the acceleration, both averaged over 10 ms: RMS
@@ -132,18 +135,38 @@ fn the_multibody_hull_carries_the_stabiliser() {
         eprintln!(
             "{axis}: ∫rate − angle ≤ {e_angle:.3e} rad (angle moves {span:.3e}); ∫acc − rate ≤ {e_rate:.3e} rad/s (rate moves {rate_span:.3e}); second difference vs acc: {d2:.4} (RMS ratio)"
         );
-        assert!(e_angle < 1e-3 * span, "{axis}: the rate does not integrate to the angle");
-        assert!(e_rate < 2e-2 * rate_span, "{axis}: the acceleration does not integrate to the rate");
-        assert!(d2 < 0.06, "{axis}: the acceleration is not the angle's second derivative");
+        assert!(
+            e_angle < 1e-3 * span,
+            "{axis}: the rate does not integrate to the angle"
+        );
+        assert!(
+            e_rate < 2e-2 * rate_span,
+            "{axis}: the acceleration does not integrate to the rate"
+        );
+        assert!(
+            d2 < 0.06,
+            "{axis}: the acceleration is not the angle's second derivative"
+        );
     }
     let d2 = second_difference(&cg_z, &c("hull.z_acc"));
-    eprintln!("hull.z_acc: second difference of the sprung CG's height vs z_acc: {d2:.4} (RMS ratio)");
-    assert!(d2 < 0.06, "hull.z_acc is not the sprung CG's vertical acceleration");
+    eprintln!(
+        "hull.z_acc: second difference of the sprung CG's height vs z_acc: {d2:.4} (RMS ratio)"
+    );
+    assert!(
+        d2 < 0.06,
+        "hull.z_acc is not the sprung CG's vertical acceleration"
+    );
 
     // ---- the stabiliser on the multibody hull
     let on = s.armament_summary().unwrap().clone();
     let get = |name: &str| -> StabilisationSummary {
-        others.iter().find(|o| o.0 == name).unwrap().2.summary().clone()
+        others
+            .iter()
+            .find(|o| o.0 == name)
+            .unwrap()
+            .2
+            .summary()
+            .clone()
     };
     let (off, ff) = (get("off"), get("ff"));
     let hull = std_dev(&on.hull_pitch_at_gun_mrad);
@@ -174,8 +197,14 @@ fn the_multibody_hull_carries_the_stabiliser() {
         "gun elevation error RMS with the hull sampled at 250/500/1000 Hz: {e250:.5} / {e500:.5} / {:.5} mrad",
         e(&on)
     );
-    assert!(d500 < d250, "halving the interval does not bring the error closer");
-    assert!(d500 < 0.05 * e(&on), "500 Hz is {d500} mrad off the 1 kHz figure");
+    assert!(
+        d500 < d250,
+        "halving the interval does not bring the error closer"
+    );
+    assert!(
+        d500 < 0.05 * e(&on),
+        "500 Hz is {d500} mrad off the 1 kHz figure"
+    );
 }
 
 /// Snapshot → 60 steps → restore → the same 60 steps, bit for bit, with the armament (its
@@ -192,7 +221,9 @@ fn the_multibody_hull_with_the_armament_restores_bit_for_bit() {
         ],
     );
     assert!(
-        s.inputs().iter().any(|c| c.name == "reference_elevation_rate"),
+        s.inputs()
+            .iter()
+            .any(|c| c.name == "reference_elevation_rate"),
         "the armament's inputs are the run's"
     );
     s.step_to(0.3).unwrap();

@@ -66,7 +66,10 @@ fn shipped_scenarios_give_the_samples_of_before() {
         let (report, summary) = simulate(&sc.setup, sc.armament.as_ref(), &mut rec);
         let report = report.unwrap();
         assert!(!report.stopped_by_recorder);
-        let rms = summary.expect("the T-72 runs its armament").gun_elev_error_mrad.rms;
+        let rms = summary
+            .expect("the T-72 runs its armament")
+            .gun_elev_error_mrad
+            .rms;
         let w = rec.channels.len();
 
         // The stepper, one interval at a time.
@@ -135,10 +138,7 @@ fn the_armament_does_not_change_the_hull() {
     let (mut alone, mut both) = (sc.hull_alone(), sc.stepper());
     let n = alone.channels().len();
     assert_eq!(&both.channels()[..n], alone.channels());
-    assert_eq!(
-        both.channels().len(),
-        n + tankdyn_armament::CHANNELS.len()
-    );
+    assert_eq!(both.channels().len(), n + tankdyn_armament::CHANNELS.len());
     let e = index(&both, "gun_elev_error_mrad");
     let mut moved = false;
     for _ in 0..alone.run_intervals() {

@@ -52,7 +52,11 @@ fn ride_with_the_armament_restores_bit_for_bit() {
     let _ = steps(&mut s, 100);
     assert_eq!(
         e1.to_bits(),
-        s.armament_summary().unwrap().gun_elev_error_mrad.rms.to_bits()
+        s.armament_summary()
+            .unwrap()
+            .gun_elev_error_mrad
+            .rms
+            .to_bits()
     );
 }
 
@@ -105,7 +109,12 @@ fn run_equals_the_results_folder_of_execute() {
         let col = rec.column(&c.name).unwrap();
         for (i, r) in rows.iter().enumerate() {
             // The CSV prints the shortest text that reads back as the same f64.
-            assert_eq!(r[j + 1].to_bits(), col[i].to_bits(), "{} at row {i}", c.name);
+            assert_eq!(
+                r[j + 1].to_bits(),
+                col[i].to_bits(),
+                "{} at row {i}",
+                c.name
+            );
         }
     }
 }
@@ -117,8 +126,16 @@ fn inputs_are_declared_and_set_between_steps() {
     let mut s = sim("t72_stab_class_d_on", &["duration=1"]);
     let names: Vec<&str> = s.inputs().iter().map(|c| c.name.as_str()).collect();
     assert!(names.contains(&"reference_elevation_rate"), "{names:?}");
-    assert!(s.set_input("gun_valve_command", 0.1).unwrap_err().is_bad_input());
-    assert!(s.set_input("no_such_input", 1.0).unwrap_err().is_bad_input());
+    assert!(
+        s.set_input("gun_valve_command", 0.1)
+            .unwrap_err()
+            .is_bad_input()
+    );
+    assert!(
+        s.set_input("no_such_input", 1.0)
+            .unwrap_err()
+            .is_bad_input()
+    );
     // A gunner's elevation rate of 10 mrad/s raises the gun by about 5 mrad in 0.5 s.
     let snap = s.snapshot();
     s.step_to(0.5).unwrap();
@@ -157,7 +174,8 @@ fn a_stop_request_ends_a_run_with_its_samples() {
 
 #[test]
 fn a_mechanism_file_is_a_simulation_with_the_samples_of_mbd_run() {
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/mbd/pendulum.toml");
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/mbd/pendulum.toml");
     let out = std::env::temp_dir().join("tankdyn_sim_simulation_mechanism");
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).unwrap();
@@ -186,7 +204,12 @@ fn a_mechanism_file_is_a_simulation_with_the_samples_of_mbd_run() {
     for (j, c) in s.outputs().iter().enumerate() {
         let col = rec.column(&c.name).unwrap();
         for (i, r) in rows.iter().enumerate() {
-            assert_eq!(r[j + 1].to_bits(), col[i].to_bits(), "{} at row {i}", c.name);
+            assert_eq!(
+                r[j + 1].to_bits(),
+                col[i].to_bits(),
+                "{} at row {i}",
+                c.name
+            );
         }
     }
     // Snapshot → 100 steps → restore → the same 100 steps.

@@ -92,7 +92,10 @@ fn multibody_t72_snapshot_100_steps_restore_gives_the_same_100_steps() {
             .collect()
     };
     let h_snap = history(&tm);
-    let anchored = h_snap.iter().filter(|v| v.is_finite() && **v != 0.0).count();
+    let anchored = h_snap
+        .iter()
+        .filter(|v| v.is_finite() && **v != 0.0)
+        .count();
     eprintln!(
         "rolled {rolled:.4} m; {anchored} of {} anchor coordinates of {} ground contacts set",
         h_snap.len(),
@@ -128,7 +131,11 @@ fn multibody_t72_snapshot_100_steps_restore_gives_the_same_100_steps() {
     hundred(&mut tm);
     tm.restore(&snap);
     assert_eq!(bits(&history(&tm)), bits(&h_snap));
-    assert_eq!(first, hundred(&mut tm), "the same 100 steps after the restore");
+    assert_eq!(
+        first,
+        hundred(&mut tm),
+        "the same 100 steps after the restore"
+    );
     assert_eq!(bits(&history(&tm)), bits(&h_after));
 
     // A second model built from the same files, put to the snapshot, continues the same way:

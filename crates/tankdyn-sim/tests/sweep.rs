@@ -22,7 +22,16 @@ fn study(scenario: &str, fixed: &[&str], axes: &[&str]) -> Study {
 
 fn run(s: &Study, name: &str) -> Vec<sweep::Row> {
     let (cases, loaded) = s.cases().unwrap();
-    sweep::run(s, &cases, &loaded, &out(name), 2, &mut NoProgress, &Stop::new()).unwrap()
+    sweep::run(
+        s,
+        &cases,
+        &loaded,
+        &out(name),
+        2,
+        &mut NoProgress,
+        &Stop::new(),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -68,10 +77,17 @@ fn grouped_paths_and_factors_vary_every_station_together() {
     let (cases, _) = s.cases().unwrap();
     // Every station of the file that has a damper (the T-72's stations 1, 2 and 6), each
     // scaled from its own value.
-    let varied: Vec<&String> = cases[0].sets.iter().filter(|a| a.contains("station[")).collect();
+    let varied: Vec<&String> = cases[0]
+        .sets
+        .iter()
+        .filter(|a| a.contains("station["))
+        .collect();
     assert_eq!(varied.len(), 3, "{:?}", cases[0].sets);
     for (set, i) in varied.into_iter().zip([0, 1, 5]) {
-        assert!(set.starts_with(&format!("vehicle.suspension.station[{i}].damper.rotary=")), "{set}");
+        assert!(
+            set.starts_with(&format!("vehicle.suspension.station[{i}].damper.rotary=")),
+            "{set}"
+        );
     }
     // A path no element has is an error before anything runs.
     let bad = study(
@@ -126,7 +142,10 @@ fn a_failing_case_is_a_row_with_its_error_and_the_others_complete() {
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[0].status, "completed", "{:?}", rows[0].error);
     assert!(rows[0].figures.contains_key("above_wheel_1.az_rms"));
-    assert!(rows[0].figures["speed_mean"].abs() < 0.5, "no torque: the vehicle stands");
+    assert!(
+        rows[0].figures["speed_mean"].abs() < 0.5,
+        "no torque: the vehicle stands"
+    );
     assert_eq!(rows[1].status, "failed");
     assert!(rows[1].error.is_some());
     assert!(rows[1].figures.is_empty());
@@ -142,5 +161,9 @@ fn axis_values_split_outside_brackets_and_quotes() {
     assert_eq!(a.values, vec!["\"a,b\"", "'c'"]);
     let a = sweep::parse_axis("speed.kmh=10:30:3").unwrap();
     assert_eq!(a.values, vec!["10.0", "20.0", "30.0"]);
-    assert!(sweep::parse_axis("speed.kmh=10,,20").unwrap_err().is_bad_input());
+    assert!(
+        sweep::parse_axis("speed.kmh=10,,20")
+            .unwrap_err()
+            .is_bad_input()
+    );
 }

@@ -100,10 +100,18 @@ fn the_engine_driven_analysis_is_judged_on_its_own_ids() {
     driven.hull_modes[0].frequency = 0.977;
     driven.hull_modes[1].frequency = 1.431;
     f.eigen_driven = Some(driven);
-    assert_eq!(status(&f, "a.driven.pitch"), Status::Fail, "0.977 Hz is below the band");
+    assert_eq!(
+        status(&f, "a.driven.pitch"),
+        Status::Fail,
+        "0.977 Hz is below the band"
+    );
     assert_eq!(status(&f, "a.driven.order"), Status::Pass);
     assert_eq!(status(&f, "a.driven.bounce"), Status::Pass);
     f.eigen_driven.as_mut().unwrap().hull_modes[0].frequency = 1.05;
     assert_eq!(status(&f, "a.driven.pitch"), Status::Pass);
-    assert_eq!(status(&f, "a.modes.pitch"), Status::Fail, "the held case is judged apart");
+    assert_eq!(
+        status(&f, "a.modes.pitch"),
+        Status::Fail,
+        "the held case is judged apart"
+    );
 }

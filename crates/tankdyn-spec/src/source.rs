@@ -258,7 +258,10 @@ impl Document {
                 return (v.is_i64() || v.is_u64()) && v.to_string() == n;
             }
             if let Some(n) = num("floating point ") {
-                return v.as_f64().zip(n.parse::<f64>().ok()).is_some_and(|(a, b)| a == b)
+                return v
+                    .as_f64()
+                    .zip(n.parse::<f64>().ok())
+                    .is_some_and(|(a, b)| a == b)
                     && v.is_f64();
             }
             if let Some(b) = num("boolean ") {
@@ -592,9 +595,8 @@ impl Headers {
 fn is_key(k: &str) -> bool {
     let k = dotted(k);
     !k.is_empty()
-        && k.split('.').all(|p| {
-            !p.is_empty() && p.chars().all(|c| c.is_alphanumeric() || "_- ".contains(c))
-        })
+        && k.split('.')
+            .all(|p| !p.is_empty() && p.chars().all(|c| c.is_alphanumeric() || "_- ".contains(c)))
 }
 
 /// The key of a `key = value` line (quotes and spaces around dots removed).
@@ -954,13 +956,19 @@ mod tests {
     fn syntax_errors_name_the_key() {
         let p = syntax_error("name = \"x\"\n[hull]\nmass = 1.0\nmass = 2.0\n");
         eprintln!("{p}");
-        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:4", "hull.mass"));
+        assert_eq!(
+            (p.origin.as_str(), p.key.as_str()),
+            ("f.toml:4", "hull.mass")
+        );
         let p = syntax_error("[hull]\ncg = [0.0,\n 99999999999999999999, 1.0]\n");
         eprintln!("{p}");
         assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:3", "hull.cg"));
         let p = syntax_error("[[s]]\nx = 1\n[[s]]\nx = 1\n[s.arm]\nlength = 1\nlength = 2\n");
         eprintln!("{p}");
-        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:7", "s[1].arm.length"));
+        assert_eq!(
+            (p.origin.as_str(), p.key.as_str()),
+            ("f.toml:7", "s[1].arm.length")
+        );
         let p = syntax_error("[hull]\nmass = { value = 1, value = 2 }\n");
         eprintln!("{p}");
         assert_eq!(p.key, "hull.mass");
@@ -976,7 +984,10 @@ mod tests {
         // Nested arrays of tables restart with each element of their parent.
         let p = syntax_error("[[s]]\n[[s.arm]]\n[[s.arm]]\n[[s]]\n[[s.arm]]\nx = 1\nx = 2\n");
         eprintln!("{p}");
-        assert_eq!((p.origin.as_str(), p.key.as_str()), ("f.toml:7", "s[1].arm[0].x"));
+        assert_eq!(
+            (p.origin.as_str(), p.key.as_str()),
+            ("f.toml:7", "s[1].arm[0].x")
+        );
         // Rows of a continued array are not headers.
         let p = syntax_error("[hull]\ncg = [\n  [0.0, 1.0],\n  [1.0, 2.0],\n]\nm = 1\nm = 2\n");
         eprintln!("{p}");

@@ -194,7 +194,10 @@ fn every_physics_input_of_the_shipped_scenarios_has_provenance() {
         let sc = tankdyn_spec::load_scenario(name, text, &BuiltinResolver, &[])
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let missing = numbers_without_provenance(&sc.doc, SCENARIO_RUN_CONDITIONS);
-        assert!(missing.is_empty(), "{name}: physics inputs without provenance: {missing:?}");
+        assert!(
+            missing.is_empty(),
+            "{name}: physics inputs without provenance: {missing:?}"
+        );
     }
 }
 

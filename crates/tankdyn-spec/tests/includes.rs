@@ -276,5 +276,8 @@ fn an_overridden_value_carries_user_provenance() {
         serde_json::json!("USER")
     );
     // Everything not overridden keeps its own provenance.
-    assert_eq!(base.doc.provenance["hull.cg"], loaded.doc.provenance["hull.cg"]);
+    assert_eq!(
+        base.doc.provenance["hull.cg"],
+        loaded.doc.provenance["hull.cg"]
+    );
 }

@@ -123,7 +123,9 @@ fn main() {
             } else if let Some(vd) = arg("--drive-speed") {
                 // prescribed sprocket speed for vd m/s (smooth 0.8 s ramp), linearised while
                 // driving after --drive-time s
-                let r_p = TrackedParams::from_vehicle(&v).unwrap().pitch_radius(v.track.pitch);
+                let r_p = TrackedParams::from_vehicle(&v)
+                    .unwrap()
+                    .pitch_radius(v.track.pitch);
                 Drive::SprocketSpeed(TimeTable::smooth_ramp(vd / r_p, 0.8))
             } else {
                 Drive::Locked
@@ -214,7 +216,10 @@ fn main() {
     println!(
         "modes in {:.1} s: {} with 0.3–4 Hz, {} of them oscillatory",
         t0.elapsed().as_secs_f64() - t1,
-        modes.iter().filter(|m| m.frequency >= 0.3 && m.frequency <= 4.0).count(),
+        modes
+            .iter()
+            .filter(|m| m.frequency >= 0.3 && m.frequency <= 4.0)
+            .count(),
         modes
             .iter()
             .filter(|m| m.frequency >= 0.3 && m.frequency <= 4.0 && m.damping_ratio < 1.0)
@@ -259,7 +264,14 @@ fn main() {
         return;
     }
     let t2 = Instant::now();
-    let hull = classify_complex(&tm, &lin, &modes, 0.3, 4.0, arg("--min-share").unwrap_or(0.05));
+    let hull = classify_complex(
+        &tm,
+        &lin,
+        &modes,
+        0.3,
+        4.0,
+        arg("--min-share").unwrap_or(0.05),
+    );
     println!(
         "complex shapes of {} modes in {:.1} s",
         hull.len(),

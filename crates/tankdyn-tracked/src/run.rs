@@ -171,14 +171,34 @@ pub struct HullMotion {
 /// The channels of [`HullMotion`], in the order [`TrackedModel::output`] writes them (after
 /// `hull.pitch`, which is the same θ).
 const HULL_MOTION_CHANNELS: [(&str, &str, &str); 9] = [
-    ("hull.pitch_rate", "rad/s", "d/dt hull.pitch (Euler theta rate of the hull body)"),
-    ("hull.pitch_acc", "rad/s^2", "d²/dt² hull.pitch, from the solved angular acceleration"),
+    (
+        "hull.pitch_rate",
+        "rad/s",
+        "d/dt hull.pitch (Euler theta rate of the hull body)",
+    ),
+    (
+        "hull.pitch_acc",
+        "rad/s^2",
+        "d²/dt² hull.pitch, from the solved angular acceleration",
+    ),
     ("hull.roll", "rad", "hull roll (Euler phi, + left side up)"),
     ("hull.roll_rate", "rad/s", "d/dt hull.roll"),
-    ("hull.roll_acc", "rad/s^2", "d²/dt² hull.roll, from the solved angular acceleration"),
-    ("hull.yaw", "rad", "hull yaw (Euler psi, + nose left) against the course's x axis"),
+    (
+        "hull.roll_acc",
+        "rad/s^2",
+        "d²/dt² hull.roll, from the solved angular acceleration",
+    ),
+    (
+        "hull.yaw",
+        "rad",
+        "hull yaw (Euler psi, + nose left) against the course's x axis",
+    ),
     ("hull.yaw_rate", "rad/s", "d/dt hull.yaw"),
-    ("hull.yaw_acc", "rad/s^2", "d²/dt² hull.yaw, from the solved angular acceleration"),
+    (
+        "hull.yaw_acc",
+        "rad/s^2",
+        "d²/dt² hull.yaw, from the solved angular acceleration",
+    ),
     (
         "hull.z_acc",
         "m/s^2",
@@ -198,7 +218,8 @@ impl TrackedModel {
         let [e, ed, edd] = tankdyn_mbd::math::euler_zyx_derivatives(&r, &w, &wd);
         // the sprung CG from the hull body's CG, body axes (= hull axes: no initial rotation)
         let s = self.sprung_cg - (self.model.bodies[h.idx()].x0 - self.origin);
-        let a = V3::new(d.acc[k], d.acc[k + 1], d.acc[k + 2]) + r * (wd.cross(&s) + w.cross(&w.cross(&s)));
+        let a = V3::new(d.acc[k], d.acc[k + 1], d.acc[k + 2])
+            + r * (wd.cross(&s) + w.cross(&w.cross(&s)));
         HullMotion {
             yaw: e[0],
             pitch: e[1],

@@ -116,4 +116,3 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
     }
     Ok(())
 }
-

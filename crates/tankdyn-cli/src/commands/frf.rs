@@ -7,8 +7,8 @@ use clap::{Args as ClapArgs, ValueEnum};
 use tankdyn_ride::{RideModel, RoadInput};
 use tankdyn_spec::builtin;
 
-use tankdyn_sim::files as load;
 use crate::error::input;
+use tankdyn_sim::files as load;
 
 #[derive(Clone, Copy, Debug, ValueEnum, Default, PartialEq)]
 pub enum Tracks {

@@ -87,7 +87,8 @@ fn run_model(a: &RunArgs) -> anyhow::Result<()> {
     println!("  results: {}", out.display());
     match o.error {
         None => Ok(()),
-        Some(e) => Err(anyhow::Error::new(e)
-            .context(format!("results so far are in {}", out.display()))),
+        Some(e) => {
+            Err(anyhow::Error::new(e).context(format!("results so far are in {}", out.display())))
+        }
     }
 }

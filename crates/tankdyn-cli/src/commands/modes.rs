@@ -3,10 +3,10 @@
 use clap::Args as ClapArgs;
 use tankdyn_spec::builtin;
 
+use super::vehicle::Format;
 use serde_json::json;
 use tankdyn_ride::RideModel;
 use tankdyn_sim::files as load;
-use super::vehicle::Format;
 
 #[derive(ClapArgs)]
 pub struct Args {

@@ -129,10 +129,16 @@ fn print_ride(sc: &tankdyn_spec::LoadedScenario, title: &str, o: &tankdyn_sim::r
         println!(
             "  {}: PSD peak {} Hz (resolution {} Hz), Wk-weighted RMS {} m/s², absorbed power {} W",
             a.channel,
-            f.map(|x| format!("{:.3}", x.frequency)).unwrap_or_else(|| "-".into()),
-            f.map(|x| format!("{:.3}", x.resolution)).unwrap_or_else(|| "-".into()),
-            c.and_then(|x| x.weighted_rms_wk).map(|x| format!("{x:.3}")).unwrap_or_else(|| "-".into()),
-            c.and_then(|x| x.absorbed_power_w).map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into()),
+            f.map(|x| format!("{:.3}", x.frequency))
+                .unwrap_or_else(|| "-".into()),
+            f.map(|x| format!("{:.3}", x.resolution))
+                .unwrap_or_else(|| "-".into()),
+            c.and_then(|x| x.weighted_rms_wk)
+                .map(|x| format!("{x:.3}"))
+                .unwrap_or_else(|| "-".into()),
+            c.and_then(|x| x.absorbed_power_w)
+                .map(|x| format!("{x:.2}"))
+                .unwrap_or_else(|| "-".into()),
         );
     }
     if let Some(s) = &o.armament {
@@ -195,4 +201,3 @@ pub(crate) fn print_armament(
         }
     }
 }
-

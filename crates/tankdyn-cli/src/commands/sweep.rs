@@ -129,11 +129,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     for r in &rows {
         let mut cells: Vec<String> = r.values.clone();
         if let Some(e) = &r.error {
-            println!(
-                "  {}  {}: {e}",
-                cells.join(" "),
-                r.status.to_uppercase()
-            );
+            println!("  {}  {}: {e}", cells.join(" "), r.status.to_uppercase());
             continue;
         }
         cells.extend(figures.iter().map(|c| {

@@ -135,7 +135,9 @@ fn show(a: &ShowArgs) -> anyhow::Result<()> {
                 }
             }
             if let Some(mb) = v.doc.tree.get("multibody") {
-                println!("  multibody parameters ([multibody]; the multibody model's running gear):");
+                println!(
+                    "  multibody parameters ([multibody]; the multibody model's running gear):"
+                );
                 print_with_provenance(mb, "multibody", &v.doc.provenance);
             }
         }

@@ -64,7 +64,6 @@ pub struct Args {
     pub quiet: bool,
 }
 
-
 impl Args {
     fn settings(&self) -> Settings {
         Settings {
@@ -163,4 +162,3 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     }
     Ok(())
 }
-

@@ -42,7 +42,9 @@ impl Ride {
 
     /// The armament's set-up (the scenario must carry one).
     pub fn arm(&self) -> &ArmamentSetup {
-        self.armament.as_ref().expect("the scenario runs the armament")
+        self.armament
+            .as_ref()
+            .expect("the scenario runs the armament")
     }
 
     /// A run at t = 0 with the scenario's armament.
