@@ -429,3 +429,285 @@ fn the_slurm_array_script_runs_every_shard_and_resumes_a_requeued_task() {
         6
     );
 }
+
+/// An independent computation of a study's sample figures from `tankdyn run`'s
+/// timeseries.csv: numpy.percentile (its default, linear) of |x|, and the ISO 2631-1
+/// weighting written from the standard's Annex A (the sections in its own polynomial form,
+/// corners prewarped, scipy.signal.bilinear, sosfilt from rest), then a_w, VDV, crest factor
+/// and the MTVV (1 s running RMS by cumulative sums).
+const REFERENCE_PY: &str = r#"
+import csv, json, sys
+import numpy as np
+from scipy import signal
+path, channel, ps = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
+with open(path) as f:
+    rows = list(csv.reader(f))
+head = [h.split(" [")[0] for h in rows[0]]
+data = np.array(rows[1:], dtype=float)
+t, x = data[:, head.index("time")], data[:, head.index(channel)]
+fs = 1.0 / np.median(np.diff(t))
+out = {"fs": fs, "percentiles": np.percentile(np.abs(x), ps).tolist()}
+P = {"wk": (0.4, 100.0, 12.5, 12.5, 0.63, (2.37, 0.91, 3.35, 0.91)),
+     "wd": (0.4, 100.0, 2.0, 2.0, 0.63, None)}
+for name, (f1, f2, f3, f4, q4, step) in P.items():
+    w = lambda f: 2 * fs * np.tan(np.pi * f / fs)   # prewarped 2*pi*f
+    w1, w2, w3, w4 = w(f1), w(f2), w(f3), w(f4)
+    secs = [([1, 0, 0], [1, np.sqrt(2) * w1, w1 ** 2]),          # high pass f1
+            ([w2 ** 2], [1, np.sqrt(2) * w2, w2 ** 2]),          # low pass f2
+            ([w4 ** 2 / w3, w4 ** 2], [1, w4 / q4, w4 ** 2])]    # a-v transition
+    if step:
+        f5, q5, f6, q6 = step
+        w5, w6 = w(f5), w(f6)
+        secs.append(([1, w5 / q5, w5 ** 2], [1, w6 / q6, w6 ** 2]))  # upward step
+    sos = []
+    for b, a in secs:
+        bz, az = signal.bilinear(b, a, fs)
+        bz = np.concatenate([bz, np.zeros(3 - len(bz))])
+        az = np.concatenate([az, np.zeros(3 - len(az))])
+        sos.append(np.concatenate([bz / az[0], az / az[0]]))
+    aw = signal.sosfilt(np.array(sos), x)
+    rms = np.sqrt(np.mean(aw ** 2))
+    m = int(round(fs))
+    c = np.concatenate([[0.0], np.cumsum(aw ** 2)])
+    run = c[1:] - c[np.maximum(np.arange(1, len(c)) - m, 0)]
+    out[name] = {"weighted_rms": rms, "vdv": (np.sum(aw ** 4) / fs) ** 0.25,
+                 "crest_factor": np.max(np.abs(aw)) / rms, "mtvv": np.sqrt(run.max() / m)}
+print(json.dumps(out))
+"#;
+
+#[test]
+fn percentiles_and_iso_2631_figures_match_an_independent_computation_on_the_runs_time_series() {
+    const TEST: &str = "cli_study percentiles and ISO 2631 figures (numpy, SciPy)";
+    let dir = tmp("study", "comfort");
+    let f = write(
+        &dir,
+        "comfort.toml",
+        r#"
+scenario = "t72_class_d_20kmh"
+set = ["duration=8"]
+[[parameter]]
+path = "vehicle.suspension.station[*].damper.rotary"
+values = ["x1", "x2"]
+[monte_carlo]
+seeds = 2
+first = 7
+[metrics]
+channels = ["above_wheel_1.az", "hull.pitch"]
+percentiles = [0, 50, 95, 99.9, 100]
+comfort = [{ channel = "above_wheel_1.az", weighting = "Wk" },
+           { channel = "above_wheel_1.az", weighting = "Wd" }]
+"#,
+    );
+    let f = f.to_str().unwrap();
+    // the plan lists the new columns with their units
+    let o = tankdyn(&dir, &["study", "plan", f]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plan = String::from_utf8_lossy(&o.stdout).to_string();
+    for c in [
+        "above_wheel_1.az_abs_p95 [m/s^2]",
+        "above_wheel_1.az_abs_p99.9 [m/s^2]",
+        "hull.pitch_abs_p50 [rad]",
+        "above_wheel_1.az_weighted_rms_wk [m/s^2]",
+        "above_wheel_1.az_vdv_wd [m/s^1.75]",
+        "above_wheel_1.az_crest_factor_wk,",
+        "above_wheel_1.az_mtvv_wk [m/s^2]",
+    ] {
+        assert!(plan.contains(c), "{c} not in:\n{plan}");
+    }
+    let o = tankdyn(&dir, &["study", "run", f, "--out", "s", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(dir.join("s/study.csv")).unwrap();
+    let mut rd = csv::Reader::from_reader(text.as_bytes());
+    let head: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    let rows: Vec<Vec<String>> = rows_in(&text);
+    let get = |r: &[String], name: &str| -> f64 {
+        let i = head
+            .iter()
+            .position(|h| h == name || h.starts_with(&format!("{name} [")))
+            .unwrap_or_else(|| panic!("{name} in {head:?}"));
+        r[i].parse()
+            .unwrap_or_else(|_| panic!("{name}: `{}`", r[i]))
+    };
+    // the same case by `tankdyn run`: its summary's comfort figures (Wk) and its time series
+    let case = &rows[1]; // the files' dampers (x1), seed 8
+    assert_eq!(&case[..4], ["1", "0", "8", "x1"], "{head:?}");
+    let o = tankdyn(
+        &dir,
+        &[
+            "run",
+            "t72_class_d_20kmh",
+            "--set",
+            "duration=8",
+            "--set",
+            "course.surface.seed=8",
+            "--out",
+            "r",
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = common::summary(&dir.join("r"));
+    let ch = "above_wheel_1.az";
+    let stat = &s["statistics"][ch];
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+    assert!(
+        rel(
+            get(case, &format!("{ch}_rms")),
+            stat["rms"].as_f64().unwrap()
+        ) < 1e-12
+    );
+    // p0 and p100 of |x| are its smallest value and the peak
+    assert_eq!(
+        get(case, &format!("{ch}_abs_p100")),
+        get(case, &format!("{ch}_peak"))
+    );
+    let c = &s["analysis"][ch]["comfort"];
+    for (col, key) in [
+        ("weighted_rms_wk", "weighted_rms_wk"),
+        ("vdv_wk", "vdv_wk"),
+        ("crest_factor_wk", "crest_factor_wk"),
+    ] {
+        let (a, b) = (get(case, &format!("{ch}_{col}")), c[key].as_f64().unwrap());
+        assert!(rel(a, b) < 1e-12, "{col}: study {a} vs tankdyn run {b}");
+    }
+    // the independent computation
+    let Some(py) = tankdyn_core::reference::python_with(&["numpy", "scipy.signal"], TEST) else {
+        return;
+    };
+    let script = write(&dir, "reference.py", REFERENCE_PY);
+    for (channel, ps) in [(ch, "[0, 50, 95, 99.9, 100]"), ("hull.pitch", "[50, 95]")] {
+        let o = Command::new(&py)
+            .arg(&script)
+            .arg(dir.join("r/timeseries.csv"))
+            .args([channel, ps])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!((r["fs"].as_f64().unwrap() - 1000.0).abs() < 1e-6);
+        let want: Vec<f64> = serde_json::from_str(ps).unwrap();
+        for (p, v) in want.iter().zip(r["percentiles"].as_array().unwrap()) {
+            let name = if p.fract() == 0.0 {
+                format!("{channel}_abs_p{}", *p as i64)
+            } else {
+                format!("{channel}_abs_p{p}")
+            };
+            let (a, b) = (get(case, &name), v.as_f64().unwrap());
+            assert!(rel(a, b) < 1e-12, "{name}: study {a} vs numpy {b}");
+        }
+        if channel != ch {
+            continue;
+        }
+        for w in ["wk", "wd"] {
+            for fig in ["weighted_rms", "vdv", "crest_factor", "mtvv"] {
+                let (a, b) = (
+                    get(case, &format!("{ch}_{fig}_{w}")),
+                    r[w][fig].as_f64().unwrap(),
+                );
+                println!(
+                    "{ch} {fig} {w}: study {a}, reference {b}, rel {:.2e}",
+                    rel(a, b)
+                );
+                assert!(rel(a, b) < 1e-9, "{fig}_{w}: study {a} vs reference {b}");
+            }
+        }
+    }
+    // the Monte Carlo statistics carry the new metrics, at both design points
+    let stats = std::fs::read_to_string(dir.join("s/study_stats.csv")).unwrap();
+    for m in [
+        "above_wheel_1.az_abs_p95,m/s^2,2,",
+        "above_wheel_1.az_weighted_rms_wk,m/s^2,2,",
+        "above_wheel_1.az_vdv_wd,m/s^1.75,2,",
+        "above_wheel_1.az_crest_factor_wk,,2,",
+    ] {
+        assert_eq!(stats.matches(m).count(), 2, "{m} not twice in\n{stats}");
+    }
+    // the plot against the damper factor has six panels: the two channels' RMS, the two
+    // weighted RMS, the gun's and the muzzle's elevation errors (PNG height 300 + 250 × 6)
+    let png = std::fs::read(dir.join("s/plot_1.png")).unwrap();
+    let height = u32::from_be_bytes(png[20..24].try_into().unwrap());
+    assert_eq!(height, 300 + 250 * 6);
+}
+
+#[test]
+fn bad_percentile_and_comfort_keys_are_refused_at_file_line_and_key() {
+    let dir = tmp("study", "comfort_errors");
+    let study = |name: &str, metrics: &str| {
+        write(
+            &dir,
+            name,
+            &format!(
+                "scenario = \"t72_class_d_20kmh\"\n[monte_carlo]\nseeds = 2\n[metrics]\n{metrics}\n"
+            ),
+        )
+    };
+    let cases = [
+        (
+            "p120.toml",
+            "percentiles = [50,\n  120]",
+            vec![
+                "p120.toml:6",
+                "metrics.percentiles[1]",
+                "from 0 to 100",
+                "120",
+            ],
+        ),
+        (
+            "weighting.toml",
+            "comfort = [{ channel = \"above_wheel_1.az\", weighting = \"Wq\" }]",
+            vec![
+                "weighting.toml:5",
+                "metrics.comfort[0].weighting",
+                "unknown",
+                "Wq",
+                "Wk",
+            ],
+        ),
+        (
+            "pitch.toml",
+            "comfort = [\n  { channel = \"hull.pitch\", weighting = \"Wk\" }]",
+            vec![
+                "pitch.toml:6",
+                "metrics.comfort[0].channel",
+                "hull.pitch",
+                "rad",
+                "not an acceleration",
+            ],
+        ),
+        (
+            "nochannel.toml",
+            "comfort = [{ channel = \"driver.az\", weighting = \"Wk\" }]",
+            vec!["metrics.comfort[0].channel", "no channel `driver.az`"],
+        ),
+        (
+            "rate.toml",
+            "comfort = [{ channel = \"above_wheel_1.az\", weighting = \"Wk\" }]",
+            vec!["metrics.comfort[0].weighting", "output_rate"],
+        ),
+        (
+            "typo.toml",
+            "comfort = [{ channel = \"above_wheel_1.az\", weigting = \"Wk\" }]",
+            vec!["typo.toml:5", "weigting"],
+        ),
+    ];
+    for (name, metrics, want) in cases {
+        let f = study(name, metrics);
+        if name == "rate.toml" {
+            // 20 Hz outputs cannot carry the Wk weighting (corners up to 12.5 Hz)
+            let t = std::fs::read_to_string(&f).unwrap();
+            std::fs::write(
+                &f,
+                t.replace("[monte_carlo]", "set = [\"output_rate=20\"]\n[monte_carlo]"),
+            )
+            .unwrap();
+        }
+        for cmd in ["plan", "run"] {
+            let o = tankdyn(
+                &dir,
+                &["study", cmd, f.to_str().unwrap(), "--quiet"]
+                    [..if cmd == "plan" { 3 } else { 4 }],
+            );
+            assert_bad_input(&o, &want);
+        }
+    }
+}

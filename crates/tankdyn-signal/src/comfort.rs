@@ -207,6 +207,64 @@ fn vdv_of_weighted(aw: &[f64], fs: f64) -> f64 {
     (aw.iter().map(|v| v.powi(4)).sum::<f64>() / fs).powf(0.25)
 }
 
+/// Integration time of the running RMS behind the MTVV [s] (ISO 2631-1 §6.3.1 recommends 1 s).
+pub const MTVV_INTEGRATION_TIME: f64 = 1.0;
+
+/// Maximum transient vibration value [unit of `aw`] (ISO 2631-1 §6.3.1): the largest running
+/// RMS `[1/τ ∫_{t0−τ}^{t0} a_w² dt]^½` of the weighted signal `aw` sampled at `fs` [Hz], linear
+/// integration over the last `m = round(τ·fs)` samples (rectangle rule, `τ` =
+/// [`MTVV_INTEGRATION_TIME`]). Before the first sample the signal is taken as zero (an
+/// instrument started from rest), so a record shorter than τ gives `√(Σ a_w²/m)`.
+fn mtvv_of_weighted(aw: &[f64], fs: f64) -> f64 {
+    let m = ((MTVV_INTEGRATION_TIME * fs).round() as usize).max(1);
+    let (mut sum, mut best) = (0.0f64, 0.0f64);
+    for (k, v) in aw.iter().enumerate() {
+        sum += v * v;
+        if k >= m {
+            sum -= aw[k - m] * aw[k - m];
+        }
+        best = best.max(sum);
+    }
+    (best.max(0.0) / m as f64).sqrt()
+}
+
+/// ISO 2631-1 figures of one weighted acceleration (basic and additional evaluation methods).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WeightedFigures {
+    pub weighting: Weighting,
+    /// Weighted RMS a_w [m/s²] (§6.1).
+    pub weighted_rms: f64,
+    /// Vibration dose value [m/s^1.75] (§6.3.2).
+    pub vdv: f64,
+    /// Crest factor of the weighted signal, peak/RMS [-] (§6.2.1: the basic method holds ≤ 9).
+    pub crest_factor: f64,
+    /// Maximum transient vibration value, 1 s running RMS [m/s²] (§6.3.1).
+    pub mtvv: f64,
+    /// True when the 100 Hz band-limiting low pass was left out (fs < 250 Hz).
+    pub band_limit_omitted: bool,
+}
+
+/// Weighted RMS, VDV, crest factor and MTVV of the acceleration `a` [m/s²] sampled at `fs`
+/// [Hz] under weighting `w` (causal filtering from rest). Errors on empty or non-finite input
+/// and when `fs` is too low for the weighting.
+pub fn weighted_figures(a: &[f64], fs: f64, w: Weighting) -> Result<WeightedFigures> {
+    check_finite(a)?;
+    let wf = w.filter(fs)?;
+    Ok(figures_of_weighted(&wf, &wf.sos.filter(a)))
+}
+
+fn figures_of_weighted(wf: &WeightingFilter, aw: &[f64]) -> WeightedFigures {
+    let fs = wf.sos.fs;
+    WeightedFigures {
+        weighting: wf.weighting,
+        weighted_rms: stats::rms(aw),
+        vdv: vdv_of_weighted(aw, fs),
+        crest_factor: stats::crest_factor(aw),
+        mtvv: mtvv_of_weighted(aw, fs),
+        band_limit_omitted: wf.band_limit_omitted,
+    }
+}
+
 /// Combined seat value `√((1.4·a_wx)² + (1.4·a_wy)² + a_wz²)` [m/s²] for a seated person
 /// (ISO 2631-1 §8.2, comfort multiplying factors k_x = k_y = 1.4, k_z = 1).
 pub fn combined_seat_value(awx: f64, awy: f64, awz: f64) -> f64 {
@@ -321,11 +379,11 @@ pub fn comfort_metrics(az: &[f64], fs: f64) -> Result<ComfortReport> {
     let (mut wrms, mut vdv_wk, mut cf, mut omitted) = (None, None, None, false);
     match Weighting::Wk.filter(fs) {
         Ok(wf) => {
-            let aw = wf.sos.filter(az);
-            wrms = Some(stats::rms(&aw));
-            vdv_wk = Some(vdv_of_weighted(&aw, fs));
-            cf = Some(stats::crest_factor(&aw));
-            omitted = wf.band_limit_omitted;
+            let f = figures_of_weighted(&wf, &wf.sos.filter(az));
+            wrms = Some(f.weighted_rms);
+            vdv_wk = Some(f.vdv);
+            cf = Some(f.crest_factor);
+            omitted = f.band_limit_omitted;
         }
         Err(e) => note(e),
     }
@@ -539,6 +597,35 @@ mod tests {
         let v = vdv_of_weighted(&x, fs);
         let expect = (3.0 / 8.0 * 16.0 * 10.0f64).powf(0.25);
         assert!((v / expect - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn mtvv_is_the_largest_one_second_running_rms() {
+        let fs = 1000.0;
+        // A 4 Hz sinusoid: every 1 s window holds whole periods, so MTVV = A/√2 exactly.
+        let a = 1.7;
+        let x: Vec<f64> = (0..10_000)
+            .map(|i| a * (TWO_PI * 4.0 * i as f64 / fs).sin())
+            .collect();
+        let m = mtvv_of_weighted(&x, fs);
+        assert!((m / (a / 2f64.sqrt()) - 1.0).abs() < 1e-12, "{m}");
+        // A 0.25 s burst of A in silence: the window that holds it gives A·√0.25, while the
+        // RMS over 10 s is A·√0.025: MTVV/a_w = √10.
+        let mut b = vec![0.0; 10_000];
+        b[3_000..3_250].iter_mut().for_each(|v| *v = a);
+        let m = mtvv_of_weighted(&b, fs);
+        assert!((m - a * 0.5).abs() < 1e-12, "{m}");
+        assert!((m / stats::rms(&b) - 10f64.sqrt()).abs() < 1e-9);
+        // Shorter than τ: the signal before the start counts as zero.
+        assert!((mtvv_of_weighted(&[2.0; 250], fs) - 1.0).abs() < 1e-12);
+        // The figures of one weighting agree with the report's (one implementation).
+        let r = comfort_metrics(&x, fs).unwrap();
+        let f = weighted_figures(&x, fs, Weighting::Wk).unwrap();
+        assert_eq!(Some(f.weighted_rms), r.weighted_rms_wk);
+        assert_eq!(Some(f.vdv), r.vdv_wk);
+        assert_eq!(Some(f.crest_factor), r.crest_factor_wk);
+        assert!(f.mtvv >= f.weighted_rms);
+        assert!(weighted_figures(&x, 20.0, Weighting::Wk).is_err());
     }
 
     #[test]

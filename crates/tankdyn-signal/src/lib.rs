@@ -3,9 +3,9 @@
 //! - [`spectral`]: Welch PSD, cross-spectral density, H1 transfer function and coherence,
 //!   with the conventions of `scipy.signal.welch` / `csd` / `coherence`.
 //! - [`stats`]: running statistics (RMS, peak, mean, min, max, over a time window), crest
-//!   factor, std, band RMS, spectral peak / natural frequency.
-//! - [`comfort`]: ISO 2631-1 weightings Wk, Wd, Wf as filters, weighted RMS, VDV, combined
-//!   seat value, absorbed power (6 W), the 2.5 g shock criterion, [`comfort::ComfortReport`].
+//!   factor, std, percentiles (numpy's linear method), band RMS, spectral peak / natural frequency.
+//! - [`comfort`]: ISO 2631-1 weightings Wk, Wd, Wf as filters, weighted RMS, VDV, MTVV, crest
+//!   factor ([`comfort::weighted_figures`]), combined seat value, absorbed power (6 W), the 2.5 g shock criterion, [`comfort::ComfortReport`].
 //! - [`filter`]: second-order-section IIR filters, Butterworth designs, zero-phase filtering.
 //! - [`resample`]: time-base checks, linear resampling, delay estimation by cross-correlation.
 //!

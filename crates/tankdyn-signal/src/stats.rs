@@ -171,6 +171,32 @@ pub fn crest_factor(x: &[f64]) -> f64 {
     r.peak() / r.rms()
 }
 
+/// Percentiles `ps` [%] (each 0 ..= 100) of `x` by linear interpolation between order
+/// statistics: with `x` sorted ascending and `h = (n − 1)·p/100`, the value
+/// `x[⌊h⌋] + (h − ⌊h⌋)·(x[⌊h⌋ + 1] − x[⌊h⌋])` (Hyndman & Fan's definition 7, numpy's default
+/// `method="linear"`). Sorts `x` in place (no allocation besides the result). Errors on an
+/// empty or non-finite `x` or a percentile outside 0 ..= 100.
+pub fn percentiles(x: &mut [f64], ps: &[f64]) -> Result<Vec<f64>> {
+    check_finite(x)?;
+    if let Some(p) = ps.iter().find(|p| !(0.0..=100.0).contains(*p)) {
+        return Err(SignalError::InvalidParameter {
+            name: "percentile",
+            rule: format!("must be from 0 to 100 [%], not {p}"),
+        });
+    }
+    x.sort_unstable_by(f64::total_cmp);
+    let n = x.len();
+    Ok(ps
+        .iter()
+        .map(|p| {
+            let h = (n - 1) as f64 * p / 100.0;
+            let k = (h.floor() as usize).min(n - 1);
+            let next = x[(k + 1).min(n - 1)];
+            x[k] + (h - k as f64) * (next - x[k])
+        })
+        .collect())
+}
+
 /// The usual time-domain statistics of one channel.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Stats {
@@ -320,6 +346,28 @@ pub fn natural_frequency_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn percentiles_interpolate_linearly_between_order_statistics() {
+        // Sorted: 1 1 3 4 5; h = 4·p/100. Hand values (numpy.percentile gives the same):
+        // p0 → 1, p10 (h 0.4) → 1, p30 (h 1.2) → 1 + 0.2·2 = 1.4, p50 (h 2) → 3,
+        // p95 (h 3.8) → 4 + 0.8·1 = 4.8, p100 → 5.
+        let mut x = [3.0, 1.0, 4.0, 1.0, 5.0];
+        let p = percentiles(&mut x, &[0.0, 10.0, 30.0, 50.0, 95.0, 100.0]).unwrap();
+        let want = [1.0, 1.0, 1.4, 3.0, 4.8, 5.0];
+        for (a, b) in p.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12, "{p:?}");
+        }
+        assert_eq!(
+            percentiles(&mut [2.5], &[0.0, 50.0, 100.0]).unwrap(),
+            [2.5; 3]
+        );
+        for bad in [120.0, -1.0, f64::NAN] {
+            assert!(percentiles(&mut [1.0, 2.0], &[bad]).is_err(), "{bad}");
+        }
+        assert!(percentiles(&mut [], &[50.0]).is_err());
+        assert!(percentiles(&mut [1.0, f64::NAN], &[50.0]).is_err());
+    }
 
     /// The running statistics equal the two-pass definitions bit for bit (sums in sample
     /// order), over a window too; empty ones are NaN.

@@ -528,6 +528,9 @@ pub struct MbOutcome {
     pub error: Option<SimError>,
     /// The run stopped because a track was thrown.
     pub thrown_track: bool,
+    /// The recorded samples (every channel but the pin tensions, from the end of settling,
+    /// every output interval), for a caller's own figures (a study's percentiles and ISO 2631).
+    pub samples: MemoryRecorder,
 }
 
 fn report_json(r: &tankdyn_tracked::RunReport) -> serde_json::Value {
@@ -752,6 +755,7 @@ pub fn execute(
         ratio,
         error,
         thrown_track: thrown,
+        samples: mem,
     })
 }
 

@@ -253,21 +253,49 @@ pub fn title(sc: &tankdyn_spec::LoadedScenario, sets: &[String]) -> String {
     }
 }
 
-/// Keeps running statistics of every channel and nothing else.
+/// Keeps running statistics of every channel and, of the few channels named in `keep`, their
+/// samples (for percentiles and ISO 2631 figures): memory is the statistics plus
+/// `keep.len() × capacity` samples, reserved in `begin` (before the first step).
 #[derive(Debug, Default)]
 pub struct StatsRecorder {
     pub channels: Vec<Channel>,
     pub stats: Vec<RunningStats>,
+    /// Names of the channels whose samples are kept (set before the run).
+    pub keep: Vec<String>,
+    /// Samples reserved for each kept channel (the run's sample count; more still works, by
+    /// growing the buffer).
+    pub capacity: usize,
+    /// `(channel index, samples)` of each name of `keep` that is a channel, in `keep`'s order.
+    pub samples: Vec<(usize, Vec<f64>)>,
+}
+
+impl StatsRecorder {
+    /// The kept samples of channel `name`, if it was kept.
+    pub fn samples_of(&self, name: &str) -> Option<&[f64]> {
+        self.samples
+            .iter()
+            .find(|(j, _)| self.channels[*j].name == name)
+            .map(|(_, v)| v.as_slice())
+    }
 }
 
 impl Recorder for StatsRecorder {
     fn begin(&mut self, channels: &[Channel]) {
         self.channels = channels.to_vec();
         self.stats = vec![RunningStats::default(); channels.len()];
+        self.samples = self
+            .keep
+            .iter()
+            .filter_map(|n| channels.iter().position(|c| &c.name == n))
+            .map(|j| (j, Vec::with_capacity(self.capacity)))
+            .collect();
     }
     fn record(&mut self, _t: f64, values: &[f64]) -> ControlFlow<()> {
         for (v, s) in values.iter().zip(self.stats.iter_mut()) {
             s.push(*v);
+        }
+        for (j, kept) in &mut self.samples {
+            kept.push(values[*j]);
         }
         ControlFlow::Continue(())
     }

@@ -340,20 +340,40 @@ pub fn simulate<R: Recorder + ?Sized>(
     (result, s.armament_summary().cloned())
 }
 
-/// A ride run kept in memory (statistics only, no files): for studies.
+/// A ride run kept in memory (statistics, and the samples of the channels asked for; no
+/// files): for studies.
 pub struct InMemory {
     pub channels: Vec<tankdyn_core::Channel>,
     pub stats: Vec<crate::results::RunningStats>,
+    /// The samples of the kept channels (from t = 0, every output interval), by name.
+    pub samples: Vec<(String, Vec<f64>)>,
+    /// Sample rate of the outputs [Hz].
+    pub fs: f64,
     pub modes: Vec<tankdyn_ride::Mode>,
     pub armament: Option<tankdyn_armament::StabilisationSummary>,
     pub error: Option<SimError>,
 }
 
-/// Runs a ride scenario with running statistics of every channel and no files.
-pub fn run_in_memory(sc: &LoadedScenario, stop: &crate::progress::Stop) -> Result<InMemory> {
+/// Runs a ride scenario with running statistics of every channel and no files, keeping the
+/// samples of the channels named in `keep` (room for the whole run reserved before it starts).
+pub fn run_in_memory(
+    sc: &LoadedScenario,
+    keep: &[String],
+    stop: &crate::progress::Stop,
+) -> Result<InMemory> {
     let armament = crate::armament::armament_setup(sc)?;
     let setup = ride_setup(sc)?;
-    let mut stats = crate::results::StatsRecorder::default();
+    let o = &setup.opts;
+    let mut stats = crate::results::StatsRecorder {
+        keep: keep.to_vec(),
+        // the sample at t = 0 and one per output interval (RideModel::run_intervals)
+        capacity: if keep.is_empty() {
+            0
+        } else {
+            (o.duration / o.output_dt + 1e-9).floor() as usize + 1
+        },
+        ..Default::default()
+    };
     let mut rec = Monitor {
         inner: &mut stats,
         progress: &mut crate::progress::NoProgress,
@@ -371,7 +391,14 @@ pub fn run_in_memory(sc: &LoadedScenario, stop: &crate::progress::Stop) -> Resul
         (Ok(_), Some(t)) => Some(SimError::Interrupted { time: t }),
         (Ok(_), None) => None,
     };
+    let samples = stats
+        .samples
+        .into_iter()
+        .map(|(j, v)| (stats.channels[j].name.clone(), v))
+        .collect();
     Ok(InMemory {
+        samples,
+        fs: 1.0 / setup.opts.output_dt,
         channels: stats.channels,
         stats: stats.stats,
         modes: setup.model.modes(),

@@ -109,6 +109,23 @@ pub struct Metrics {
     /// Channels whose RMS and peak are columns (docs/channels.md); default: the model's.
     #[serde(default)]
     pub channels: Vec<String>,
+    /// Percentiles [%] (0 ..= 100) of the absolute value |x| of each chosen channel over the
+    /// run's samples (linear interpolation, numpy's default): columns `<channel>_abs_p<p>`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub percentiles: Vec<f64>,
+    /// ISO 2631-1 figures (weighted RMS, VDV, crest factor, MTVV) of acceleration channels.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub comfort: Vec<ComfortMetric>,
+}
+
+/// One acceleration channel and the ISO 2631-1 weighting its figures are computed with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComfortMetric {
+    /// A channel in m/s² (docs/channels.md), e.g. `driver.az`.
+    pub channel: String,
+    /// `Wk` (vertical, z), `Wd` (horizontal, x and y) or `Wf` (motion sickness, vertical).
+    pub weighting: String,
 }
 
 /// A study file as written.
@@ -163,6 +180,10 @@ pub struct Plan {
     /// The varied parameters' paths (the table's parameter columns).
     pub columns: Vec<String>,
     pub cases: Vec<PlannedCase>,
+    /// The columns `[metrics]` asks for (name, unit; empty: dimensionless), on the base
+    /// scenario's channels: RMS and peak, percentiles, ISO 2631-1 figures. The model adds its
+    /// own (modes, armament errors, multibody figures).
+    pub metric_columns: Vec<(String, String)>,
     /// Identifies the cases (tankdyn version, scenario, every case's assignments):
     /// shards and resumed rows of another study are refused.
     pub fingerprint: String,
@@ -201,6 +222,7 @@ pub fn plan(file: &str, doc: &Document, spec: StudySpec) -> Result<Plan> {
         ));
     }
     let base = files::scenario(scenario.as_deref(), &spec.set)?;
+    let metric_columns = check_metrics(&spec, &base, &bad)?;
     let mut axes = Vec::new();
     for (i, p) in spec.parameters.iter().enumerate() {
         axes.push(axis_values(&spec, p, &|k: &str, r: String| {
@@ -274,9 +296,10 @@ pub fn plan(file: &str, doc: &Document, spec: StudySpec) -> Result<Plan> {
             });
         }
     }
-    let fingerprint = fingerprint(&scenario, &cases);
+    let fingerprint = fingerprint(&scenario, &spec.metrics, &cases);
     Ok(Plan {
         file: file.to_string(),
+        metric_columns,
         columns: spec.parameters.iter().map(|p| p.path.clone()).collect(),
         spec,
         scenario,
@@ -422,8 +445,121 @@ fn latin_hypercube_column(n: usize, seed: u64, path: &str) -> Vec<f64> {
         .collect()
 }
 
-/// FNV-1a over tankdyn's version, the scenario and every case's assignments, in hex.
-fn fingerprint(scenario: &Option<String>, cases: &[PlannedCase]) -> String {
+/// Checks `[metrics]` against the base scenario (the channels its run records) and gives the
+/// columns it asks for. A percentile outside 0 ..= 100, an unknown weighting, a comfort
+/// channel that is not an acceleration (m/s²) or a weighting the output rate cannot carry is
+/// refused at its key. Channel names are checked here unless a parameter changes the vehicle
+/// or the outputs (then each case checks its own).
+fn check_metrics(
+    spec: &StudySpec,
+    base: &tankdyn_spec::LoadedScenario,
+    bad: &dyn Fn(&str, String) -> SimError,
+) -> Result<Vec<(String, String)>> {
+    let m = &spec.metrics;
+    for (k, &p) in m.percentiles.iter().enumerate() {
+        if !(0.0..=100.0).contains(&p) {
+            return Err(bad(
+                &format!("metrics.percentiles[{k}]"),
+                format!("a percentile of |x| must be from 0 to 100 [%], not {p}"),
+            ));
+        }
+        if m.percentiles[..k].contains(&p) {
+            return Err(bad(
+                &format!("metrics.percentiles[{k}]"),
+                format!("{p} is listed twice"),
+            ));
+        }
+    }
+    for (k, c) in m.comfort.iter().enumerate() {
+        let key = format!("metrics.comfort[{k}]");
+        let Some(w) = sweep::weighting(&c.weighting) else {
+            return Err(bad(
+                &format!("{key}.weighting"),
+                format!(
+                    "unknown ISO 2631-1 weighting `{}`: Wk (vertical, z), Wd (horizontal, x and y) \
+                     or Wf (motion sickness, vertical)",
+                    c.weighting
+                ),
+            ));
+        };
+        if let Err(e) = w.filter(base.spec.output_rate) {
+            return Err(bad(
+                &format!("{key}.weighting"),
+                format!("{e} (the scenario's output_rate)"),
+            ));
+        }
+        if m.comfort[..k]
+            .iter()
+            .any(|d| d.channel == c.channel && sweep::weighting(&d.weighting) == Some(w))
+        {
+            return Err(bad(
+                &key,
+                format!("`{}` with {} is listed twice", c.channel, w.name()),
+            ));
+        }
+    }
+    let list = sweep::channel_list(base)?;
+    let unit = |ch: &str| list.iter().find(|c| c.name == ch).map(|c| c.unit.clone());
+    let per_case = spec
+        .parameters
+        .iter()
+        .any(|p| p.path == "vehicle" || p.path.starts_with("outputs."));
+    let known = || {
+        list.iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if !per_case {
+        for (k, ch) in m.channels.iter().enumerate() {
+            if unit(ch).is_none() {
+                return Err(bad(
+                    &format!("metrics.channels[{k}]"),
+                    format!(
+                        "no channel `{ch}` in this scenario's run (channels: {})",
+                        known()
+                    ),
+                ));
+            }
+        }
+    }
+    for (k, c) in m.comfort.iter().enumerate() {
+        let key = format!("metrics.comfort[{k}].channel");
+        match unit(&c.channel) {
+            None if per_case => {}
+            None => {
+                return Err(bad(
+                    &key,
+                    format!(
+                        "no channel `{}` in this scenario's run (channels: {})",
+                        c.channel,
+                        known()
+                    ),
+                ));
+            }
+            Some(u) if u != sweep::ACCELERATION_UNIT => {
+                return Err(bad(
+                    &key,
+                    format!(
+                        "`{}` is in {u}, not an acceleration: ISO 2631-1 weights accelerations \
+                         in {}",
+                        c.channel,
+                        sweep::ACCELERATION_UNIT
+                    ),
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    let channels = sweep::chosen_channels(base, m);
+    Ok(sweep::metric_columns(&channels, m, &|ch| {
+        unit(ch).unwrap_or_default()
+    }))
+}
+
+/// FNV-1a over tankdyn's version, the scenario, the metrics and every case's assignments, in
+/// hex: rows of another study, or of the same cases with other metrics, are refused.
+fn fingerprint(scenario: &Option<String>, metrics: &Metrics, cases: &[PlannedCase]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |s: &str| {
         for b in s.bytes().chain([0u8]) {
@@ -432,6 +568,7 @@ fn fingerprint(scenario: &Option<String>, cases: &[PlannedCase]) -> String {
     };
     eat(env!("CARGO_PKG_VERSION"));
     eat(scenario.as_deref().unwrap_or(files::DEFAULT_SCENARIO));
+    eat(&serde_json::to_string(metrics).unwrap_or_default());
     for c in cases {
         for s in &c.sets {
             eat(s);
@@ -712,7 +849,7 @@ fn run_one(plan: &Plan, c: &PlannedCase, folder: &Path, stop: &Stop) -> StudyRow
         Err(SimError::Interrupted { time: 0.0 })
     } else {
         files::scenario(plan.scenario.as_deref(), &c.sets)
-            .and_then(|sc| sweep::run_case(&sc, &plan.spec.metrics.channels, &dir, stop))
+            .and_then(|sc| sweep::run_case(&sc, &plan.spec.metrics, &dir, stop))
     };
     let Row {
         status,
@@ -1036,12 +1173,13 @@ fn stats_csv(plan: &Plan, stats: &[MetricStats], units: &BTreeMap<String, String
     String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
 }
 
-/// The metrics a study's plots show: each chosen channel's RMS (or the model's defaults
-/// present in the rows), and the gun's and muzzle's elevation errors when there.
+/// The metrics a study's plots show (at most 6 panels, in this order): each chosen channel's
+/// RMS (or the model's defaults present in the rows), each comfort channel's weighted RMS
+/// a_w, the gun's and muzzle's elevation errors when there, and the largest percentile of
+/// each chosen channel.
 fn plotted_metrics(plan: &Plan, figs: &[String]) -> Vec<String> {
-    let mut m: Vec<String> = plan
-        .spec
-        .metrics
+    let metrics = &plan.spec.metrics;
+    let mut m: Vec<String> = metrics
         .channels
         .iter()
         .map(|c| format!("{c}_rms"))
@@ -1054,6 +1192,15 @@ fn plotted_metrics(plan: &Plan, figs: &[String]) -> Vec<String> {
             .cloned()
             .collect();
     }
+    let rms: Vec<String> = m.clone();
+    for c in &metrics.comfort {
+        m.push(format!(
+            "{}_weighted_rms_{}",
+            c.channel,
+            c.weighting.trim().to_ascii_lowercase()
+        ));
+    }
+    m.retain(|x| figs.contains(x));
     for f in [
         "gun_elevation_error_mrad_rms",
         "muzzle_elevation_error_mrad_rms",
@@ -1062,7 +1209,20 @@ fn plotted_metrics(plan: &Plan, figs: &[String]) -> Vec<String> {
             m.push(f.to_string());
         }
     }
-    m.truncate(4);
+    if let Some(p) = metrics.percentiles.iter().copied().reduce(f64::max) {
+        m.extend(
+            rms.iter()
+                .map(|r| {
+                    format!(
+                        "{}_abs_{}",
+                        r.trim_end_matches("_rms"),
+                        sweep::percentile_name(p)
+                    )
+                })
+                .filter(|x| figs.contains(x)),
+        );
+    }
+    m.truncate(6);
     m
 }
 

@@ -22,6 +22,7 @@ use tankdyn_spec::{LoadedScenario, ModelKind};
 use crate::error::{Result, SimError};
 use crate::files;
 use crate::progress::{Progress, Stop};
+use crate::study::Metrics;
 
 /// One varied parameter (an axis of the study).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -354,21 +355,173 @@ pub(crate) type Figures = (
     std::collections::BTreeMap<String, String>,
 );
 
+/// The channels a case tabulates: the metrics' (`[metrics] channels`, `--channels`), or the
+/// model's defaults.
+pub(crate) fn chosen_channels(sc: &LoadedScenario, metrics: &Metrics) -> Vec<String> {
+    if metrics.channels.is_empty() {
+        default_channels(sc)
+    } else {
+        metrics.channels.clone()
+    }
+}
+
+/// The channels whose samples a case keeps: the chosen channels when percentiles are asked
+/// for, and every comfort channel (each once).
+fn sampled_channels(sc: &LoadedScenario, metrics: &Metrics) -> Vec<String> {
+    let mut keep: Vec<String> = Vec::new();
+    if !metrics.percentiles.is_empty() {
+        keep.extend(chosen_channels(sc, metrics));
+    }
+    keep.extend(metrics.comfort.iter().map(|c| c.channel.clone()));
+    let mut seen = std::collections::BTreeSet::new();
+    keep.retain(|c| seen.insert(c.clone()));
+    keep
+}
+
+/// The column suffix of a percentile: `p95`, `p99.9`.
+pub(crate) fn percentile_name(p: f64) -> String {
+    if p.fract() == 0.0 {
+        format!("p{}", p as i64)
+    } else {
+        format!("p{p}")
+    }
+}
+
+/// The ISO 2631-1 weighting named `name` (`Wk`, `Wd`, `Wf`, any case).
+pub(crate) fn weighting(name: &str) -> Option<tankdyn_signal::Weighting> {
+    use tankdyn_signal::Weighting::*;
+    [Wk, Wd, Wf]
+        .into_iter()
+        .find(|w| w.name().eq_ignore_ascii_case(name.trim()))
+}
+
+/// Unit of the channels ISO 2631-1 weights (translational accelerations).
+pub const ACCELERATION_UNIT: &str = "m/s^2";
+
+/// The columns (name, unit; empty: dimensionless) the metrics add to the model's figures, for
+/// the chosen channels of unit `unit_of(channel)`: RMS and peak, the percentiles of |x|, and
+/// the ISO 2631-1 figures of each comfort channel. One list for the plan and the case runner.
+pub fn metric_columns(
+    channels: &[String],
+    metrics: &Metrics,
+    unit_of: &dyn Fn(&str) -> String,
+) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for ch in channels {
+        let u = unit_of(ch);
+        out.push((format!("{ch}_rms"), u.clone()));
+        out.push((format!("{ch}_peak"), u.clone()));
+        for &p in &metrics.percentiles {
+            out.push((format!("{ch}_abs_{}", percentile_name(p)), u.clone()));
+        }
+    }
+    for c in &metrics.comfort {
+        let w = c.weighting.trim().to_ascii_lowercase();
+        let ch = &c.channel;
+        out.push((format!("{ch}_weighted_rms_{w}"), ACCELERATION_UNIT.into()));
+        out.push((format!("{ch}_vdv_{w}"), "m/s^1.75".into()));
+        out.push((format!("{ch}_crest_factor_{w}"), String::new()));
+        out.push((format!("{ch}_mtvv_{w}"), ACCELERATION_UNIT.into()));
+    }
+    out
+}
+
+/// The channels (names and units) a scenario's run records, from its model set up but not
+/// run (the ride model and its armament; the multibody vehicle built, not settled).
+pub fn channel_list(sc: &LoadedScenario) -> Result<Vec<tankdyn_core::Channel>> {
+    let arm = crate::armament::armament_setup(sc)?;
+    let run = |e: crate::stepper::StepError| SimError::from(e);
+    Ok(match sc.spec.model {
+        ModelKind::Multibody => {
+            let s = crate::multibody::setup(sc)?;
+            let tm = crate::multibody::build(sc, &s)?;
+            crate::stepper::TrackedStepper::new(tm, arm.as_ref(), s.output_interval)
+                .map_err(run)?
+                .channels()
+                .to_vec()
+        }
+        _ => crate::stepper::RideStepper::new(&crate::ride::ride_setup(sc)?, arm.as_ref())
+            .map_err(run)?
+            .channels()
+            .to_vec(),
+    })
+}
+
+/// The figures that need a channel's samples (`(name, samples)`, sampled at `fs` [Hz]): the
+/// ISO 2631-1 figures of each comfort channel, then the percentiles of |x| of each chosen
+/// channel (the samples are made absolute and sorted in place: no copy).
+fn sample_figures(
+    metrics: &Metrics,
+    channels: &[String],
+    samples: &mut [(String, Vec<f64>)],
+    fs: f64,
+    unit_of: &dyn Fn(&str) -> Option<String>,
+    f: &mut std::collections::BTreeMap<String, f64>,
+) -> Result<()> {
+    let no_samples = |ch: &str| SimError::input(format!("--channels: no channel `{ch}` sampled"));
+    let signal =
+        |ch: &str, e: tankdyn_signal::SignalError| SimError::run(format!("channel `{ch}`: {e}"));
+    for c in &metrics.comfort {
+        let ch = &c.channel;
+        let w = weighting(&c.weighting).ok_or_else(|| {
+            SimError::input(format!(
+                "metrics.comfort: unknown weighting `{}` (Wk, Wd, Wf)",
+                c.weighting
+            ))
+        })?;
+        match unit_of(ch) {
+            None => return Err(no_samples(ch)),
+            Some(u) if u != ACCELERATION_UNIT => {
+                return Err(SimError::input(format!(
+                    "metrics.comfort: `{ch}` is in {u}, not an acceleration in {ACCELERATION_UNIT}"
+                )));
+            }
+            Some(_) => {}
+        }
+        let x = samples
+            .iter()
+            .find(|(n, _)| n == ch)
+            .ok_or_else(|| no_samples(ch))?;
+        let r =
+            tankdyn_signal::comfort::weighted_figures(&x.1, fs, w).map_err(|e| signal(ch, e))?;
+        let w = w.name().to_ascii_lowercase();
+        f.insert(format!("{ch}_weighted_rms_{w}"), r.weighted_rms);
+        f.insert(format!("{ch}_vdv_{w}"), r.vdv);
+        f.insert(format!("{ch}_crest_factor_{w}"), r.crest_factor);
+        f.insert(format!("{ch}_mtvv_{w}"), r.mtvv);
+    }
+    if metrics.percentiles.is_empty() {
+        return Ok(());
+    }
+    for ch in channels {
+        let (_, x) = samples
+            .iter_mut()
+            .find(|(n, _)| n == ch)
+            .ok_or_else(|| no_samples(ch))?;
+        x.iter_mut().for_each(|v| *v = v.abs());
+        let p = tankdyn_signal::stats::percentiles(x, &metrics.percentiles)
+            .map_err(|e| signal(ch, e))?;
+        for (&q, v) in metrics.percentiles.iter().zip(p) {
+            f.insert(format!("{ch}_abs_{}", percentile_name(q)), v);
+        }
+    }
+    Ok(())
+}
+
 /// Runs one case (ride in memory; multibody into `dir`) and returns its figures with units.
 pub(crate) fn run_case(
     sc: &LoadedScenario,
-    channels: &[String],
+    metrics: &Metrics,
     dir: &std::path::Path,
     stop: &Stop,
 ) -> Result<Figures> {
     let mut f = std::collections::BTreeMap::new();
     let mut units: std::collections::BTreeMap<String, String> = std::collections::BTreeMap::new();
-    let channels = if channels.is_empty() {
-        default_channels(sc)
-    } else {
-        channels.to_vec()
-    };
-    let stats = match sc.spec.model {
+    let channels = chosen_channels(sc, metrics);
+    let keep = sampled_channels(sc, metrics);
+    // name → (RMS, peak, unit) of every channel; the kept samples; their rate [Hz]
+    type Stats = std::collections::BTreeMap<String, (f64, f64, String)>;
+    let (stats, mut samples, fs): (Stats, Vec<(String, Vec<f64>)>, f64) = match sc.spec.model {
         ModelKind::Multibody => {
             let s = crate::multibody::setup(sc)?;
             crate::results::prepare_folder(dir, false)?;
@@ -412,14 +565,20 @@ pub(crate) fn run_case(
                     f.insert(n.into(), p.frequency);
                 }
             }
-            o.summary
+            let kept = keep
+                .iter()
+                .filter_map(|c| Some((c.clone(), o.samples.column(c)?)))
+                .collect();
+            let stats = o
+                .summary
                 .statistics
                 .iter()
                 .map(|(k, v)| (k.clone(), (v.rms, v.peak, v.unit.clone())))
-                .collect::<std::collections::BTreeMap<_, _>>()
+                .collect();
+            (stats, kept, 1.0 / s.output_interval)
         }
         _ => {
-            let r = crate::ride::run_in_memory(sc, stop)?;
+            let r = crate::ride::run_in_memory(sc, &keep, stop)?;
             if let Some(e) = r.error {
                 return Err(e);
             }
@@ -443,26 +602,35 @@ pub(crate) fn run_case(
                 }
                 f.insert("stabilisation_ratio".into(), s.elevation_ratio);
             }
-            r.channels
+            let stats = r
+                .channels
                 .iter()
                 .zip(&r.stats)
                 .map(|(c, s)| (c.name.clone(), (s.rms(), s.peak(), c.unit.clone())))
-                .collect()
+                .collect();
+            (stats, r.samples, r.fs)
         }
     };
     for ch in &channels {
-        let (rms, peak, unit) = stats.get(ch).ok_or_else(|| {
-            SimError::input(format!(
+        if !stats.contains_key(ch) {
+            return Err(SimError::input(format!(
                 "--channels: no channel `{ch}` (channels: {})",
                 stats.keys().cloned().collect::<Vec<_>>().join(", ")
-            ))
-        })?;
+            )));
+        }
+    }
+    let unit_of = |ch: &str| stats.get(ch).map(|s| s.2.clone());
+    sample_figures(metrics, &channels, &mut samples, fs, &unit_of, &mut f)?;
+    let unit = |ch: &str| stats.get(ch).map(|s| s.2.clone()).unwrap_or_default();
+    for (name, u) in metric_columns(&channels, metrics, &unit) {
+        if !u.is_empty() {
+            units.insert(name, u);
+        }
+    }
+    for ch in &channels {
+        let (rms, peak, _) = &stats[ch];
         f.insert(format!("{ch}_rms"), *rms);
         f.insert(format!("{ch}_peak"), *peak);
-        if !unit.is_empty() {
-            units.insert(format!("{ch}_rms"), unit.clone());
-            units.insert(format!("{ch}_peak"), unit.clone());
-        }
     }
     Ok((f, units))
 }
@@ -503,6 +671,10 @@ pub fn run(
         .build()
         .map_err(|e| SimError::run(format!("cannot start worker threads: {e}")))?;
     let done = AtomicUsize::new(0);
+    let metrics = Metrics {
+        channels: study.channels.clone(),
+        ..Default::default()
+    };
     let progress = std::sync::Mutex::new(progress);
     let total = cases.len() as f64;
     let rows: Vec<Row> = pool.install(|| {
@@ -515,7 +687,7 @@ pub fn run(
                 let r = if stop.requested() {
                     Err(SimError::Interrupted { time: 0.0 })
                 } else {
-                    run_case(sc, &study.channels, &dir, stop)
+                    run_case(sc, &metrics, &dir, stop)
                 };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 if let Ok(mut p) = progress.lock() {

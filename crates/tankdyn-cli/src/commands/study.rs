@@ -179,5 +179,21 @@ fn plan(a: &PlanArgs) -> anyhow::Result<()> {
         };
         println!("  {:>5}  {line}", c.index);
     }
+    // the columns [metrics] asks for (the model adds its modes, armament and multibody figures)
+    let cols: Vec<String> = plan
+        .metric_columns
+        .iter()
+        .map(|(n, u)| {
+            if u.is_empty() {
+                n.clone()
+            } else {
+                format!("{n} [{u}]")
+            }
+        })
+        .collect();
+    println!(
+        "metric columns (besides the model's modes, armament and multibody figures): {}",
+        cols.join(", ")
+    );
     Ok(())
 }
