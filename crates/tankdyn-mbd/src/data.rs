@@ -108,6 +108,10 @@ pub struct Data {
     pub(crate) acc_hist: Vec<f64>,
     pub(crate) lambda_hist: Vec<f64>,
     pub(crate) h_hist: f64,
+    /// The step before that (v̇, λ at its start, its length [s]), for the quadratic predictor.
+    pub(crate) acc_hist2: Vec<f64>,
+    pub(crate) lambda_hist2: Vec<f64>,
+    pub(crate) h_hist2: f64,
     pub(crate) dqh: Vec<f64>,
     // ---- position/velocity stage results
     /// Generalised applied forces (incl. −ω×Jω), per body [F world; T body].
@@ -180,6 +184,9 @@ macro_rules! data_fields {
             acc_hist,
             lambda_hist,
             h_hist,
+            acc_hist2,
+            lambda_hist2,
+            h_hist2,
             dqh,
             qf,
             phi,
@@ -310,6 +317,9 @@ impl Data {
             acc_hist: vec![0.0; 6 * nb],
             lambda_hist: vec![0.0; m],
             h_hist: 0.0,
+            acc_hist2: vec![0.0; 6 * nb],
+            lambda_hist2: vec![0.0; m],
+            h_hist2: 0.0,
             dqh: vec![0.0; 6 * nb],
             qf: vec![0.0; 6 * nb],
             phi: vec![0.0; m],

@@ -130,6 +130,17 @@ fn save(d: &mut Data) {
     d.lambda_n.copy_from_slice(&d.lambda);
 }
 
+/// The predicted value at t_{n+1} from x_n, x_{n−1}, x_{n−2} on equal steps: constant
+/// (order 0), linear (1) or quadratic (2) extrapolation.
+#[inline]
+fn predicted(order: u8, x0: f64, x1: f64, x2: f64) -> f64 {
+    match order {
+        0 => x0,
+        1 => 2.0 * x0 - x1,
+        _ => 3.0 * (x0 - x1) + x2,
+    }
+}
+
 fn restore(d: &mut Data) {
     d.x.copy_from_slice(&d.x_n);
     d.r.copy_from_slice(&d.r_n);
@@ -152,32 +163,29 @@ fn attempt(
     let t1 = d.time + h;
     let beta_p = (1.0 - co.alpha_m) / (h * h * co.beta * (1.0 - co.alpha_f));
     let gamma_p = co.gamma / (h * co.beta);
-    // predictor: v̇_{n+1} = v̇_n (constant) or, with the `scaled` test and a step equal to the
-    // last accepted one, v̇_{n+1} = 2v̇_n − v̇_{n−1} (λ alike); a, v and Δq consistent with it:
-    // a_{n+1} = ((1 − α_f)·v̇_{n+1} + α_f·v̇_n − α_m·a_n)/(1 − α_m). Retries start from the
-    // constant predictor.
-    let slope = if model.solver.convergence == Convergence::Scaled && allow_reuse && d.h_hist == h {
-        1.0
+    // predictor: v̇_{n+1} = v̇_n (constant) or, with the `scaled` test and steps equal to
+    // the last accepted ones, extrapolated: linearly, 2v̇_n − v̇_{n−1}, after one such step,
+    // quadratically, 3v̇_n − 3v̇_{n−1} + v̇_{n−2}, after two (λ alike); a, v and Δq
+    // consistent with it: a_{n+1} = ((1 − α_f)·v̇_{n+1} + α_f·v̇_n − α_m·a_n)/(1 − α_m).
+    // Retries start from the constant predictor.
+    let order = if model.solver.convergence == Convergence::Scaled && allow_reuse && d.h_hist == h {
+        if d.h_hist2 == h { 2 } else { 1 }
     } else {
-        0.0
+        0
     };
     for i in 0..nq {
         let a_n = d.alpha_n[i];
-        let a1 = if slope == 0.0 {
-            (d.acc_n[i] - co.alpha_m * a_n) / (1.0 - co.alpha_m)
-        } else {
-            let vd = d.acc_n[i] + slope * (d.acc_n[i] - d.acc_hist[i]);
-            ((1.0 - co.alpha_f) * vd + co.alpha_f * d.acc_n[i] - co.alpha_m * a_n)
-                / (1.0 - co.alpha_m)
-        };
+        let vd = predicted(order, d.acc_n[i], d.acc_hist[i], d.acc_hist2[i]);
+        let a1 = ((1.0 - co.alpha_f) * vd + co.alpha_f * d.acc_n[i] - co.alpha_m * a_n)
+            / (1.0 - co.alpha_m);
         d.vel[i] = d.vel_n[i] + h * (1.0 - co.gamma) * a_n + h * co.gamma * a1;
         d.dqh[i] = h * d.vel_n[i] + h * h * (0.5 - co.beta) * a_n + h * h * co.beta * a1;
         d.alpha_acc[i] = a1;
-        d.acc[i] = d.acc_n[i] + slope * (d.acc_n[i] - d.acc_hist[i]);
+        d.acc[i] = vd;
     }
-    if slope != 0.0 {
+    if order > 0 {
         for r in 0..m {
-            d.lambda[r] = d.lambda_n[r] + slope * (d.lambda_n[r] - d.lambda_hist[r]);
+            d.lambda[r] = predicted(order, d.lambda_n[r], d.lambda_hist[r], d.lambda_hist2[r]);
         }
     }
     d.update_positions();
@@ -379,7 +387,7 @@ fn attempt(
         // a final evaluation is not needed: positions/velocities are updated; angles kept
         // a_{n+1} moves by (1 − α_f)/(1 − α_m) times v̇'s move from its predicted value
         for i in 0..nq {
-            let vd = d.acc_n[i] + slope * (d.acc_n[i] - d.acc_hist[i]);
+            let vd = predicted(order, d.acc_n[i], d.acc_hist[i], d.acc_hist2[i]);
             d.alpha_acc[i] += (1.0 - co.alpha_f) / (1.0 - co.alpha_m) * (d.acc[i] - vd);
         }
     }
@@ -533,6 +541,9 @@ pub(crate) fn advance(model: &Model, d: &mut Data, h_target: f64) -> Result<Step
                     }
                     grow = fac.clamp(1.0, 2.0);
                 }
+                std::mem::swap(&mut d.acc_hist2, &mut d.acc_hist);
+                std::mem::swap(&mut d.lambda_hist2, &mut d.lambda_hist);
+                d.h_hist2 = d.h_hist;
                 d.acc_hist.copy_from_slice(&d.acc_n);
                 d.lambda_hist.copy_from_slice(&d.lambda_n);
                 d.h_hist = h;

@@ -142,7 +142,8 @@ pub enum Convergence {
     /// ‖δ_0‖), is within 1 in the weighted RMS norm of the step's accelerations and
     /// multipliers, ‖δ‖ = √(mean((β'·δ_i / (rtol·|x_i| + atol_i))²)) (Hairer & Wanner,
     /// Solving ODEs II, §IV.8; the weighted norm of SUNDIALS). Newton then starts from v̇ and
-    /// λ extrapolated linearly from the last step. See docs/mbd.md for why accelerations.
+    /// λ extrapolated from the last steps of the same size (quadratically after two,
+    /// linearly after one). See docs/mbd.md for why accelerations.
     #[default]
     Scaled,
     /// Absolute (the engine's test before `scaled`): the last position correction is within
