@@ -286,7 +286,11 @@ fn prescribed_sprocket_speed_gives_the_vehicle_speed_minus_slip() {
     let v = common::t72();
     let course = Course::flat(80.0).unwrap();
     let speed = 2.0; // m/s
-    let r_p = TrackedParams::default().pitch_radius(v.track.pitch);
+    // the pitch radius by hand from the file's track pitch and tooth count, not from the code
+    // under test: r_p = p/(2 sin(π/n)) = 0.137/(2 sin(π/14)) = 0.3079 m
+    let teeth = TrackedParams::default().sprocket_teeth as f64;
+    let r_p = v.track.pitch / (2.0 * (std::f64::consts::PI / teeth).sin());
+    assert!((r_p - 0.3079).abs() < 1e-4, "r_p {r_p}");
     let mut tm = build(
         &v,
         &course,
@@ -300,32 +304,69 @@ fn prescribed_sprocket_speed_gives_the_vehicle_speed_minus_slip() {
     .unwrap();
     tm.settle(false).unwrap();
     let mut rec = MemoryRecorder::default();
-    let rep = tm.run(3.0, &mut rec, RunOptions::default()).unwrap();
+    let rep = tm.run(4.5, &mut rec, RunOptions::default()).unwrap();
     let t = &rec.time;
     let u = rec.series("hull.speed");
     let w = rec.series("L.sprocket_speed");
-    let tail: Vec<usize> = (0..t.len()).filter(|&i| t[i] > 1.4).collect();
-    let mean = |x: &[f64]| tail.iter().map(|&i| x[i]).sum::<f64>() / tail.len() as f64;
-    let (um, wm) = (mean(&u), mean(&w));
-    // the distance travelled against the track laid by the sprocket over the whole run
-    // includes the hull's surge on the track's longitudinal compliance after the ramp
     let x = rec.series("hull.x");
+    let tail: Vec<usize> = (0..t.len()).filter(|&i| t[i] > 1.4).collect();
+    let wm = tail.iter().map(|&i| w[i]).sum::<f64>() / tail.len() as f64;
+    assert!((wm - speed / r_p).abs() < 1e-3 * speed / r_p);
+    // After the ramp the hull surges on the track's longitudinal compliance (period ≈ 1.4 s,
+    // ±0.2 m/s, slowly decaying): a mean over an arbitrary window holds part of it (over
+    // t > 1.4 s it reads 1.7 %, over t > 2.2 s −2.1 %); a mean over whole surge periods,
+    // between crossings of the track speed ω r_p, holds only the surge's decay.
+    let laid_speed = wm * r_p;
+    // crossings of the track speed after the ramp, alternating and at least 0.3 s apart (a
+    // crossing back within the sampling jitter at an extreme is not a half period)
+    let mut cross: Vec<(usize, bool)> = Vec::new();
+    for i in 1..t.len() {
+        let down = u[i - 1] >= laid_speed && u[i] < laid_speed;
+        let up = u[i - 1] < laid_speed && u[i] >= laid_speed;
+        if t[i] > 1.2 && (down || up) {
+            match cross.last() {
+                Some(&(j, d)) if d == down || t[i] - t[j] < 0.3 => {}
+                _ => cross.push((i, down)),
+            }
+        }
+    }
+    assert!(
+        cross.len() >= 4,
+        "the hull speed does not oscillate about the track speed {laid_speed:.4} m/s: \
+         crossings at {:?} s, mean {:.4} m/s over t > 1.4 s",
+        cross.iter().map(|&(i, _)| t[i]).collect::<Vec<_>>(),
+        tail.iter().map(|&i| u[i]).sum::<f64>() / tail.len() as f64
+    );
+    // the mean speed over one surge period from a downward crossing is low by the decay of
+    // the surge within it, from the upward crossing half a period later high by about as
+    // much: their mean cancels the decay to first order
+    let period_mean = |k: usize| {
+        let (i1, i2) = (cross[k].0, cross[k + 2].0);
+        (x[i2] - x[i1]) / (t[i2] - t[i1])
+    };
+    let (m0, m1) = (period_mean(0), period_mean(1));
+    let um = 0.5 * (m0 + m1);
+    let slip = 1.0 - um / laid_speed;
+    // the distance travelled against the track laid by the sprocket over the whole run
     let laid: f64 = (1..t.len())
         .map(|i| 0.5 * (w[i] + w[i - 1]) * (t[i] - t[i - 1]) * r_p)
         .sum();
     let travelled = x[x.len() - 1] - x[0];
-    let slip = 1.0 - um / (wm * r_p);
     eprintln!(
-        "sprocket {wm:.3} rad/s → {:.3} m/s; vehicle {um:.3} m/s (t > 1.4 s); travelled {travelled:.3} m          of {laid:.3} m laid: slip {slip:.3}; {rep:?}",
-        wm * r_p
+        "sprocket {wm:.3} rad/s → {laid_speed:.4} m/s; surge crossings at {:?} s; vehicle \
+         {m0:.5} and {m1:.5} m/s over the first two periods, mean {um:.5} m/s: slip {slip:.5}; \
+         travelled {travelled:.4} m of {laid:.4} m laid; {rep:?}",
+        cross.iter().map(|&(i, _)| t[i]).collect::<Vec<_>>()
     );
-    assert!((wm - speed / r_p).abs() < 1e-3 * speed / r_p);
-    // slip = 1 − v/(ω r_p) from the mean speed at constant sprocket speed (t > 1.4 s, over
-    // ~1.6 s of the decaying surge): measured 0.017 — small and positive, the mean still
-    // holding part of the surge; bounded at twice that
-    assert!(slip > 0.0 && slip < 0.035, "slip {slip}");
+    // slip = 1 − v/(ω r_p) at constant sprocket speed on hard flat ground, where the only
+    // traction needed is the running gear's own resistance, carried by the stuck shoes'
+    // elastic shear: about zero. Measured 0.45 % (the two one-period means 1.36 % and
+    // −0.46 %: what is left is the surge's decay, not a slip); bounded at 1 %, which a wrong
+    // pitch radius (sin → tan in r_p: 2.5 %) or a sliding track exceeds. (It was −2…+8 %,
+    // then 0…3.5 % around the 1.7 % of the arbitrary window t > 1.4 s.)
+    assert!(slip.abs() < 0.01, "slip {slip}");
     // over the whole run the hull travels the track laid by the sprocket: measured
-    // 5.198 of 5.200 m (4·10⁻⁴); a wrong pitch radius or a slipping track moves it by %
+    // 8.190 of 8.200 m (1.3·10⁻³; the surge's displacement, ±0.02 m, is of that size)
     assert!(
         (travelled / laid - 1.0).abs() < 5e-3,
         "travelled {travelled} of {laid}"
@@ -441,6 +482,39 @@ fn hull_modes_at_rest_first_below_its_rayleigh_bound_and_bounce_in_band() {
         first.frequency < f2,
         "{} Hz vs the bound {f2} Hz",
         first.frequency
+    );
+    // The bound holds whatever the mass matrix of the eigen-analysis, which the bound itself
+    // does not use (a linearisation with half the rotational inertia gives 0.810 Hz, still
+    // below 0.820 Hz): the modes' mass matrix N^T M N, diagonal entry by entry, against every
+    // body's kinetic energy written here, m·δx·δx + δθ·J·δθ of the basis column N e_k
+    let mut worst = 0.0f64;
+    for k in 0..lin.m.nrows() {
+        let col = lin.basis.column(k);
+        let ke: f64 = tm
+            .model
+            .bodies
+            .iter()
+            .enumerate()
+            .map(|(i, body)| {
+                let v = |o: usize| {
+                    tankdyn_mbd::math::V3::new(
+                        col[6 * i + o],
+                        col[6 * i + o + 1],
+                        col[6 * i + o + 2],
+                    )
+                };
+                body.mass * v(0).norm_squared() + v(3).dot(&(body.inertia * v(3)))
+            })
+            .sum();
+        worst = worst.max((lin.m[(k, k)] - ke).abs() / ke.max(1e-300));
+    }
+    eprintln!(
+        "modes' mass matrix against the kinetic energy by hand: worst relative error {worst:.1e} over {} coordinates",
+        lin.m.nrows()
+    );
+    assert!(
+        worst < 1e-9,
+        "mass matrix off the kinetic energy by {worst:e}"
     );
     // bounce: in the band, above the first mode
     let bounce = hull
