@@ -267,11 +267,11 @@ fn nonsense_values_are_refused_with_their_key() {
     );
     assert_bad_input(&o, &["key `hull.cg`", "has 4 elements"]);
     let pendulum = repo_file("examples/mbd/pendulum.toml");
-    let at = "position = [0.909297, 0.0, 0.416147]";
+    let at = "position = { value = [0.909297, 0.0, 0.416147]";
     assert!(pendulum.contains(at));
     std::fs::write(
         d.join("p4.toml"),
-        pendulum.replace(at, "position = [0.909297, 0.0, 0.416147, 7.0]"),
+        pendulum.replace(at, "position = { value = [0.909297, 0.0, 0.416147, 7.0]"),
     )
     .unwrap();
     let o = within(30, &d, &["mbd", "run", "p4.toml", "--out", "m"]);

@@ -1,7 +1,8 @@
-//! Runs a mechanism file and writes all channels to CSV — the library side of
-//! `tankdyn mbd run MODEL.toml`.
+//! Runs a plain mechanism file (numbers without provenance) and writes all channels to CSV —
+//! the library side of `tankdyn mbd run MODEL.toml`. The shipped `examples/mbd` files carry
+//! provenance (`{ value, status, source }`), which only `tankdyn mbd run` reads.
 //!
-//! cargo run --release -p tankdyn-mbd --example run_mechanism -- examples/mbd/pendulum.toml \
+//! cargo run --release -p tankdyn-mbd --example run_mechanism -- MODEL.toml \
 //!     [--out results.csv] [--analysis dynamics|kinematics|statics|modes]
 //!
 //! Exit codes: 0 ok, 1 run failed, 2 bad input.

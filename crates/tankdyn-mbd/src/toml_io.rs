@@ -16,8 +16,11 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// Parses a mechanism file (syntax, types, unknown keys) into a spec. Errors carry line and
-/// column.
+/// Parses a plain mechanism file (syntax, types, unknown keys) into a spec. Errors carry line
+/// and column. A number written with its provenance, `{ value = …, status = …, source = … }`
+/// (the shipped `examples/mbd` files), is the application's form: `tankdyn mbd run`
+/// (`tankdyn_sim::mechanism::load`) reads it with tankdyn-spec's `Document`; here it is a type
+/// error.
 pub fn load_mechanism(text: &str) -> Result<MechanismSpec, MbdError> {
     toml::from_str::<MechanismSpec>(text).map_err(|e| {
         let (line, column) = match e.span() {

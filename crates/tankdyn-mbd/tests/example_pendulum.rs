@@ -21,7 +21,11 @@ fn complete_elliptic_k(k: f64) -> f64 {
 fn pendulum_example_swings_with_the_elliptic_integral_period() {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/mbd/pendulum.toml");
-    let spec = load_mechanism(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    // the file's numbers carry provenance: read by tankdyn-spec's Document, as `tankdyn mbd run`
+    let text = std::fs::read_to_string(&path).unwrap();
+    let doc =
+        tankdyn_spec::Document::load("pendulum.toml", &text, &tankdyn_spec::FsResolver).unwrap();
+    let spec: MechanismSpec = doc.parse().unwrap();
     // The physics from the file itself: the bob, the pivot, gravity.
     let bob = &spec.bodies[0];
     let pivot = spec.joints[0].at.unwrap();

@@ -8,11 +8,31 @@ fn examples_dir() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/mbd")
 }
 
+/// A shipped example: its numbers carry provenance (`{ value, status, source }`), read by the
+/// one reader of that form, tankdyn-spec's `Document` (as `tankdyn mbd run` does), then
+/// compiled with the CSV tables it names.
 fn load_example(name: &str) -> Result<Model, MbdError> {
     let dir = examples_dir();
-    let text = std::fs::read_to_string(dir.join(name)).unwrap();
-    let resolver = move |f: &str| std::fs::read_to_string(dir.join(f)).map_err(|e| e.to_string());
-    load_mechanism_with(&text, Some(&resolver))
+    let path = dir.join(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let doc = tankdyn_spec::Document::load(
+        &path.display().to_string(),
+        &text,
+        &tankdyn_spec::FsResolver,
+    )
+    .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let spec: MechanismSpec = doc.parse().unwrap_or_else(|e| panic!("{name}: {e}"));
+    let csv = toml_io::csv_files(&spec)
+        .into_iter()
+        .map(|f| {
+            let t = std::fs::read_to_string(dir.join(&f)).unwrap();
+            (f, t)
+        })
+        .collect();
+    spec.compile_with(&CompileOptions {
+        assemble: true,
+        csv: Some(csv),
+    })
 }
 
 #[test]

@@ -169,8 +169,11 @@ const SCENARIO_RUN_CONDITIONS: &[&str] = &[
     "multibody.drive.ramp",
 ];
 
-fn shipped_scenarios() -> Vec<(String, String)> {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+/// The `.toml` files of a folder of the repository, by file name, with their text.
+fn toml_files(folder: &str) -> Vec<(String, String)> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(folder);
     let mut v: Vec<(String, String)> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -188,7 +191,7 @@ fn shipped_scenarios() -> Vec<(String, String)> {
 /// provenance entry.
 #[test]
 fn every_physics_input_of_the_shipped_scenarios_has_provenance() {
-    let all = shipped_scenarios();
+    let all = toml_files("scenarios");
     assert!(all.len() >= 16, "{} scenarios", all.len());
     for (name, text) in &all {
         let sc = tankdyn_spec::load_scenario(name, text, &BuiltinResolver, &[])
@@ -213,6 +216,47 @@ fn a_scenario_input_without_provenance_is_found() {
             "course.contact_filter".to_string(),
             "course.feature[0].height".to_string()
         ]
+    );
+}
+
+/// Numbers of a mechanism file that are numerical settings, not physics inputs: exempt.
+const MECHANISM_NUMERICS: &[&str] = &["solver."];
+
+/// Every physical number of a shipped example mechanism (`examples/mbd`, read by the same
+/// `Document` as `tankdyn mbd run` reads them) has a provenance entry; the solver settings are
+/// exempt.
+#[test]
+fn every_number_of_the_example_mechanisms_has_provenance() {
+    let all = toml_files("examples/mbd");
+    assert!(all.len() >= 3, "{} mechanisms", all.len());
+    for (name, text) in &all {
+        let doc = tankdyn_spec::Document::load(name, text, &tankdyn_spec::FsResolver)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let missing = numbers_without_provenance(&doc, MECHANISM_NUMERICS);
+        assert!(
+            missing.is_empty(),
+            "{name}: numbers without provenance: {missing:?}"
+        );
+    }
+}
+
+/// The mechanism check finds a number added without provenance (a spring in the pendulum
+/// file), and leaves the solver settings alone.
+#[test]
+fn a_mechanism_number_without_provenance_is_found() {
+    let (name, text) = toml_files("examples/mbd")
+        .into_iter()
+        .find(|(n, _)| n == "pendulum.toml")
+        .unwrap();
+    let added = format!(
+        "{text}\n[[force]]\ntype = \"spring_damper\"\nname = \"s\"\nbody_i = \"ground\"\n\
+         body_j = \"bob\"\npoint_i = {{ value = [0.0, 0.0, 0.0], status = \"EST\", source = \"x\" }}\n\
+         point_j = {{ value = [0.9, 0.0, 0.4], status = \"EST\", source = \"x\" }}\nstiffness = 10.0\n"
+    );
+    let doc = tankdyn_spec::Document::load(&name, &added, &tankdyn_spec::FsResolver).unwrap();
+    assert_eq!(
+        numbers_without_provenance(&doc, MECHANISM_NUMERICS),
+        vec!["force[0].stiffness".to_string()]
     );
 }
 
