@@ -6,10 +6,18 @@
    then `Simulation(scenario).run()` against `tankdyn run scenario` end to end (wall), with
    the command's own timing of its phases from its summary.json (the multibody T-72:
    settling and the run loop; the ride model: the run loop, which also formats the CSV);
-2. two simulations in two Python threads against one (the GIL is released while stepping);
+2. two simulations in two Python threads against one (the GIL is released while stepping):
+   each thread runs `--runs-per-thread` simulations back to back, so that one measurement of
+   the short ride + armament run (60 s simulated, about 0.14 s of work) lasts long enough
+   not to be thread start-up and scheduling noise;
 3. `tankdyn bench ride` beside them, the figure that says how fast this machine is now.
 
     python3 python/benchmarks/bench_simulation.py [--repeat 7] [--cli target/release/tankdyn]
+    python3 python/benchmarks/bench_simulation.py --threads-only --cases ride \
+        --runs-per-thread 10 --repeat 9        # two ride + armament threads against one
+
+Wall-time figures mean something only on an otherwise idle machine: the load average is
+printed at the start and the end (above 1 on a 2-core host, another process had a core).
 
 Prints min and median of every figure (wall time, seconds). Needs the package installed
 (`pip install .`) and the command built (`cargo build --release`).
@@ -86,17 +94,19 @@ def cli_run(cli: Path, scenario: str, overrides: dict, out: Path) -> dict[str, f
     return r
 
 
-def threads(scenario: str, overrides: dict, n: int) -> tuple[float, float, float]:
-    """Wall time of `n` simulations run in `n` threads, the process CPU time over that wall
-    time (above 1 only when two threads computed at the same time: the GIL released), and
-    the mean CPU time of one simulation's thread."""
-    sims = [td.Simulation(scenario, overrides) for _ in range(n)]
+def threads(scenario: str, overrides: dict, n: int, runs: int = 1) -> tuple[float, float, float]:
+    """Wall time of `n` threads each running `runs` simulations back to back (prepared
+    before the clock starts), the process CPU time over that wall time (above 1 only when two
+    threads computed at the same time: the GIL released), and the mean CPU time of one
+    simulation in its thread."""
+    sims = [[td.Simulation(scenario, overrides) for _ in range(runs)] for _ in range(n)]
     cpu = [0.0] * n
 
     def work(k: int) -> None:
         c0 = time.thread_time()
-        sims[k].run()
-        cpu[k] = time.thread_time() - c0
+        for sim in sims[k]:
+            sim.run()
+        cpu[k] = (time.thread_time() - c0) / runs
 
     ts = [threading.Thread(target=work, args=(k,)) for k in range(n)]
     c0, t0 = time.process_time(), time.perf_counter()
@@ -105,7 +115,7 @@ def threads(scenario: str, overrides: dict, n: int) -> tuple[float, float, float
     for t in ts:
         t.join()
     dt, dc = time.perf_counter() - t0, time.process_time() - c0
-    assert all(s.finished for s in sims)
+    assert all(s.finished for thread in sims for s in thread)
     return dt, dc / dt, sum(cpu) / n
 
 
@@ -113,6 +123,10 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--repeat", type=int, default=7)
     p.add_argument("--threads-only", action="store_true", help="only the thread comparison")
+    p.add_argument("--cases", choices=["all", "ride", "multibody"], default="all",
+                   help="the scenarios of the thread comparison")
+    p.add_argument("--runs-per-thread", type=int, default=1,
+                   help="simulations each thread runs back to back in one measurement")
     p.add_argument("--cli", type=Path,
                    default=Path(os.environ.get("TANKDYN_CLI", ROOT / "target/release/tankdyn")))
     a = p.parse_args()
@@ -154,13 +168,15 @@ def main() -> None:
             if "run" not in cl:
                 ratio = statistics.median(py["run"]) / statistics.median(cl["summary_wall"])
                 print(f"  Python run / command's run loop with its CSV (medians): {ratio:.4f}")
-        for label, scenario, overrides in CASES:
+        chosen = [c for c in CASES if a.cases == "all" or c[0].startswith(a.cases)]
+        for label, scenario, overrides in chosen:
             one, two = [], []
+            k = a.runs_per_thread
             for _ in range(a.repeat):
-                one.append(threads(scenario, overrides, 1))
-                two.append(threads(scenario, overrides, 2))
+                one.append(threads(scenario, overrides, 1, k))
+                two.append(threads(scenario, overrides, 2, k))
             for n, r in ((1, one), (2, two)):
-                print(f"\n{label}: {n} simulation(s) in {n} thread(s): wall {stats([x[0] for x in r])}"
+                print(f"\n{label}: {n} thread(s), {k} simulation(s) each: wall {stats([x[0] for x in r])}"
                       f"; process CPU / wall: median {statistics.median(x[1] for x in r):.2f}, "
                       f"max {max(x[1] for x in r):.2f}; CPU of one simulation's thread: "
                       f"median {statistics.median(x[2] for x in r):.4f} s")

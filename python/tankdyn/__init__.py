@@ -11,7 +11,10 @@ The same library as the ``tankdyn`` command (Rust, called with the GIL released)
   ``values``, ``set_input``, ``snapshot``/``restore``; the GIL released while it steps) of a
   scenario or of any mechanism file on the multibody engine (:func:`run_mechanism`);
 * results folders of ``tankdyn run``: :func:`read_results` (a DataFrame with units),
-  :class:`Results` (numpy arrays with units);
+  :class:`Results` (numpy arrays with units), :func:`read_summary` and every run's typed
+  :class:`Summary` (``Results.summary``: statistics, armament, modes);
+* the command line's analyses: :func:`compare` (test against simulation), :func:`verify`
+  (the S1.13 checks), :func:`sweep` (a parameter study as a DataFrame with units);
 * design studies (docs/studies.md) run here or on a Dask cluster into one table:
   :class:`Study`;
 * errors by kind: :class:`InputError` (file, line, key, rule), :class:`SimulationError`.
@@ -34,6 +37,17 @@ from .model import (
 )
 from .simulation import Channel, Simulation, Snapshot, run_mechanism
 from .results import Results, read_results, read_summary
+from .summary import ArmamentSummary, ChannelStats, ErrorStats, ScenarioInfo, Summary, VehicleInfo
+from .analysis import (
+    Check,
+    ComparedPair,
+    Comparison,
+    RecordStats,
+    Verification,
+    compare,
+    sweep,
+    verify,
+)
 from .signal import ComfortReport, coherence, csd, psd, ride_comfort, weighted
 from .study import Study
 
@@ -66,4 +80,18 @@ __all__ = [
     "Results",
     "read_results",
     "read_summary",
+    "Summary",
+    "ChannelStats",
+    "ArmamentSummary",
+    "ErrorStats",
+    "ScenarioInfo",
+    "VehicleInfo",
+    "compare",
+    "Comparison",
+    "ComparedPair",
+    "RecordStats",
+    "verify",
+    "Verification",
+    "Check",
+    "sweep",
 ]

@@ -107,7 +107,8 @@ Channel = tuple[str, str, str]
 """``(name, unit, description)``."""
 
 Raw = dict[str, Any]
-"""``{"time": (n,), "data": (n, channels), "channels": [(name, unit, description)]}``."""
+"""``{"time": (n,), "data": (n, channels), "channels": [(name, unit, description)],
+"summary": summary.json's values without "statistics"}``."""
 
 class Snapshot:
     """The run state of a :class:`Simulation` at one time."""
@@ -154,7 +155,8 @@ class Simulation:
     def snapshot(self) -> Snapshot: ...
     def restore(self, snapshot: Snapshot) -> None: ...
     def run(self, progress: Optional[Callable[[float, float], object]] = None) -> Raw: ...
-    def armament_summary(self) -> Optional[dict[str, Any]]: ...
+    def armament_summary(self) -> Optional[dict[str, Any]]:
+        """``armament.summary`` of summary.json (``tankdyn.ArmamentSummary``'s fields)."""
 
 
 class Study:
@@ -172,3 +174,55 @@ class Study:
     def run_case(self, index: int, folder: str) -> str:
         """Runs case ``index``; its row as JSON (a failed case: a row with its error)."""
     def write_tables(self, rows: list[str], folder: str) -> None: ...
+
+def channel_statistics(x: NDArray[np.float64]) -> tuple[float, float, float, float, float]:
+    """``(rms, peak, mean, min, max)`` by the running statistics of summary.json."""
+
+def compare(
+    test: str,
+    sim: str,
+    map: list[tuple[str, str]],
+    out: str,
+    time_column: Optional[str],
+    fs: Optional[float],
+    band: tuple[float, float],
+    segment: Optional[float],
+    max_offset: Optional[float],
+    no_align: bool,
+    start: Optional[float],
+    stop: Optional[float],
+    plot_format: str,
+) -> tuple[dict[str, Any], list[str]]:
+    """``tankdyn compare``: (compare.json's values, each pair's Markdown table)."""
+
+def verify(
+    vehicle: str,
+    speeds: list[float],
+    duration: float,
+    settle: float,
+    ramp: float,
+    psd_segment: Optional[float],
+    max_resolution: float,
+    modes_settle: float,
+    ride_tolerance: float,
+    skip_modes: bool,
+    skip_runs: bool,
+    jobs: Optional[int],
+    overrides: Optional[Mapping[str, Any]],
+    figures: Optional[str],
+    out: str,
+) -> dict[str, Any]:
+    """``tankdyn verify``: verify.json's values."""
+
+def sweep(
+    scenario: Optional[str],
+    vary: Mapping[str, Any],
+    zip: bool,
+    overrides: Optional[Mapping[str, Any]],
+    channels: list[str],
+    out: str,
+    jobs: int,
+    write: bool,
+) -> dict[str, Any]:
+    """``tankdyn sweep``: ``{"scenario", "axes", "wall_time", "rows": [{"values", "status",
+    "error", "figures", "units"}]}``."""

@@ -1,5 +1,7 @@
-"""Results of a run: :class:`Results` (every channel a numpy array with its unit) and the
-results folders written by ``tankdyn run`` (``timeseries.csv`` and ``summary.json``)."""
+"""Results of a run: :class:`Results` (every channel a numpy array with its unit, the typed
+:class:`~tankdyn.Summary`) and the results folders written by ``tankdyn run``
+(``timeseries.csv`` and ``summary.json``): :func:`read_results` (a DataFrame with units),
+:func:`read_summary`."""
 
 from __future__ import annotations
 
@@ -14,7 +16,9 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
+from . import _tankdyn
 from .errors import InputError, Problem
+from .summary import _MODEL_SECTION, ChannelStats, Summary, _Statistics
 
 __all__ = ["Results", "read_results", "read_summary"]
 
@@ -36,8 +40,10 @@ class Results:
     units: dict[str, str] = field(default_factory=dict)
     #: Channel name → what it is (frame, sign).
     descriptions: dict[str, str] = field(default_factory=dict)
-    #: The run's summary (``summary.json``), when there is one.
-    summary: Optional[dict[str, Any]] = None
+    #: The run's typed summary (a results folder's ``summary.json``; for a run made here,
+    #: what the run gives without a results folder: see :mod:`tankdyn.summary`), when there
+    #: is one.
+    summary: Optional[Summary] = None
 
     def __getitem__(self, name: str) -> NDArray[np.float64]:
         return self.time if name == "time" else self.channels[name]
@@ -57,17 +63,24 @@ class Results:
         return df
 
     @classmethod
-    def _from_raw(cls, raw: dict[str, Any], summary: Optional[dict[str, Any]] = None) -> "Results":
-        """From the extension's ``{"time", "data" (samples × channels), "channels"}``."""
+    def _from_raw(cls, raw: dict[str, Any]) -> "Results":
+        """From the extension's ``{"time", "data" (samples × channels), "channels",
+        "summary"}``; the summary's statistics are computed on first use from the arrays."""
         data = raw["data"]
         names = [c[0] for c in raw["channels"]]
-        return cls(
+        r = cls(
             time=raw["time"],
             channels={n: np.ascontiguousarray(data[:, j]) for j, n in enumerate(names)},
             units={"time": "s", **{c[0]: c[1] for c in raw["channels"]}},
             descriptions={c[0]: c[2] for c in raw["channels"]},
-            summary=summary,
         )
+        if raw.get("summary") is not None:
+            def compute(name: str) -> ChannelStats:
+                rms, peak, mean, lo, hi = _tankdyn.channel_statistics(r.channels[name])
+                return ChannelStats(r.units.get(name, ""), rms, peak, mean, lo, hi)
+
+            r.summary = Summary.from_dict(raw["summary"], _Statistics(names, compute))
+        return r
 
     @classmethod
     def read(cls, folder: PathLike) -> "Results":
@@ -86,9 +99,9 @@ class Results:
             if m:
                 units[m["name"]] = m["unit"]
         descriptions: dict[str, str] = {}
-        for c in (summary or {}).get("channels", []):
-            units[c["name"]] = c.get("unit") or units.get(c["name"], "")
-            descriptions[c["name"]] = c.get("description", "")
+        for c in summary.channels if summary else []:
+            units[c.name] = c.unit or units.get(c.name, "")
+            descriptions[c.name] = c.description
         units.setdefault("time", "s")
         if not names or names[0] != "time":
             raise _missing(csv, "the `time` column")
@@ -115,13 +128,33 @@ def _missing(path: Path, what: str) -> InputError:
     return InputError(str(p), [p])
 
 
-def read_summary(folder: PathLike) -> dict[str, Any]:
-    """The ``summary.json`` of a results folder, as plain Python values."""
+def read_summary(folder: PathLike) -> Summary:
+    """The ``summary.json`` of a results folder as a typed :class:`~tankdyn.Summary`
+    (``json.load`` the file for the plain values)."""
     path = Path(folder) / "summary.json"
     if not path.is_file():
         raise _missing(path, "summary.json")
     with open(path, encoding="utf-8") as f:
-        return json.load(f)
+        try:
+            d = json.load(f, object_pairs_hook=_summary_pairs)
+        except json.JSONDecodeError as e:
+            p = Problem(str(path), e.lineno, "", f"not JSON: {e.msg}")
+            raise InputError(str(p), [p]) from None
+    return Summary.from_dict(d)
+
+
+def _summary_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object of summary.json. A multibody or mechanism run's summary writes the key
+    ``model`` twice: the model kind (``"multibody"``) and, later, its ``model`` section (the
+    bodies, coordinates, contacts); ``json.load`` alone keeps only the section. Both are
+    kept: the kind as ``model``, the section as ``model`` of :attr:`Summary.sections`."""
+    d: dict[str, Any] = {}
+    for k, v in pairs:
+        if k == "model" and k in d and isinstance(d[k], str) and isinstance(v, dict):
+            d[_MODEL_SECTION] = v
+        else:
+            d[k] = v
+    return d
 
 
 def read_results(folder: PathLike) -> pd.DataFrame:

@@ -15,30 +15,18 @@ call (``KeyboardInterrupt``) and leaves the simulation at the last completed ste
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Optional, Union
 
 from . import _tankdyn
 from ._tankdyn import Scenario, Snapshot
 from .errors import SimulationError
 from .results import Results
+from .summary import ArmamentSummary, Channel
 
 __all__ = ["Simulation", "Snapshot", "Channel", "run_mechanism"]
 
 Source = Union[str, "os.PathLike[str]"]
 Progress = Optional[Callable[[float, float], object]]
-
-
-@dataclass(frozen=True)
-class Channel:
-    """An output or input of a simulation (names and units of docs/channels.md,
-    docs/armament.md)."""
-
-    name: str
-    #: SI unit (``m``, ``rad``, ``rad/s``, ``N*m``; ``-`` or ``""`` for none).
-    unit: str
-    #: What it is, with its frame and sign.
-    description: str
 
 
 def _results(raw: dict[str, Any]) -> Results:
@@ -160,7 +148,9 @@ class Simulation:
     def run(self, progress: Progress = None) -> Results:
         """Runs from now to the end and returns every sample from now on (the current one
         first) as :class:`~tankdyn.Results`: the samples of ``tankdyn run``'s
-        ``timeseries.csv`` for a fresh simulation.
+        ``timeseries.csv`` for a fresh simulation, and the run's typed
+        :class:`~tankdyn.Summary` in ``results.summary`` (statistics over the samples
+        returned; the armament's over the whole run so far).
 
         ``progress(t, duration)`` [s] is called about ten times a second of wall time; an
         exception it raises stops the run and is raised here, so does Ctrl-C
@@ -175,11 +165,12 @@ class Simulation:
             raise
         return _results(raw)
 
-    def armament_summary(self) -> Optional[dict[str, Any]]:
+    def armament_summary(self) -> Optional[ArmamentSummary]:
         """The armament's stabilisation statistics so far (the ``armament.summary`` of
-        ``summary.json``: RMS, peak, mean of the gun and muzzle errors in mrad), or ``None``
-        without an armament."""
-        return self._sim.armament_summary()
+        ``summary.json``: RMS, peak, mean of the gun and muzzle errors in mrad, the
+        stabilisation ratios), or ``None`` without an armament."""
+        d = self._sim.armament_summary()
+        return None if d is None else ArmamentSummary.from_dict(d)
 
     def __repr__(self) -> str:
         return repr(self._sim)

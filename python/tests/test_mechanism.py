@@ -51,6 +51,12 @@ def test_diverging_mechanism_raises_with_partial_results(root, tmp_path):
     assert isinstance(err.results, td.Results) and len(err.results) >= 1
     assert err.results.time[-1] <= err.time
     assert str(f) in str(err)
+    # The partial results carry the failed run's typed summary.
+    s = err.results.summary
+    assert s.status == "failed" and s.error_kind == "run" and s.error and s.error in str(err)
+    assert s.model == "mechanism" and s.scenario.file == str(f)
+    assert s.samples == len(err.results)
+    assert s.statistics["bob.x"].max == err.results["bob.x"].max()
 
 
 def test_bad_mechanism_file_is_located(root, tmp_path):

@@ -38,15 +38,15 @@ def test_read_results_is_exact_and_carries_units(folder):
         assert units[c["name"]] == c["unit"]
     assert units["hull.z_acc"] == "m/s^2" and units["hull.pitch"] == "rad"
     assert df.attrs["descriptions"]["hull.z"].startswith("sprung-mass CG")
-    assert td.read_summary(folder)["status"] == "completed"
+    assert td.read_summary(folder).status == "completed"
 
 
 def test_ride_comfort_equals_the_runs_analysis(folder):
     df = td.read_results(folder)
     summary = td.read_summary(folder)
     fs = 1.0 / (df.index[1] - df.index[0])
-    for channel, analysis in summary["analysis"].items():
-        r = td.ride_comfort(df[channel].to_numpy(), summary["scenario"]["spec"]["output_rate"])
+    for channel, analysis in summary.sections["analysis"].items():
+        r = td.ride_comfort(df[channel].to_numpy(), summary.scenario.spec["output_rate"])
         expected = analysis["comfort"]
         assert abs(fs / r.fs - 1) < 1e-9
         for k, v in expected.items():
@@ -55,7 +55,7 @@ def test_ride_comfort_equals_the_runs_analysis(folder):
     assert r.shock_peak_g is not None and r.shock_peak_g > 0.1
     aw = td.weighted(df["hull.z_acc"].to_numpy(), r.fs, "Wk")
     assert np.sqrt(np.mean(aw**2)) == pytest.approx(
-        summary["analysis"]["hull.z_acc"]["comfort"]["weighted_rms_wk"], rel=1e-12)
+        summary.sections["analysis"]["hull.z_acc"]["comfort"]["weighted_rms_wk"], rel=1e-12)
 
 
 def test_not_a_results_folder(tmp_path):
@@ -67,7 +67,7 @@ def test_not_a_results_folder(tmp_path):
 def test_results_arrays_and_dataframe_agree(folder):
     r = td.Results.read(folder)
     df = r.to_pandas()
-    assert len(r) == len(df) == r.summary["samples"]
+    assert len(r) == len(df) == r.summary.samples
     assert list(r) == list(df.columns)
     assert np.array_equal(r["time"], df.index.to_numpy())
     assert np.array_equal(r["hull.pitch"], df["hull.pitch"].to_numpy())

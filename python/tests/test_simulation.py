@@ -146,7 +146,7 @@ def test_a_python_pid_holds_the_gun_like_the_builtin_stabiliser():
     builtin = td.Simulation(name)
     builtin.run()
     b = builtin.armament_summary()
-    assert b["control"] == "builtin"
+    assert b.control == "builtin"
 
     arm = td.load_scenario(name).vehicle.to_dict()["armament"]
     stab, drive = arm["stabiliser"], arm["gun"]["drive"]
@@ -177,17 +177,17 @@ def test_a_python_pid_holds_the_gun_like_the_builtin_stabiliser():
         k += 1
         sim.step_to(k * dt)
     e = sim.armament_summary()
-    assert e["control"] == "external"
-    assert e["gun_elev_error_mrad"]["samples"] == b["gun_elev_error_mrad"]["samples"]
-    rms_b, rms_e = b["gun_elev_error_mrad"]["rms"], e["gun_elev_error_mrad"]["rms"]
+    assert e.control == "external"
+    assert e.gun_elev_error_mrad.samples == b.gun_elev_error_mrad.samples
+    rms_b, rms_e = b.gun_elev_error_mrad.rms, e.gun_elev_error_mrad.rms
     print(f"RMS gun elevation error: built-in stabiliser {rms_b:.6f} mrad, "
           f"Python PID {rms_e:.6f} mrad ({100 * (rms_e / rms_b - 1):+.3f} %); azimuth: "
-          f"{b['gun_azim_error_mrad']['rms']:.6f} / {e['gun_azim_error_mrad']['rms']:.6f} mrad")
+          f"{b.gun_azim_error_mrad.rms:.6f} / {e.gun_azim_error_mrad.rms:.6f} mrad")
     assert abs(rms_e / rms_b - 1.0) < 0.10
     # Without the commands the gun is not held: the comparison above is not of two idle runs.
     idle = td.Simulation(name, {"armament.control": "external"})
     idle.run()
-    assert idle.armament_summary()["gun_elev_error_mrad"]["rms"] > 5 * rms_b
+    assert idle.armament_summary().gun_elev_error_mrad.rms > 5 * rms_b
 
 
 def test_bad_input_is_located(tmp_path):

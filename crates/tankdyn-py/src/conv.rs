@@ -42,7 +42,7 @@ pub fn to_py<'py, T: serde::Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound
 }
 
 /// A Python value as a TOML value: bool, int, float, str, list/tuple and dict (inline table).
-fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml_edit::Value> {
+pub fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml_edit::Value> {
     let unsupported = || {
         PyTypeError::new_err(format!(
             "override `{key}`: a value must be a bool, int, float, str, list or dict (got {})",

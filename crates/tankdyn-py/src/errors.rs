@@ -42,6 +42,9 @@ impl ProblemFields {
     pub fn from_spec(p: &tankdyn_spec::Problem) -> Self {
         let (file, line, overridden_by) = match p.origin.strip_prefix("--set ") {
             Some(assignment) => (None, None, Some(assignment.to_string())),
+            // A message that carries its own location (a CSV file's line and column, a
+            // command option): no file to name apart from it.
+            None if p.origin.is_empty() => (None, None, None),
             None => match p.origin.rsplit_once(':') {
                 Some((f, l)) if l.parse::<usize>().is_ok() => {
                     (Some(f.to_string()), l.parse().ok(), None)

@@ -8,6 +8,7 @@
 
 use pyo3::prelude::*;
 
+mod compare;
 mod conv;
 mod errors;
 mod record;
@@ -16,6 +17,9 @@ mod signal;
 mod sim;
 mod spec;
 mod study;
+mod summary;
+mod sweep;
+mod verify;
 
 #[pymodule]
 fn _tankdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -36,5 +40,9 @@ fn _tankdyn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::Simulation>()?;
     m.add_class::<sim::Snapshot>()?;
     m.add_class::<study::Study>()?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(verify::verify, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(summary::channel_statistics, m)?)?;
     Ok(())
 }

@@ -7,9 +7,11 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use numpy::{IntoPyArray, PyArrayMethods};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use tankdyn_core::{Channel, MemoryRecorder, Recorder};
+use tankdyn_sim::progress::Stop;
 
 /// Wall time between two looks at Python from inside a run.
 pub const CHECK_EVERY: Duration = Duration::from_millis(100);
@@ -85,4 +87,50 @@ impl Recorder for PyRecorder {
         }
         ControlFlow::Continue(())
     }
+}
+
+/// Runs `work` on a worker thread with the GIL released, looking at Python every
+/// [`CHECK_EVERY`] of wall time: Ctrl-C (`KeyboardInterrupt`) sets the [`Stop`] that `work`
+/// was given, waits for it to return and is raised. For the calls that run many cases
+/// (`sweep`, `verify`) and check a stop flag instead of a recorder.
+pub fn stoppable<T: Send>(py: Python<'_>, work: impl FnOnce(&Stop) -> T + Send) -> PyResult<T> {
+    use std::sync::mpsc::{RecvTimeoutError, channel};
+    let stop = Stop::new();
+    std::thread::scope(|s| {
+        let (tx, rx) = channel();
+        let worker_stop = stop.clone();
+        let h = s.spawn(move || {
+            // A send fails only when the caller has gone (a panic below): nothing to tell.
+            let _ = tx.send(work(&worker_stop));
+        });
+        let mut rx = rx;
+        loop {
+            // The receiver is not `Sync`: it goes into the GIL-free closure and back.
+            let (r, back) = py.detach(move || (rx.recv_timeout(CHECK_EVERY), rx));
+            rx = back;
+            match r {
+                Ok(v) => return Ok(v),
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(e) = py.check_signals() {
+                        stop.request();
+                        let _ = py.detach(|| h.join());
+                        return Err(e);
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    let why = match py.detach(|| h.join()) {
+                        Err(p) => p
+                            .downcast_ref::<String>()
+                            .cloned()
+                            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                            .unwrap_or_default(),
+                        Ok(()) => String::new(),
+                    };
+                    return Err(PyRuntimeError::new_err(format!(
+                        "tankdyn: the worker thread stopped without a result (a bug; please report it): {why}"
+                    )));
+                }
+            }
+        }
+    })
 }

@@ -21,6 +21,8 @@ use crate::conv::{overrides, to_py};
 use crate::errors::sim_error;
 use crate::record::{CHECK_EVERY, PyRecorder};
 use crate::spec::Scenario;
+use crate::summary::{RunRecord, run_summary};
+use tankdyn_spec::LoadedScenario;
 
 /// A prepared run of one scenario or mechanism file (`tankdyn_sim::Simulation`).
 #[pyclass(module = "tankdyn._tankdyn")]
@@ -31,6 +33,8 @@ pub struct Simulation {
     /// What it was prepared from (a scenario name or file, a mechanism file): the context of
     /// a failed run's message.
     source: String,
+    /// The scenario and its overrides (None for a mechanism file): the run's summary.
+    scenario: Option<(LoadedScenario, Vec<String>)>,
 }
 
 /// The run state of a [`Simulation`] at one time (`tankdyn_sim::Snapshot`).
@@ -69,11 +73,48 @@ impl Simulation {
         self.sim.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    fn new(sim: tankdyn_sim::Simulation, source: String) -> Self {
+    fn new(
+        sim: tankdyn_sim::Simulation,
+        source: String,
+        scenario: Option<(LoadedScenario, Vec<String>)>,
+    ) -> Self {
         Self {
             sim: Mutex::new(sim),
             source,
+            scenario,
         }
+    }
+
+    /// The typed summary of a run that returned `rec`'s samples (python/tankdyn/summary.py).
+    fn summary<'py>(
+        &self,
+        py: Python<'py>,
+        rec: &PyRecorder,
+        wall: f64,
+        failed: Option<&str>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let m = &rec.mem;
+        let run = RunRecord {
+            channels: &m.channels,
+            samples: m.time.len(),
+            first: m.time.first().copied().unwrap_or(0.0),
+            last: m.time.last().copied().unwrap_or(0.0),
+            wall,
+            failed,
+        };
+        let (kind, armament) = {
+            let sim = self.get();
+            (sim.kind(), sim.armament_summary().cloned())
+        };
+        let (sc, sets) = match &self.scenario {
+            Some((sc, sets)) => (Some(sc), &sets[..]),
+            None => (None, &[][..]),
+        };
+        let source = &self.source;
+        let s = py
+            .detach(|| run_summary(kind, armament.as_ref(), sc, sets, source, &run))
+            .map_err(|e| sim_error(py, &e, None))?;
+        to_py(py, &s)
     }
 
     /// An error of this simulation as its Python exception; a failed run's message starts
@@ -98,7 +139,7 @@ impl Simulation {
         scenario: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let sets = self::overrides(overrides)?;
+        let mut sets = self::overrides(overrides)?;
         let loaded = match scenario {
             Some(s) if s.is_instance_of::<Scenario>() => {
                 if !sets.is_empty() {
@@ -106,7 +147,9 @@ impl Simulation {
                         "overrides apply when loading: pass a scenario name or file with them",
                     ));
                 }
-                s.cast::<Scenario>()?.get().loaded.clone()
+                let s = s.cast::<Scenario>()?.get();
+                sets = s.sets.clone();
+                s.loaded.clone()
             }
             Some(s) => {
                 let name: String = s.extract().map_err(|_| {
@@ -122,7 +165,11 @@ impl Simulation {
         let sim = py
             .detach(|| tankdyn_sim::prepare(&loaded))
             .map_err(|e| sim_error(py, &e, None))?;
-        Ok(Self::new(sim, loaded.doc.file.clone()))
+        Ok(Self::new(
+            sim,
+            loaded.doc.file.clone(),
+            Some((loaded, sets)),
+        ))
     }
 
     /// Prepares a mechanism file (docs/mbd.md) at its consistent initial state.
@@ -131,7 +178,7 @@ impl Simulation {
         let sim = py
             .detach(|| tankdyn_sim::prepare_mechanism(Path::new(path)))
             .map_err(|e| sim_error(py, &e, None))?;
-        Ok(Self::new(sim, path.to_string()))
+        Ok(Self::new(sim, path.to_string(), None))
     }
 
     /// `ride3`, `multibody` or `mechanism`.
@@ -259,8 +306,9 @@ impl Simulation {
     }
 
     /// Runs from now to the end and returns the samples (the current one first) as
-    /// `{"time", "data", "channels"}`; `progress(t, duration)` is called about every 0.1 s of
-    /// wall time; Ctrl-C or an exception of `progress` stops the run and is raised.
+    /// `{"time", "data", "channels", "summary"}` (`summary`: the run's typed summary as plain
+    /// values, without its `statistics`); `progress(t, duration)` is called about every 0.1 s
+    /// of wall time; Ctrl-C or an exception of `progress` stops the run and is raised.
     #[pyo3(signature = (progress=None))]
     fn run<'py>(
         &mut self,
@@ -269,14 +317,30 @@ impl Simulation {
     ) -> PyResult<Bound<'py, PyDict>> {
         let sim = self.sim();
         let mut rec = PyRecorder::new(progress, sim.duration());
+        let t0 = Instant::now();
         let r = py.detach(|| sim.run(&mut rec, &mut NoProgress, &Stop::new()));
+        let wall = t0.elapsed().as_secs_f64();
         if let Some(stop) = rec.stopped.take() {
             return Err(stop);
         }
         match r {
-            Ok(()) => rec.into_py(py),
+            Ok(()) => {
+                let summary = self.summary(py, &rec, wall, None)?;
+                let d = rec.into_py(py)?;
+                d.set_item("summary", summary)?;
+                Ok(d)
+            }
             Err(e) => {
+                let message = match &e {
+                    SimError::Run(_) => e.to_string(),
+                    _ => String::new(),
+                };
+                let summary = match &e {
+                    SimError::Run(_) => self.summary(py, &rec, wall, Some(&message)).ok(),
+                    _ => None,
+                };
                 let partial = rec.into_py(py)?;
+                partial.set_item("summary", summary)?;
                 Err(self.error(py, e, Some(partial)))
             }
         }

@@ -582,7 +582,6 @@ pub fn execute(
     sets: &[String],
     nperseg: Option<usize>,
 ) -> Result<MbOutcome> {
-    let vehicle = &sc.vehicle.spec;
     let t_all = Instant::now();
     let armament = armament_setup(sc)?;
     let tm = build(sc, s)?;
@@ -602,28 +601,8 @@ pub fn execute(
     });
     let mut summary = crate::summary::Summary::running(
         "multibody",
-        crate::summary::ScenarioInfo {
-            file: sc.doc.file.clone(),
-            overrides: sets.to_vec(),
-            spec: serde_json::to_value(&sc.spec).unwrap_or_default(),
-            course_length: Some(s.course.left.s_end()),
-            start: Some(s.start),
-        },
-        crate::summary::VehicleInfo {
-            name: vehicle.name.clone(),
-            file: sc.vehicle.doc.file.clone(),
-            ride3: None,
-            multibody: serde_json::to_value(&vehicle.multibody).ok(),
-            multibody_provenance: serde_json::to_value(
-                sc.vehicle
-                    .doc
-                    .provenance
-                    .iter()
-                    .filter(|(k, _)| k.starts_with("multibody."))
-                    .collect::<std::collections::BTreeMap<_, _>>(),
-            )
-            .ok(),
-        },
+        crate::summary::ScenarioInfo::of(sc, sets, Some(s.course.left.s_end()), Some(s.start)),
+        crate::summary::VehicleInfo::multibody(sc),
     );
     write_json(&out.join("summary.json"), &summary)?;
     let mut stepper = TrackedStepper::new(tm, armament.as_ref(), s.output_interval)?;

@@ -164,20 +164,8 @@ pub fn execute(
     let course_length = setup.course.left.s_end();
     let mut summary = Summary::running(
         "ride3",
-        ScenarioInfo {
-            file: sc.doc.file.clone(),
-            overrides: sets.to_vec(),
-            spec: serde_json::to_value(spec).unwrap_or_default(),
-            course_length: Some(course_length),
-            start: Some(start),
-        },
-        VehicleInfo {
-            name: vehicle.name.clone(),
-            file: sc.vehicle.doc.file.clone(),
-            ride3: serde_json::to_value(ride).ok(),
-            multibody: None,
-            multibody_provenance: None,
-        },
+        ScenarioInfo::of(sc, sets, Some(course_length), Some(start)),
+        VehicleInfo::ride(sc, ride),
     );
     crate::results::prepare_folder(out, false)?;
     crate::results::write_json(&out.join("summary.json"), &summary)?;

@@ -93,6 +93,59 @@ pub struct VehicleInfo {
     pub multibody_provenance: Option<serde_json::Value>,
 }
 
+impl ScenarioInfo {
+    /// The scenario `sc` as run with the overrides `sets`; the course length [m] and the
+    /// hull's start on it [m] when the model built a course.
+    pub fn of(
+        sc: &tankdyn_spec::LoadedScenario,
+        sets: &[String],
+        course_length: Option<f64>,
+        start: Option<f64>,
+    ) -> Self {
+        Self {
+            file: sc.doc.file.clone(),
+            overrides: sets.to_vec(),
+            spec: serde_json::to_value(&sc.spec).unwrap_or_default(),
+            course_length,
+            start,
+        }
+    }
+}
+
+impl VehicleInfo {
+    /// The vehicle of `sc` as the ride model runs it (`ride`: the ride model it reduces to).
+    pub fn ride(sc: &tankdyn_spec::LoadedScenario, ride: &tankdyn_ride::RideParams) -> Self {
+        Self {
+            name: sc.vehicle.spec.name.clone(),
+            file: sc.vehicle.doc.file.clone(),
+            ride3: serde_json::to_value(ride).ok(),
+            multibody: None,
+            multibody_provenance: None,
+        }
+    }
+
+    /// The vehicle of `sc` as the multibody model runs it: its `[multibody]` table and the
+    /// provenance of those values.
+    pub fn multibody(sc: &tankdyn_spec::LoadedScenario) -> Self {
+        let vehicle = &sc.vehicle;
+        Self {
+            name: vehicle.spec.name.clone(),
+            file: vehicle.doc.file.clone(),
+            ride3: None,
+            multibody: serde_json::to_value(&vehicle.spec.multibody).ok(),
+            multibody_provenance: serde_json::to_value(
+                vehicle
+                    .doc
+                    .provenance
+                    .iter()
+                    .filter(|(k, _)| k.starts_with("multibody."))
+                    .collect::<BTreeMap<_, _>>(),
+            )
+            .ok(),
+        }
+    }
+}
+
 /// `summary.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {

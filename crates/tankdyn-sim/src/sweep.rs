@@ -711,6 +711,20 @@ pub fn run(
     Ok(rows)
 }
 
+/// Writes the study's `sweep.csv` ([`to_csv`]) and `sweep.json` ([`to_json`]) into `out`.
+pub fn write_tables(
+    out: &std::path::Path,
+    study: &Study,
+    first: &LoadedScenario,
+    rows: &[Row],
+    wall: f64,
+) -> Result<()> {
+    let csv = out.join("sweep.csv");
+    std::fs::write(&csv, to_csv(study, rows))
+        .map_err(|e| SimError::io(format!("cannot write {}", csv.display()), e))?;
+    crate::results::write_json(&out.join("sweep.json"), &to_json(study, first, rows, wall))
+}
+
 /// The table as CSV text: the axes' paths, `status`, `error`, then every figure column.
 pub fn to_csv(study: &Study, rows: &[Row]) -> String {
     let mut cols: Vec<String> = rows

@@ -80,13 +80,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
         &stop,
     )?;
     let wall = t0.elapsed().as_secs_f64();
-    let csv = sweep::to_csv(&study, &rows);
-    std::fs::write(out.join("sweep.csv"), &csv)
-        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", out.join("sweep.csv").display()))?;
-    tankdyn_sim::results::write_json(
-        &out.join("sweep.json"),
-        &sweep::to_json(&study, first, &rows, wall),
-    )?;
+    sweep::write_tables(&out, &study, first, &rows, wall)?;
     let failed = rows.iter().filter(|r| r.status != "completed").count();
     println!(
         "sweep of {} over {} cases in {:.2} s{}",
