@@ -62,9 +62,13 @@ def test_diverging_mechanism_raises_with_partial_results(root, tmp_path):
 def test_bad_mechanism_file_is_located(root, tmp_path):
     f = tmp_path / "bad.toml"
     text = (root / "examples" / "mbd" / "pendulum.toml").read_text()
-    f.write_text(text.replace("mass = 2.0 ", "mass = -2.0 "))
+    # The bob's mass, written with its provenance: `mass = { value = 2.0, status = ... }`.
+    bad = text.replace("mass = { value = 2.0,", "mass = { value = -2.0,")
+    assert bad != text
+    f.write_text(bad)
     with pytest.raises(td.InputError) as e:
         td.run_mechanism(f)
     assert e.value.file == str(f)
     assert "mass" in e.value.key
-    assert e.value.line == next(i for i, l in enumerate(text.splitlines(), 1) if l.startswith("mass = 2.0"))
+    assert e.value.line == next(i for i, l in enumerate(text.splitlines(), 1)
+                                if l.startswith("mass = { value = 2.0,"))
