@@ -140,10 +140,27 @@ fn locked_drives_without_stabiliser_follow_the_hull_exactly() {
 /// viscous trunnion damping f. Hull pitch p = A sin ωt gives the gun's absolute elevation
 /// E/p = −f s² / (J s³ + (f + K_p) s² + (K_p K_a + K_i) s + K_i K_a), derived by hand from
 /// J Ë = u − f (Ė + ṗ), u = (K_p + K_i/s)(−K_a E − s E).
-#[test]
-fn ideal_linear_loop_matches_its_transfer_function() {
-    let (j, f, kp, ki, ka) = (4000.0, 3000.0, 2.0e4, 1.0e5, 8.0);
-    let m = model(|v| {
+/// The gunner slews the gun at `rate` [rad/s] from 0 to 5 s, azimuth held.
+fn elevation_slew(rate: f64) -> ArmamentRunSpec {
+    ArmamentRunSpec {
+        reference: tankdyn_armament::spec::ReferenceSpec {
+            slew: vec![tankdyn_armament::spec::SlewSpec {
+                start: 0.0,
+                end: 5.0,
+                azimuth_rate: 0.0,
+                elevation_rate: rate,
+            }],
+            track: None,
+        },
+        ..Default::default()
+    }
+}
+
+/// A balanced gun of inertia `j` [kg·m²] on an ideal torque drive limited to `limit` [N·m],
+/// viscous trunnion friction `f` [N·m·s/rad] only, turret locked, ideal sensors, no barrel,
+/// with the elevation loop `elevation` (angle gain, PI rate gains, rate limit).
+fn torque_driven_gun(j: f64, f: f64, limit: f64, elevation: serde_json::Value) -> ArmamentModel {
+    model(|v| {
         set(v, "balanced", true.into());
         set(v, "gun.inertia", j.into());
         set(
@@ -154,20 +171,27 @@ fn ideal_linear_loop_matches_its_transfer_function() {
         set(
             v,
             "gun.drive",
-            // Limits at their bounds (tankdyn_core::bounds), far above what the loop demands
-            // (≈ 4e4 N·m, 0.3 rad/s): the loop stays linear.
-            serde_json::json!({"type": "torque", "torque": {"limit": 1e10}}),
+            serde_json::json!({"type": "torque", "torque": {"limit": limit}}),
         );
         set(v, "turret.locked", true.into());
         set(v, "sensors", serde_json::json!({}));
         set(v, "barrel", serde_json::Value::Null);
         set(v, "max_step", 1e-4.into());
-        set(
-            v,
-            "stabiliser.elevation",
-            serde_json::json!({"angle_gain": ka, "rate_kp": kp, "rate_ki": ki, "rate_limit": 1e3}),
-        );
-    });
+        set(v, "stabiliser.elevation", elevation);
+    })
+}
+
+#[test]
+fn ideal_linear_loop_matches_its_transfer_function() {
+    let (j, f, kp, ki, ka) = (4000.0, 3000.0, 2.0e4, 1.0e5, 8.0);
+    // Limits at their bounds (tankdyn_core::bounds), far above what the loop demands
+    // (≈ 4e4 N·m, 0.3 rad/s): the loop stays linear.
+    let m = torque_driven_gun(
+        j,
+        f,
+        1e10,
+        serde_json::json!({"angle_gain": ka, "rate_kp": kp, "rate_ki": ki, "rate_limit": 1e3}),
+    );
     for freq in [0.5, 2.0, 5.0] {
         let w = TAU * freq;
         let amp = 0.01;
@@ -216,6 +240,40 @@ fn ideal_linear_loop_matches_its_transfer_function() {
             "{freq} Hz amplitude {a_sim} vs {a_tf}"
         );
         assert!(dph < 5e-3, "{freq} Hz phase {ph_sim} vs {ph_tf}");
+    }
+}
+
+/// S0.7's limits, by hand. A torque-driven, frictionless gun (J = 400 kg·m², viscous
+/// f = 3000 N·m·s/rad) told to slew at 0.5 rad/s: with the angle loop's rate limit at
+/// 0.2 rad/s the demanded rate is the limit, and the PI rate loop's integral holds the gun at
+/// exactly that rate (J ω' = −f ω + K_p (ω_d − ω) + I: poles −4.7 and −52.8 1/s); with the
+/// command limited to 300 N·m instead, the saturated drive slews at T/f = 0.1 rad/s
+/// (J ω' = T − f ω, τ = J/f = 0.13 s). The rate measured over the last second of 3 s.
+#[test]
+fn stabiliser_rate_and_command_limits_set_the_slew_rate_by_hand() {
+    let (j, f) = (400.0, 3000.0);
+    for (rate_limit, torque_limit, hand) in [(0.2, 1e10, 0.2), (1e3, 300.0, 300.0 / f)] {
+        let m = torque_driven_gun(
+            j,
+            f,
+            torque_limit,
+            serde_json::json!({"angle_gain": 8.0, "rate_kp": 2.0e4, "rate_ki": 1.0e5, "rate_limit": rate_limit}),
+        );
+        let run_spec = elevation_slew(0.5);
+        let mut sim = ArmamentSim::new(Arc::new(m), &run_spec);
+        let rows = run(&mut sim, 3.0, |_| HullSample::default());
+        let at = |t: f64| {
+            let r = &rows[(t / 1e-3).round() as usize];
+            r.2[ch("gun_elevation")]
+        };
+        let rate = at(3.0) - at(2.0);
+        eprintln!(
+            "rate limit {rate_limit} rad/s, torque limit {torque_limit} N·m: slew {rate:.6} rad/s, hand {hand:.6} rad/s"
+        );
+        assert!(
+            (rate / hand - 1.0).abs() < 1e-3,
+            "slew {rate} rad/s vs {hand} rad/s by hand (rate limit {rate_limit}, torque limit {torque_limit})"
+        );
     }
 }
 
@@ -639,18 +697,7 @@ fn hydraulic_valve_flow_limits_the_slew_rate() {
     let hy = m.spec.gun.drive.hydraulic.unwrap();
     let k_valve = 2.5e-4 / (7.0e6f64 / 2.0).sqrt();
     assert!((k_valve * (9.7e6f64 / 2.0).sqrt() - 2.9429e-4).abs() < 1e-8);
-    let run_spec = ArmamentRunSpec {
-        reference: tankdyn_armament::spec::ReferenceSpec {
-            slew: vec![tankdyn_armament::spec::SlewSpec {
-                start: 0.0,
-                end: 5.0,
-                azimuth_rate: 0.0,
-                elevation_rate: 0.5,
-            }],
-            track: None,
-        },
-        ..Default::default()
-    };
+    let run_spec = elevation_slew(0.5);
     let mut sim = ArmamentSim::new(Arc::new(m.clone()), &run_spec);
     let rows = run(&mut sim, 1.0, |_| HullSample::default());
     let mut checked = 0;

@@ -141,11 +141,12 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
 
     // Moved as driven: the distance is the track laid by the sprocket, ∫ v_target dt =
     // 1.5 m/s · (1 s − 0.5 s ramp / 2) = 1.125 m. Measured 1.151 m (+2.3 %: a 1 s run ends in
-    // the hull's surge on the track's compliance after the ramp; over 3 s at constant
-    // sprocket speed the hull travels the track laid within 4·10⁻⁴, tests/vehicle.rs of
-    // tankdyn-tracked); bounded at about twice the measured offset.
+    // the hull's surge on the track's compliance after the ramp, ±0.2 m/s with a period of
+    // 1.4 s; over 4.5 s at constant sprocket speed the hull travels the track laid within
+    // 1.3·10⁻³, tests/vehicle.rs of tankdyn-tracked); bounded at about twice the measured offset.
     let ix = header.iter().position(|h| h == "hull.x").unwrap();
     let dist = rows.last().unwrap()[ix] - rows[0][ix];
+    eprintln!("distance {dist:.4} m, track laid 1.125 m");
     assert!(
         (dist / 1.125 - 1.0).abs() < 0.05,
         "distance {dist} m, track laid 1.125 m"
@@ -434,7 +435,8 @@ fn verify_checks_on_injected_figures() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(v["status"], "pass");
     assert_eq!(v["counts"]["fail"], 0);
-    // Today's multibody T-72 (docs/tracked.md): pitch is a 0.668 Hz surge+pitch mode.
+    // A first mode like today's multibody T-72's, a surge+pitch mode below 1 Hz (docs/tracked.md:
+    // 0.72 Hz; 0.668 Hz is an injected figure).
     let (o, v) = verify_on(
         &d,
         "today",
