@@ -453,8 +453,9 @@ for name, (f1, f2, f3, f4, q4, step) in P.items():
     w = lambda f: 2 * fs * np.tan(np.pi * f / fs)   # prewarped 2*pi*f
     w1, w2, w3, w4 = w(f1), w(f2), w(f3), w(f4)
     secs = [([1, 0, 0], [1, np.sqrt(2) * w1, w1 ** 2]),          # high pass f1
-            ([w2 ** 2], [1, np.sqrt(2) * w2, w2 ** 2]),          # low pass f2
             ([w4 ** 2 / w3, w4 ** 2], [1, w4 / q4, w4 ** 2])]    # a-v transition
+    if fs >= 2.5 * f2:   # the band-limiting low pass, left out below 250 Hz (docs/signal.md)
+        secs.append(([w2 ** 2], [1, np.sqrt(2) * w2, w2 ** 2]))
     if step:
         f5, q5, f6, q6 = step
         w5, w6 = w(f5), w(f6)
@@ -514,104 +515,48 @@ comfort = [{ channel = "above_wheel_1.az", weighting = "Wk" },
     ] {
         assert!(plan.contains(c), "{c} not in:\n{plan}");
     }
-    let o = tankdyn(&dir, &["study", "run", f, "--out", "s", "--quiet"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = std::fs::read_to_string(dir.join("s/study.csv")).unwrap();
-    let mut rd = csv::Reader::from_reader(text.as_bytes());
-    let head: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
-    let rows: Vec<Vec<String>> = rows_in(&text);
-    let get = |r: &[String], name: &str| -> f64 {
-        let i = head
-            .iter()
-            .position(|h| h == name || h.starts_with(&format!("{name} [")))
-            .unwrap_or_else(|| panic!("{name} in {head:?}"));
-        r[i].parse()
-            .unwrap_or_else(|_| panic!("{name}: `{}`", r[i]))
-    };
     // the same case by `tankdyn run`: its summary's comfort figures (Wk) and its time series
+    let (head, rows, s) = study_and_run(
+        &dir,
+        f,
+        "t72_class_d_20kmh",
+        &["duration=8", "course.surface.seed=8"],
+    );
     let case = &rows[1]; // the files' dampers (x1), seed 8
     assert_eq!(&case[..4], ["1", "0", "8", "x1"], "{head:?}");
-    let o = tankdyn(
-        &dir,
-        &[
-            "run",
-            "t72_class_d_20kmh",
-            "--set",
-            "duration=8",
-            "--set",
-            "course.surface.seed=8",
-            "--out",
-            "r",
-            "--quiet",
-        ],
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let s = common::summary(&dir.join("r"));
+    let get = get_case(&head, case);
     let ch = "above_wheel_1.az";
     let stat = &s["statistics"][ch];
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
-    assert!(
-        rel(
-            get(case, &format!("{ch}_rms")),
-            stat["rms"].as_f64().unwrap()
-        ) < 1e-12
-    );
+    assert!(rel(get(&format!("{ch}_rms")), stat["rms"].as_f64().unwrap()) < 1e-12);
     // p0 and p100 of |x| are its smallest value and the peak
-    assert_eq!(
-        get(case, &format!("{ch}_abs_p100")),
-        get(case, &format!("{ch}_peak"))
-    );
+    assert_eq!(get(&format!("{ch}_abs_p100")), get(&format!("{ch}_peak")));
     let c = &s["analysis"][ch]["comfort"];
     for (col, key) in [
         ("weighted_rms_wk", "weighted_rms_wk"),
         ("vdv_wk", "vdv_wk"),
         ("crest_factor_wk", "crest_factor_wk"),
     ] {
-        let (a, b) = (get(case, &format!("{ch}_{col}")), c[key].as_f64().unwrap());
+        let (a, b) = (get(&format!("{ch}_{col}")), c[key].as_f64().unwrap());
         assert!(rel(a, b) < 1e-12, "{col}: study {a} vs tankdyn run {b}");
     }
     // the independent computation
     let Some(py) = tankdyn_core::reference::python_with(&["numpy", "scipy.signal"], TEST) else {
         return;
     };
-    let script = write(&dir, "reference.py", REFERENCE_PY);
-    for (channel, ps) in [(ch, "[0, 50, 95, 99.9, 100]"), ("hull.pitch", "[50, 95]")] {
-        let o = Command::new(&py)
-            .arg(&script)
-            .arg(dir.join("r/timeseries.csv"))
-            .args([channel, ps])
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", stderr(&o));
-        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        assert!((r["fs"].as_f64().unwrap() - 1000.0).abs() < 1e-6);
-        let want: Vec<f64> = serde_json::from_str(ps).unwrap();
-        for (p, v) in want.iter().zip(r["percentiles"].as_array().unwrap()) {
-            let name = if p.fract() == 0.0 {
-                format!("{channel}_abs_p{}", *p as i64)
-            } else {
-                format!("{channel}_abs_p{p}")
-            };
-            let (a, b) = (get(case, &name), v.as_f64().unwrap());
-            assert!(rel(a, b) < 1e-12, "{name}: study {a} vs numpy {b}");
-        }
-        if channel != ch {
-            continue;
-        }
-        for w in ["wk", "wd"] {
-            for fig in ["weighted_rms", "vdv", "crest_factor", "mtvv"] {
-                let (a, b) = (
-                    get(case, &format!("{ch}_{fig}_{w}")),
-                    r[w][fig].as_f64().unwrap(),
-                );
-                println!(
-                    "{ch} {fig} {w}: study {a}, reference {b}, rel {:.2e}",
-                    rel(a, b)
-                );
-                assert!(rel(a, b) < 1e-9, "{fig}_{w}: study {a} vs reference {b}");
-            }
-        }
-    }
+    let series = dir.join("r/timeseries.csv");
+    let ps = [0.0, 50.0, 95.0, 99.9, 100.0];
+    compare_with_reference(&py, &dir, &series, ch, &ps, &["wk", "wd"], &get, 1000.0);
+    compare_with_reference(
+        &py,
+        &dir,
+        &series,
+        "hull.pitch",
+        &[50.0, 95.0],
+        &[],
+        &get,
+        1000.0,
+    );
     // the Monte Carlo statistics carry the new metrics, at both design points
     let stats = std::fs::read_to_string(dir.join("s/study_stats.csv")).unwrap();
     for m in [
@@ -627,6 +572,141 @@ comfort = [{ channel = "above_wheel_1.az", weighting = "Wk" },
     let png = std::fs::read(dir.join("s/plot_1.png")).unwrap();
     let height = u32::from_be_bytes(png[20..24].try_into().unwrap());
     assert_eq!(height, 300 + 250 * 6);
+}
+
+/// Runs the study file `f` into `dir/s`, then `tankdyn run SCENARIO --set ...` (one of its
+/// cases) into `dir/r`: the study table's header and rows, and the run's summary.
+fn study_and_run(
+    dir: &Path,
+    f: &str,
+    scenario: &str,
+    sets: &[&str],
+) -> (Vec<String>, Vec<Vec<String>>, serde_json::Value) {
+    let o = tankdyn(dir, &["study", "run", f, "--out", "s", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(dir.join("s/study.csv")).unwrap();
+    let head: Vec<String> = csv::Reader::from_reader(text.as_bytes())
+        .headers()
+        .unwrap()
+        .iter()
+        .map(String::from)
+        .collect();
+    let mut args = vec!["run", scenario, "--out", "r", "--quiet"];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let o = tankdyn(dir, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    (head, rows_in(&text), common::summary(&dir.join("r")))
+}
+
+/// A study row's figure by column name (with or without its unit).
+fn get_case<'a>(head: &'a [String], row: &'a [String]) -> impl Fn(&str) -> f64 + 'a {
+    move |name: &str| {
+        let i = head
+            .iter()
+            .position(|h| h == name || h.starts_with(&format!("{name} [")))
+            .unwrap_or_else(|| panic!("{name} in {head:?}"));
+        row[i]
+            .parse()
+            .unwrap_or_else(|_| panic!("{name}: `{}`", row[i]))
+    }
+}
+
+/// Runs [`REFERENCE_PY`] on `series` (sampled at `fs` [Hz]) and compares the percentiles of
+/// |`channel`| and the figures of each weighting in `weightings` with the study row's (`get`).
+#[allow(clippy::too_many_arguments)]
+fn compare_with_reference(
+    py: &str,
+    dir: &Path,
+    series: &Path,
+    channel: &str,
+    ps: &[f64],
+    weightings: &[&str],
+    get: &dyn Fn(&str) -> f64,
+    fs: f64,
+) {
+    let script = write(dir, "reference.py", REFERENCE_PY);
+    let o = Command::new(py)
+        .arg(&script)
+        .arg(series)
+        .arg(channel)
+        .arg(serde_json::to_string(ps).unwrap())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!((r["fs"].as_f64().unwrap() - fs).abs() < 1e-6 * fs, "{r}");
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+    for (p, v) in ps.iter().zip(r["percentiles"].as_array().unwrap()) {
+        let name = if p.fract() == 0.0 {
+            format!("{channel}_abs_p{}", *p as i64)
+        } else {
+            format!("{channel}_abs_p{p}")
+        };
+        let (a, b) = (get(&name), v.as_f64().unwrap());
+        assert!(rel(a, b) < 1e-12, "{name}: study {a} vs numpy {b}");
+    }
+    for w in weightings {
+        for fig in ["weighted_rms", "vdv", "crest_factor", "mtvv"] {
+            let (a, b) = (
+                get(&format!("{channel}_{fig}_{w}")),
+                r[*w][fig].as_f64().unwrap(),
+            );
+            println!(
+                "{channel} {fig} {w}: study {a}, reference {b}, rel {:.2e}",
+                rel(a, b)
+            );
+            assert!(rel(a, b) < 1e-9, "{fig}_{w}: study {a} vs reference {b}");
+        }
+    }
+}
+
+#[test]
+fn a_multibody_studys_percentiles_and_iso_2631_figures_match_its_runs_time_series() {
+    const TEST: &str = "cli_study multibody percentiles and ISO 2631 figures (numpy, SciPy)";
+    let dir = tmp("study", "comfort_mb");
+    let f = write(
+        &dir,
+        "mb.toml",
+        r#"
+scenario = "t72_mb_class_d_20kmh"
+# 3.5 s: the first wheel leaves the 15 m flat lead-in after about 2.5 s (2 s drive ramp)
+set = ["duration=3.5"]
+[monte_carlo]
+seeds = 1
+first = 3
+[metrics]
+channels = ["above_wheel_1.az"]
+percentiles = [50, 95, 99]
+comfort = [{ channel = "above_wheel_1.az", weighting = "Wk" }]
+"#,
+    );
+    let (head, rows, s) = study_and_run(
+        &dir,
+        f.to_str().unwrap(),
+        "t72_mb_class_d_20kmh",
+        &["duration=3.5", "course.surface.seed=3"],
+    );
+    let get = get_case(&head, &rows[0]);
+    let rms = s["statistics"]["above_wheel_1.az"]["rms"].as_f64().unwrap();
+    assert!((get("above_wheel_1.az_rms") / rms - 1.0).abs() < 1e-12);
+    let Some(py) = tankdyn_core::reference::python_with(&["numpy", "scipy.signal"], TEST) else {
+        return;
+    };
+    // 200 Hz outputs: the Wk weighting without its 100 Hz band limit, on both sides
+    let series = dir.join("r/timeseries.csv");
+    let ps = [50.0, 95.0, 99.0];
+    compare_with_reference(
+        &py,
+        &dir,
+        &series,
+        "above_wheel_1.az",
+        &ps,
+        &["wk"],
+        &get,
+        200.0,
+    );
 }
 
 #[test]
