@@ -24,6 +24,8 @@ first = 5
 
 [metrics]
 channels = ["above_wheel_1.az", "hull.pitch"]
+percentiles = [50, 95]
+comfort = [{ channel = "above_wheel_1.az", weighting = "Wk" }]
 """
 
 
@@ -48,6 +50,11 @@ def test_dask_local_cluster_gives_the_table_of_the_command_line(tmp_path, run_cl
     assert list(table["case"]) == list(range(6))
     assert (table["status"] == "completed").all()
     assert table["above_wheel_1.az_rms"].nunique() == 6
+    # the percentiles of |x| and the ISO 2631-1 figures travel through Dask the same way
+    for c in ("above_wheel_1.az_abs_p95", "hull.pitch_abs_p50", "above_wheel_1.az_weighted_rms_wk",
+              "above_wheel_1.az_mtvv_wk"):
+        assert table[c].notna().all() and table[c].nunique() == 6, c
+    assert (table["above_wheel_1.az_abs_p95"] <= table["above_wheel_1.az_peak"]).all()
     # run here without a client: the same table again
     local = study.run(tmp_path / "local")
     pd.testing.assert_frame_equal(local, cli_table)
