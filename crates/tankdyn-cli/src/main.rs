@@ -51,6 +51,8 @@ enum Command {
     /// RMS growing with speed, against the 3-DOF model, no thrown track): table + verify.json;
     /// exit code 1 when a check fails or is inconclusive.
     Verify(commands::verify::Args),
+    /// Export a scenario as an FMI 2.0 co-simulation FMU (docs/fmu.md).
+    Fmu(commands::fmu::Args),
 }
 
 /// Every option value may be a negative number: `--fmin -1` is a value to refuse with a rule
@@ -84,6 +86,7 @@ fn main() {
         Command::Compare(a) => commands::compare::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Verify(a) => commands::verify::run(a),
+        Command::Fmu(a) => commands::fmu::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod compare;
+pub mod fmu;
 pub mod frf;
 pub mod mbd;
 pub mod modes;

@@ -1,0 +1,313 @@
+//! The FMU's C functions called as a master calls them (fmpy checks the same from Python in
+//! python/tests/test_fmu.py): the outputs at every communication point equal
+//! `Simulation::step`'s bit for bit, variable steps included; a state got and set back
+//! repeats the run; every bad call is `fmi2Error` with its reason through the logger.
+
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use tankdyn_fmu::ffi::*;
+use tankdyn_fmu::model;
+use tankdyn_fmu::*;
+
+/// Messages logged (this test binary's logger; the format is always `%s`).
+static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// The logger, with the one variadic argument of the `%s` format as a sixth parameter: on the
+/// C calling conventions of linux64 (x86-64 System V, AArch64) a pointer passed as the first
+/// variadic argument arrives where a sixth pointer parameter is read (stable Rust cannot
+/// define a variadic function).
+unsafe extern "C" fn logger6(
+    _env: *mut c_void,
+    _name: fmi2String,
+    _status: c_int,
+    _category: fmi2String,
+    format: fmi2String,
+    msg: *const c_char,
+) {
+    let f = unsafe { CStr::from_ptr(format) }
+        .to_string_lossy()
+        .into_owned();
+    assert_eq!(
+        f, "%s",
+        "the message is passed as an argument, never as the format"
+    );
+    let m = unsafe { CStr::from_ptr(msg) }
+        .to_string_lossy()
+        .into_owned();
+    LOG.lock().unwrap().push(m);
+}
+
+fn last_log() -> String {
+    LOG.lock().unwrap().last().cloned().unwrap_or_default()
+}
+
+/// The resources folder of an FMU of `scenario` with `sets`, and the GUID of its model.
+fn resources(tag: &str, scenario: &str, sets: &[&str]) -> (PathBuf, String) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let dir = std::env::temp_dir().join(format!("tankdyn_fmu_test_{tag}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let sc = tankdyn_sim::files::scenario(Some(scenario), &sets).unwrap();
+    model::write_resources(&sc, &sets, &dir).unwrap();
+    let l = model::load(&dir).unwrap();
+    (dir, l.guid)
+}
+
+fn uri(dir: &std::path::Path) -> CString {
+    // A space-free temp path: percent-encode nothing but keep the three-slash form.
+    CString::new(format!("file://{}", dir.display())).unwrap()
+}
+
+fn callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        // SAFETY: see `logger6`.
+        logger: unsafe {
+            std::mem::transmute::<
+                unsafe extern "C" fn(
+                    *mut c_void,
+                    fmi2String,
+                    c_int,
+                    fmi2String,
+                    fmi2String,
+                    *const c_char,
+                ),
+                fmi2CallbackLogger,
+            >(logger6)
+        },
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    }
+}
+
+unsafe fn instantiate(
+    dir: &std::path::Path,
+    guid: &str,
+    cb: &fmi2CallbackFunctions,
+) -> fmi2Component {
+    let (name, guid, loc) = (c"tank", CString::new(guid).unwrap(), uri(dir));
+    unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            FMI2_CO_SIMULATION,
+            guid.as_ptr(),
+            loc.as_ptr(),
+            cb,
+            0,
+            0,
+        )
+    }
+}
+
+fn get(c: fmi2Component, vrs: &[u32]) -> Vec<f64> {
+    let mut v = vec![0.0; vrs.len()];
+    assert_eq!(
+        unsafe { fmi2GetReal(c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) },
+        FMI2_OK
+    );
+    v
+}
+
+#[test]
+fn outputs_equal_the_simulation_and_a_state_repeats_them() {
+    let (dir, guid) = resources("ride", "t72_stab_class_d_on", &["duration=1"]);
+    let cb = callbacks();
+    let c = unsafe { instantiate(&dir, &guid, &cb) };
+    assert!(!c.is_null(), "{}", last_log());
+    // The reference: the same scenario stepped directly.
+    let sc =
+        tankdyn_sim::files::scenario(Some("t72_stab_class_d_on"), &["duration=1".into()]).unwrap();
+    let mut sim = tankdyn_sim::prepare(&sc).unwrap();
+    let n_in = 2;
+    let outs: Vec<u32> = (n_in..n_in + sim.outputs().len() as u32).collect();
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 1.0), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    }
+    assert_eq!(get(c, &outs), sim.values());
+    // Steps of 1, 3 and 5 ms: the outputs at each point are the simulation's there.
+    let mut t = 0.0;
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    let mut after = Vec::new();
+    for (k, n) in [1usize, 3, 5].iter().cycle().take(60).enumerate() {
+        let h = *n as f64 * 1e-3;
+        assert_eq!(unsafe { fmi2DoStep(c, t, h, 0) }, FMI2_OK, "{}", last_log());
+        for _ in 0..*n {
+            sim.step().unwrap();
+        }
+        t += h;
+        let v = get(c, &outs);
+        assert_eq!(v, sim.values(), "at {t} s");
+        if k == 20 {
+            assert_eq!(unsafe { fmi2GetFMUstate(c, &mut state) }, FMI2_OK);
+        }
+        if k > 20 {
+            after.push(v);
+        }
+    }
+    let mut last = 0.0;
+    assert_eq!(
+        unsafe { fmi2GetRealStatus(c, FMI2_LAST_SUCCESSFUL_TIME, &mut last) },
+        FMI2_OK
+    );
+    assert!((last - t).abs() < 1e-12);
+    // Back to the state and the same steps: the same outputs, bit for bit.
+    assert_eq!(unsafe { fmi2SetFMUstate(c, state) }, FMI2_OK);
+    let mut t2 = 0.0;
+    for n in [1usize, 3, 5].iter().cycle().take(21) {
+        t2 += *n as f64 * 1e-3;
+    }
+    let mut again = Vec::new();
+    for n in [1usize, 3, 5].iter().cycle().skip(21).take(39) {
+        let h = *n as f64 * 1e-3;
+        assert_eq!(
+            unsafe { fmi2DoStep(c, t2, h, 0) },
+            FMI2_OK,
+            "{}",
+            last_log()
+        );
+        t2 += h;
+        again.push(get(c, &outs));
+    }
+    assert_eq!(after, again);
+    unsafe {
+        assert_eq!(fmi2FreeFMUstate(c, &mut state), FMI2_OK);
+        assert!(state.is_null());
+        assert_eq!(fmi2Terminate(c), FMI2_OK);
+        fmi2FreeInstance(c);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_calls_are_errors_with_a_logged_reason() {
+    let (dir, guid) = resources("bad", "t72_stab_class_d_on", &["duration=0.1"]);
+    let cb = callbacks();
+    // Wrong GUID, wrong FMU kind, a resource location that is no file URI: no instance.
+    let c = unsafe { instantiate(&dir, "{0}", &cb) };
+    assert!(c.is_null());
+    assert!(last_log().contains("is not this FMU's"), "{}", last_log());
+    let g = CString::new(guid.clone()).unwrap();
+    let loc = uri(&dir);
+    let c = unsafe {
+        fmi2Instantiate(
+            c"x".as_ptr(),
+            FMI2_MODEL_EXCHANGE,
+            g.as_ptr(),
+            loc.as_ptr(),
+            &cb,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null() && last_log().contains("co-simulation only"));
+    let c = unsafe {
+        fmi2Instantiate(
+            c"x".as_ptr(),
+            FMI2_CO_SIMULATION,
+            g.as_ptr(),
+            c"http://x".as_ptr(),
+            &cb,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null() && last_log().contains("not a file: URI"));
+    let missing = dir.join("nowhere");
+    let c = unsafe { instantiate(&missing, &guid, &cb) };
+    assert!(
+        c.is_null() && last_log().contains("tankdyn_fmu.toml"),
+        "{}",
+        last_log()
+    );
+
+    let c = unsafe { instantiate(&dir, &guid, &cb) };
+    assert!(!c.is_null());
+    unsafe {
+        // A stop time past the scenario's end.
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 5.0), FMI2_ERROR);
+        assert!(
+            last_log().contains("past the scenario's end"),
+            "{}",
+            last_log()
+        );
+        // Stepping before initialization.
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 0), FMI2_ERROR);
+        assert!(last_log().contains("phase"));
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        for (t, h, why) in [
+            (0.0, 1.5e-3, "whole number"),
+            (0.0, -1e-3, "whole number"),
+            (0.0, f64::NAN, "whole number"),
+            (0.02, 1e-3, "is not the FMU's time"),
+            (0.0, 0.2, "past the scenario's end"),
+        ] {
+            assert_eq!(fmi2DoStep(c, t, h, 0), FMI2_ERROR, "{t} {h}");
+            assert!(last_log().contains(why), "{}", last_log());
+        }
+        // Values: unknown reference, setting an output, a non-finite input, other types.
+        let mut v = [0.0];
+        assert_eq!(
+            fmi2GetReal(c, [9999].as_ptr(), 1, v.as_mut_ptr()),
+            FMI2_ERROR
+        );
+        assert!(last_log().contains("no variable with value reference 9999"));
+        assert_eq!(fmi2SetReal(c, [2].as_ptr(), 1, [1.0].as_ptr()), FMI2_ERROR);
+        assert!(last_log().contains("is an output"));
+        assert_eq!(
+            fmi2SetReal(c, [0].as_ptr(), 1, [f64::INFINITY].as_ptr()),
+            FMI2_ERROR
+        );
+        assert!(last_log().contains("finite"), "{}", last_log());
+        assert_eq!(
+            fmi2GetReal(c, std::ptr::null(), 1, v.as_mut_ptr()),
+            FMI2_ERROR
+        );
+        let mut i = [0];
+        assert_eq!(
+            fmi2GetInteger(c, [0].as_ptr(), 1, i.as_mut_ptr()),
+            FMI2_ERROR
+        );
+        assert_eq!(
+            fmi2GetInteger(c, std::ptr::null(), 0, i.as_mut_ptr()),
+            FMI2_OK
+        );
+        let mut size = 0usize;
+        assert_eq!(
+            fmi2SerializedFMUstateSize(c, std::ptr::null_mut(), &mut size),
+            FMI2_ERROR
+        );
+        // After the refusals a good step runs; a null component is refused too.
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 0), FMI2_OK, "{}", last_log());
+        assert_eq!(fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 0), FMI2_ERROR);
+        // Reset: back to the start, time 0.
+        assert_eq!(fmi2Reset(c), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 0), FMI2_OK, "{}", last_log());
+        fmi2FreeInstance(c);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_resource_uri_is_decoded() {
+    assert_eq!(
+        uri_path("file:///a/b%20c/resources").unwrap(),
+        PathBuf::from("/a/b c/resources")
+    );
+    assert_eq!(uri_path("file:/a/b").unwrap(), PathBuf::from("/a/b"));
+    assert_eq!(
+        uri_path("file://localhost/a/b").unwrap(),
+        PathBuf::from("/a/b")
+    );
+    assert_eq!(
+        uri_path("file:///a/100%").unwrap(),
+        PathBuf::from("/a/100%")
+    );
+    assert!(uri_path("C:/x").is_err());
+}
