@@ -207,3 +207,37 @@ def test_multibody_fmu_equals_tankdyn_run_bit_for_bit(run_cli, tmp_path):
     for j, name in enumerate(names[1:], start=1):
         a = np.ascontiguousarray(res[name], dtype=np.float64)
         assert np.array_equal(a.view(np.uint64), data[:, j].view(np.uint64)), name
+
+
+def test_a_parameter_set_by_the_master_equals_the_run_with_that_override(run_cli, tmp_path):
+    """`tankdyn fmu --param PATH`: a fixed parameter with the files' value as start; set by
+    the master before initialization, the FMU runs the scenario with `--set PATH=value`: its
+    outputs equal `tankdyn run --set PATH=value` bit for bit (and at the start value, the
+    plain run's)."""
+    path, duration = "vehicle.armament.stabiliser.elevation.rate_kp", 1.0
+    fmu = tmp_path / "kp.fmu"
+    r = run_cli("fmu", SCENARIO, "--out", str(fmu), "--set", f"duration={duration}",
+                "--param", path)
+    assert "1 parameters" in r.stdout, r.stdout
+    assert validate_fmu(str(fmu)) == []
+    md = read_model_description(str(fmu))
+    (p,) = [v for v in md.modelVariables if v.causality == "parameter"]
+    assert (p.name, p.variability, float(p.start)) == (path, "fixed", 15.0)
+    for kp in (None, 20.0):
+        sets = ["--set", f"duration={duration}"] + ([] if kp is None else ["--set", f"{path}={kp}"])
+        out = tmp_path / f"run_{kp}"
+        run_cli("run", SCENARIO, "--out", str(out), *sets, "--quiet")
+        names, _, data = read_csv(out / "timeseries.csv")
+        res = simulate_fmu(
+            str(fmu), stop_time=duration, step_size=STEP, output_interval=STEP,
+            output=names[1:], start_values={} if kp is None else {path: kp},
+        )
+        assert len(res) == data.shape[0]
+        for j, name in enumerate(names[1:], start=1):
+            a = np.ascontiguousarray(res[name], dtype=np.float64)
+            assert np.array_equal(a.view(np.uint64), data[:, j].view(np.uint64)), (kp, name)
+        if kp is None:
+            default_gun = data[:, names.index("gun_elev_error_mrad")]
+        else:
+            # The gain acted: another gun error.
+            assert not np.array_equal(default_gun, data[:, names.index("gun_elev_error_mrad")])

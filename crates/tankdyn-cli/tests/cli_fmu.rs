@@ -56,7 +56,7 @@ fn a_builtin_scenario_and_a_scenario_file_with_its_vehicle_files() {
     assert!(o.status.success(), "{}", common::stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
-        out.contains("2 inputs, 61 outputs, step 0.001 s, 2 s"),
+        out.contains("2 inputs, 61 outputs, 0 parameters, step 0.001 s, 2 s"),
         "{out}"
     );
     assert_eq!(
@@ -171,5 +171,20 @@ fn errors_exit_2() {
         ],
     );
     assert_bad_input(&o, &["duration"]);
+    let o = fmu(
+        &d,
+        &bin,
+        &[
+            "t72_stab_class_d_on",
+            "--out",
+            "x.fmu",
+            "--param",
+            "vehicle.no.such",
+        ],
+    );
+    assert_bad_input(
+        &o,
+        &["parameter `vehicle.no.such`", "no number at this path"],
+    );
     assert!(!d.join("x.fmu").exists());
 }

@@ -2,6 +2,8 @@
 //! state machine around it, in safe Rust (the C entry points are in `api`). Every refusal is
 //! an `Err(message)` that the entry point logs and returns as `fmi2Error`.
 
+use std::path::PathBuf;
+
 use tankdyn_sim::{Simulation, Snapshot};
 
 use crate::model::{Causality, Loaded, Variable};
@@ -24,8 +26,14 @@ pub struct Instance {
     pub name: String,
     sim: Simulation,
     vars: Vec<Variable>,
-    /// The value each input variable holds, by value reference (0 for outputs).
+    /// The value each input and parameter holds, by value reference (0 for outputs).
     held: Vec<f64>,
+    /// Inputs set by the master (re-applied when parameters prepare the scenario again).
+    set: Vec<bool>,
+    /// The FMU's resources folder (parameters prepare the scenario again from it).
+    resources: PathBuf,
+    /// The simulation was prepared again with parameters other than the files' values.
+    reprepared: bool,
     /// FMU time of simulation time 0 [s] (`fmi2SetupExperiment`'s start time).
     start: f64,
     phase: Phase,
@@ -39,17 +47,26 @@ pub struct Instance {
 pub struct State {
     snap: Snapshot,
     held: Vec<f64>,
+    set: Vec<bool>,
     phase: Phase,
     last_successful: f64,
 }
 
 impl Instance {
     pub fn new(name: &str, l: Loaded) -> Self {
-        let Loaded { sim, vars, .. } = l;
+        let Loaded {
+            sim,
+            vars,
+            resources,
+            ..
+        } = l;
         Self {
             name: name.to_string(),
             initial: sim.snapshot(),
-            held: vec![0.0; vars.len()],
+            held: vars.iter().map(|v| v.start.unwrap_or_default()).collect(),
+            set: vec![false; vars.len()],
+            resources,
+            reprepared: false,
             sim,
             vars,
             start: 0.0,
@@ -111,8 +128,51 @@ impl Instance {
                 self.phase
             ));
         }
+        self.prepare_with_parameters()?;
         self.sim.settle().map_err(|e| format!("settling: {e}"))?;
         self.phase = Phase::Stepping;
+        Ok(())
+    }
+
+    /// Parameters set to other values than the files' prepare the scenario again with them
+    /// as overrides (the inputs set so far are set again on it).
+    fn prepare_with_parameters(&mut self) -> Result<(), Fail> {
+        let sets: Vec<String> = self
+            .vars
+            .iter()
+            .zip(&self.held)
+            .filter(|(v, h)| {
+                v.causality == Causality::Parameter
+                    && v.start.map(f64::to_bits) != Some(h.to_bits())
+            })
+            .map(|(v, h)| format!("{}={h:?}", v.channel))
+            .collect();
+        if sets.is_empty() {
+            return Ok(());
+        }
+        let l = crate::model::load_with(&self.resources, &sets)
+            .map_err(|e| format!("preparing the scenario with {}: {e}", sets.join(", ")))?;
+        let same = l.vars.len() == self.vars.len()
+            && l.vars
+                .iter()
+                .zip(&self.vars)
+                .all(|(a, b)| a.name == b.name && a.causality == b.causality);
+        if !same {
+            return Err(format!(
+                "with {} the scenario has other variables than this FMU's: set these paths \
+                 with `tankdyn fmu --set` instead",
+                sets.join(", ")
+            ));
+        }
+        self.sim = l.sim;
+        self.reprepared = true;
+        for (vr, v) in self.vars.iter().enumerate() {
+            if v.causality == Causality::Input && self.set[vr] {
+                self.sim
+                    .set_input(&v.channel, self.held[vr])
+                    .map_err(|e| format!("`{}`: {e}", v.name))?;
+            }
+        }
         Ok(())
     }
 
@@ -123,8 +183,17 @@ impl Instance {
 
     /// `fmi2Reset`: back to the state after `fmi2Instantiate`.
     pub fn reset(&mut self) -> Result<(), Fail> {
+        if self.reprepared {
+            self.sim = crate::model::load(&self.resources)
+                .map_err(|e| e.to_string())?
+                .sim;
+            self.reprepared = false;
+        }
         self.sim.restore(&self.initial).map_err(|e| e.to_string())?;
-        self.held.iter_mut().for_each(|h| *h = 0.0);
+        for (h, v) in self.held.iter_mut().zip(&self.vars) {
+            *h = v.start.unwrap_or_default();
+        }
+        self.set.iter_mut().for_each(|s| *s = false);
         self.start = 0.0;
         self.last_successful = 0.0;
         self.phase = Phase::Instantiated;
@@ -146,7 +215,7 @@ impl Instance {
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
             let v = self.var(*vr)?;
             *o = match v.causality {
-                Causality::Input => self.held[*vr as usize],
+                Causality::Input | Causality::Parameter => self.held[*vr as usize],
                 Causality::Output => values[v.index],
             };
         }
@@ -160,17 +229,36 @@ impl Instance {
         }
         for (vr, x) in vrs.iter().zip(values) {
             let v = self.var(*vr)?;
-            if v.causality != Causality::Input {
-                return Err(format!(
-                    "`{}` (value reference {vr}) is an output: only inputs are set",
-                    v.name
-                ));
+            match v.causality {
+                Causality::Output => {
+                    return Err(format!(
+                        "`{}` (value reference {vr}) is an output: only inputs and parameters \
+                         are set",
+                        v.name
+                    ));
+                }
+                Causality::Parameter => {
+                    if !matches!(self.phase, Phase::Instantiated | Phase::Initialization) {
+                        return Err(format!(
+                            "`{}` is a fixed parameter: it is set before \
+                             fmi2ExitInitializationMode",
+                            v.name
+                        ));
+                    }
+                    if !x.is_finite() {
+                        return Err(format!("`{}`: must be a finite number (got {x})", v.name));
+                    }
+                    self.held[*vr as usize] = *x;
+                    continue;
+                }
+                Causality::Input => {}
             }
             let (channel, name) = (v.channel.clone(), v.name.clone());
             self.sim
                 .set_input(&channel, *x)
                 .map_err(|e| format!("`{name}`: {e}"))?;
             self.held[*vr as usize] = *x;
+            self.set[*vr as usize] = true;
         }
         Ok(())
     }
@@ -223,6 +311,7 @@ impl Instance {
         State {
             snap: self.sim.snapshot(),
             held: self.held.clone(),
+            set: self.set.clone(),
             phase: self.phase,
             last_successful: self.last_successful,
         }
@@ -232,6 +321,7 @@ impl Instance {
     pub fn set_state(&mut self, s: &State) -> Result<(), Fail> {
         self.sim.restore(&s.snap).map_err(|e| e.to_string())?;
         self.held.clone_from(&s.held);
+        self.set.clone_from(&s.set);
         self.phase = s.phase;
         self.last_successful = s.last_successful;
         Ok(())

@@ -16,14 +16,17 @@ pub const MODEL_IDENTIFIER: &str = "tankdyn";
 /// The manifest's file name inside `resources/`.
 pub const MANIFEST: &str = "tankdyn_fmu.toml";
 
-/// `resources/tankdyn_fmu.toml`: the scenario file (relative to `resources/`) and the
-/// `PATH=VALUE` overrides it is loaded with.
+/// `resources/tankdyn_fmu.toml`: the scenario file (relative to `resources/`), the
+/// `PATH=VALUE` overrides it is loaded with, and the scenario or vehicle paths the FMU has as
+/// parameters.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Manifest {
     pub scenario: String,
     #[serde(default)]
     pub sets: Vec<String>,
+    #[serde(default)]
+    pub params: Vec<String>,
 }
 
 /// Whether the master sets a variable or reads it.
@@ -31,6 +34,9 @@ pub struct Manifest {
 pub enum Causality {
     Input,
     Output,
+    /// A scenario or vehicle path (`vehicle.armament.stabiliser.elevation.rate_kp`): set
+    /// before `fmi2ExitInitializationMode`, which then prepares the scenario with it.
+    Parameter,
 }
 
 /// One FMI variable: its value reference is its position in [`variables`]' list.
@@ -46,8 +52,11 @@ pub struct Variable {
     pub unit: String,
     pub description: String,
     pub causality: Causality,
-    /// Position in [`Simulation::inputs`] or [`Simulation::outputs`].
+    /// Position in [`Simulation::inputs`], [`Simulation::outputs`] or the manifest's
+    /// parameters.
     pub index: usize,
+    /// The start value: 0 for an input, the files' value for a parameter, none for an output.
+    pub start: Option<f64>,
 }
 
 /// The FMU's variables: `input.` and the name of each of the inputs the simulation accepts now (the gunner's reference rates;
@@ -66,6 +75,7 @@ pub fn variables(sim: &mut Simulation) -> Result<Vec<Variable>> {
                 description: c.description,
                 causality: Causality::Input,
                 index,
+                start: Some(0.0),
             });
         }
     }
@@ -77,6 +87,7 @@ pub fn variables(sim: &mut Simulation) -> Result<Vec<Variable>> {
         description: c.description.clone(),
         causality: Causality::Output,
         index,
+        start: None,
     }));
     Ok(vars)
 }
@@ -113,6 +124,7 @@ pub fn guid(manifest_text: &str, sim: &Simulation, vars: &[Variable]) -> String 
 
 /// A model read from an FMU's `resources/` folder.
 pub struct Loaded {
+    pub resources: PathBuf,
     pub manifest_text: String,
     pub scenario: LoadedScenario,
     pub sim: Simulation,
@@ -123,17 +135,49 @@ pub struct Loaded {
 /// Reads `resources/` (the manifest, then the scenario it names, with its overrides) and
 /// prepares the simulation at its initial state.
 pub fn load(resources: &Path) -> Result<Loaded> {
+    load_with(resources, &[])
+}
+
+/// [`load`] with more `PATH=VALUE` overrides after the manifest's (the parameters set by the
+/// master); the variables' start values stay those of the files.
+pub fn load_with(resources: &Path, extra: &[String]) -> Result<Loaded> {
     let mpath = resources.join(MANIFEST);
     let manifest_text = std::fs::read_to_string(&mpath)
         .map_err(|e| SimError::input(format!("{}: cannot read: {e}", mpath.display())))?;
     let m: Manifest = toml::from_str(&manifest_text)
         .map_err(|e| SimError::input(format!("{}: {e}", mpath.display())))?;
-    let path = resources.join(&m.scenario);
-    let scenario = tankdyn_sim::files::scenario(Some(&path.display().to_string()), &m.sets)?;
+    let path = resources.join(&m.scenario).display().to_string();
+    let base = tankdyn_sim::files::scenario(Some(&path), &m.sets)?;
+    let sets: Vec<String> = m.sets.iter().chain(extra).cloned().collect();
+    let scenario = if extra.is_empty() {
+        base.clone()
+    } else {
+        tankdyn_sim::files::scenario(Some(&path), &sets)?
+    };
     let mut sim = tankdyn_sim::prepare(&scenario)?;
-    let vars = variables(&mut sim)?;
+    let mut vars = variables(&mut sim)?;
+    for (index, p) in m.params.iter().enumerate() {
+        let start = tankdyn_sim::sweep::numeric_value(&base, p).ok_or_else(|| {
+            SimError::input(format!(
+                "parameter `{p}`: the scenario and its vehicle have no number at this path"
+            ))
+        })?;
+        vars.push(Variable {
+            name: p.clone(),
+            channel: p.clone(),
+            unit: String::new(),
+            description: format!(
+                "scenario parameter `{p}` (docs/scenario-format.md, docs/vehicle-format.md; SI \
+                 units), set before initialization; start: the files' value"
+            ),
+            causality: Causality::Parameter,
+            index,
+            start: Some(start),
+        });
+    }
     let guid = guid(&manifest_text, &sim, &vars);
     Ok(Loaded {
+        resources: resources.to_path_buf(),
         manifest_text,
         scenario,
         sim,
@@ -147,7 +191,12 @@ pub fn load(resources: &Path) -> Result<Loaded> {
 /// files (a built-in vehicle is embedded in the binary), the built-in data files when the
 /// scenario is built in, and the manifest. Files keep their layout relative to the folder
 /// that holds them all. Returns the manifest.
-pub fn write_resources(sc: &LoadedScenario, sets: &[String], dir: &Path) -> Result<Manifest> {
+pub fn write_resources(
+    sc: &LoadedScenario,
+    sets: &[String],
+    params: &[String],
+    dir: &Path,
+) -> Result<Manifest> {
     let io = |what: &Path, e: std::io::Error| SimError::io(what.display().to_string(), e);
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let manifest = if let Some(name) = sc.doc.file.strip_prefix("builtin:") {
@@ -165,6 +214,7 @@ pub fn write_resources(sc: &LoadedScenario, sets: &[String], dir: &Path) -> Resu
         Manifest {
             scenario: file,
             sets: sets.to_vec(),
+            params: params.to_vec(),
         }
     } else {
         let files = source_files(sc)?;
@@ -181,6 +231,7 @@ pub fn write_resources(sc: &LoadedScenario, sets: &[String], dir: &Path) -> Resu
         Manifest {
             scenario: rel(&top).display().to_string(),
             sets: sets.to_vec(),
+            params: params.to_vec(),
         }
     };
     let text = format!(
@@ -306,8 +357,13 @@ pub fn model_description(l: &Loaded) -> String {
         } else {
             format!(r#" unit="{}""#, xml(&v.unit))
         };
+        let start = v.start.unwrap_or_default();
         let (causality, tail) = match v.causality {
-            Causality::Input => ("input", format!(r#"<Real{unit} start="0.0"/>"#)),
+            Causality::Input => ("input", format!(r#"<Real{unit} start="{start:?}"/>"#)),
+            Causality::Parameter => (
+                r#"parameter" variability="fixed"#,
+                format!(r#"<Real{unit} start="{start:?}"/>"#),
+            ),
             Causality::Output => (
                 r#"output" initial="calculated"#,
                 format!(r#"<Real{unit}/>"#),
@@ -315,9 +371,14 @@ pub fn model_description(l: &Loaded) -> String {
         };
         let _ = writeln!(
             x,
-            r#"    <ScalarVariable name="{}" valueReference="{vr}" description="{}" causality="{causality}" variability="continuous">{tail}</ScalarVariable>"#,
+            r#"    <ScalarVariable name="{}" valueReference="{vr}" description="{}" causality="{causality}"{variability}>{tail}</ScalarVariable>"#,
             xml(&v.name),
             xml(&v.description),
+            variability = if v.causality == Causality::Parameter {
+                ""
+            } else {
+                r#" variability="continuous""#
+            },
         );
     }
     let _ = writeln!(x, "  </ModelVariables>");

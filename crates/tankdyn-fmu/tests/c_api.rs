@@ -14,6 +14,9 @@ use tankdyn_fmu::*;
 /// Messages logged (this test binary's logger; the format is always `%s`).
 static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
 
+/// Held by each test that reads the log, so that no other test's message comes between.
+static SERIAL: Mutex<()> = Mutex::new(());
+
 /// The logger, with the one variadic argument of the `%s` format as a sixth parameter: on the
 /// C calling conventions of linux64 (x86-64 System V, AArch64) a pointer passed as the first
 /// variadic argument arrives where a sixth pointer parameter is read (stable Rust cannot
@@ -45,11 +48,16 @@ fn last_log() -> String {
 
 /// The resources folder of an FMU of `scenario` with `sets`, and the GUID of its model.
 fn resources(tag: &str, scenario: &str, sets: &[&str]) -> (PathBuf, String) {
+    resources_with(tag, scenario, sets, &[])
+}
+
+fn resources_with(tag: &str, scenario: &str, sets: &[&str], params: &[&str]) -> (PathBuf, String) {
+    let params: Vec<String> = params.iter().map(|s| s.to_string()).collect();
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let dir = std::env::temp_dir().join(format!("tankdyn_fmu_test_{tag}_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let sc = tankdyn_sim::files::scenario(Some(scenario), &sets).unwrap();
-    model::write_resources(&sc, &sets, &dir).unwrap();
+    model::write_resources(&sc, &sets, &params, &dir).unwrap();
     let l = model::load(&dir).unwrap();
     (dir, l.guid)
 }
@@ -112,6 +120,7 @@ fn get(c: fmi2Component, vrs: &[u32]) -> Vec<f64> {
 
 #[test]
 fn outputs_equal_the_simulation_and_a_state_repeats_them() {
+    let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
     let (dir, guid) = resources("ride", "t72_stab_class_d_on", &["duration=1"]);
     let cb = callbacks();
     let c = unsafe { instantiate(&dir, &guid, &cb) };
@@ -184,6 +193,7 @@ fn outputs_equal_the_simulation_and_a_state_repeats_them() {
 
 #[test]
 fn bad_calls_are_errors_with_a_logged_reason() {
+    let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
     let (dir, guid) = resources("bad", "t72_stab_class_d_on", &["duration=0.1"]);
     let cb = callbacks();
     // Wrong GUID, wrong FMU kind, a resource location that is no file URI: no instance.
@@ -310,4 +320,40 @@ fn the_resource_uri_is_decoded() {
         PathBuf::from("/a/100%")
     );
     assert!(uri_path("C:/x").is_err());
+}
+
+#[test]
+fn a_parameter_is_set_before_initialization_only_and_checked_by_the_files_rules() {
+    let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+    let path = "vehicle.armament.stabiliser.elevation.rate_kp";
+    let (dir, guid) = resources_with("param", "t72_stab_class_d_on", &["duration=0.1"], &[path]);
+    let cb = callbacks();
+    let l = model::load(&dir).unwrap();
+    let vr = l.vars.iter().position(|v| v.name == path).unwrap() as u32;
+    assert_eq!(l.vars[vr as usize].start, Some(15.0));
+    unsafe {
+        // A negative gain: refused by the files' rules when the scenario is prepared with it.
+        let c = instantiate(&dir, &guid, &cb);
+        assert!(!c.is_null(), "{}", last_log());
+        assert_eq!(get(c, &[vr]), [15.0]);
+        assert_eq!(fmi2SetReal(c, [vr].as_ptr(), 1, [-1.0].as_ptr()), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_ERROR);
+        assert!(last_log().contains(path), "{}", last_log());
+        fmi2FreeInstance(c);
+        // A good value; after initialization the parameter is fixed.
+        let c = instantiate(&dir, &guid, &cb);
+        assert_eq!(fmi2SetReal(c, [vr].as_ptr(), 1, [20.0].as_ptr()), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK, "{}", last_log());
+        assert_eq!(
+            fmi2SetReal(c, [vr].as_ptr(), 1, [25.0].as_ptr()),
+            FMI2_ERROR
+        );
+        assert!(last_log().contains("fixed parameter"), "{}", last_log());
+        assert_eq!(get(c, &[vr]), [20.0]);
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 0), FMI2_OK, "{}", last_log());
+        fmi2FreeInstance(c);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

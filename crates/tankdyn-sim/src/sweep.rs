@@ -174,6 +174,16 @@ fn lookup<'a>(tree: &'a Value, path: &str) -> Option<&'a Value> {
     Some(v)
 }
 
+/// The number at a scenario path (`duration`) or vehicle path (`vehicle.hull.mass`) of a
+/// loaded scenario, as the files and overrides give it (None: no such path, or not a number).
+pub fn numeric_value(sc: &LoadedScenario, path: &str) -> Option<f64> {
+    let (tree, inner) = match path.strip_prefix("vehicle.") {
+        Some(q) => (&sc.vehicle.doc.tree, q),
+        None => (&sc.doc.tree, path),
+    };
+    lookup(tree, inner).and_then(Value::as_f64)
+}
+
 /// The paths a written path stands for: `[*]` expanded over the array the files give.
 fn expand(sc: &LoadedScenario, path: &str) -> Result<Vec<String>> {
     let Some(star) = path.find("[*]") else {
@@ -234,11 +244,7 @@ pub(crate) fn assignments(sc: &LoadedScenario, axis: &Axis, value: &str) -> Resu
                             axis.path
                         ))
                     })?;
-                let (tree, inner) = match p.strip_prefix("vehicle.") {
-                    Some(q) => (&sc.vehicle.doc.tree, q),
-                    None => (&sc.doc.tree, p.as_str()),
-                };
-                let base = lookup(tree, inner).and_then(Value::as_f64).ok_or_else(|| {
+                let base = numeric_value(sc, &p).ok_or_else(|| {
                     SimError::input(format!(
                         "--vary {}: `{p}` has no numeric value in the files to scale by {value}",
                         axis.path

@@ -25,6 +25,11 @@ pub struct Args {
     /// PATH=VALUE, repeatable; stored in the FMU and applied at every instantiation.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
+    /// A scenario or vehicle path with a number in the files
+    /// (`vehicle.armament.stabiliser.elevation.rate_kp`) as a parameter of the FMU (fixed:
+    /// set before initialization; start value: the files'), repeatable.
+    #[arg(long = "param", value_name = "PATH")]
+    pub params: Vec<String>,
 }
 
 /// The environment variable that names the FMU binary to pack.
@@ -62,7 +67,7 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let _ = std::fs::remove_dir_all(&work);
     let res = work.join("resources");
     let r = (|| {
-        model::write_resources(&sc, &a.sets, &res)?;
+        model::write_resources(&sc, &a.sets, &a.params, &res)?;
         let l = model::load(&res)?;
         let xml = model::model_description(&l);
         write_fmu(&a.out, &xml, &bin, &res)?;
@@ -70,19 +75,16 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     })();
     let _ = std::fs::remove_dir_all(&work);
     let l = r?;
-    let n_in = l
-        .vars
-        .iter()
-        .filter(|v| v.causality == model::Causality::Input)
-        .count();
+    let count = |c| l.vars.iter().filter(|v| v.causality == c).count();
     println!(
-        "{}: FMI 2.0 co-simulation FMU of {} ({} model, {} inputs, {} outputs, step {} s, \
-         {} s)",
+        "{}: FMI 2.0 co-simulation FMU of {} ({} model, {} inputs, {} outputs, {} parameters, \
+         step {} s, {} s)",
         a.out.display(),
         l.scenario.spec.name,
         l.sim.kind(),
-        n_in,
-        l.vars.len() - n_in,
+        count(model::Causality::Input),
+        count(model::Causality::Output),
+        count(model::Causality::Parameter),
         l.sim.interval(),
         l.sim.duration()
     );
