@@ -197,6 +197,50 @@ fn sigterm_stops_a_multibody_run_with_its_samples_and_an_interrupted_summary() {
     assert!(rows > 0, "{rows} rows");
 }
 
+/// The multibody T-72 stopped by Ctrl-C while it settles (the settle time made 100 s, the
+/// largest allowed, several minutes of wall time): the run ends within seconds, exit 130,
+/// with an `interrupted` summary and no samples (before the fix the settling phase did not
+/// look at the stop request and ran its 100 s to the end).
+#[test]
+fn ctrl_c_stops_a_multibody_run_while_it_settles() {
+    let dir = tmp("interrupt", "settling");
+    let mut child = spawn(
+        &dir,
+        &[
+            "run",
+            "t72_mb_class_d_20kmh",
+            "--quiet",
+            "--out",
+            "m",
+            "--set",
+            "multibody.settle_time=100",
+        ],
+    );
+    let out = dir.join("m");
+    let started = wait_until(&mut child, 300.0, || status_is(&out, "running"));
+    assert!(
+        started,
+        "the run did not get under way: {}",
+        std::fs::read_to_string(dir.join("stderr.txt")).unwrap_or_default()
+    );
+    // well into the settling (the build is done when the summary says running)
+    std::thread::sleep(Duration::from_secs(2));
+    send(&child, "INT");
+    let t0 = Instant::now();
+    let code = exit_code(&mut child, 60.0);
+    let stderr = std::fs::read_to_string(dir.join("stderr.txt")).unwrap();
+    assert_eq!(code, Some(130), "exit code; stderr:\n{stderr}");
+    eprintln!("ended {:.2} s after the signal", t0.elapsed().as_secs_f64());
+    let s = summary(&out);
+    assert_eq!(s["status"], "interrupted", "summary: {s:#}");
+    assert_eq!(s["error_kind"], "interrupted", "summary: {s:#}");
+    assert_eq!(s["samples"], 0, "summary: {s:#}");
+    assert!(
+        stderr.contains("interrupted"),
+        "stderr does not say so:\n{stderr}"
+    );
+}
+
 /// A mechanism run (`tankdyn mbd run`, the pendulum example made long: 5000 s at 1 kHz
 /// output) stopped by Ctrl-C once its time series is being written.
 #[test]

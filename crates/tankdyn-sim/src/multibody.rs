@@ -608,7 +608,7 @@ pub fn execute(
     let mut stepper = TrackedStepper::new(tm, armament.as_ref(), s.output_interval)?;
     let mut csv = CsvRecorder::create(out, false)?;
     progress.phase("settling");
-    let settle = stepper.settle();
+    let settle = stepper.settle_until(stop);
     let settle_json = match &settle {
         Ok(Some(r)) => json!({"time": r.time, "wall_seconds": r.wall_seconds, "sink": r.sink,
                         "final_speed": r.final_speed}),

@@ -239,8 +239,14 @@ impl Simulation {
     /// ride model starts at static equilibrium and needs nothing. Stepping settles first when
     /// this was not called.
     pub fn settle(&mut self) -> Result<()> {
+        self.settle_until(&Stop::default())
+    }
+
+    /// [`Self::settle`], checking `stop` after every settling step: a stop request ends it
+    /// with `Interrupted` at run time 0 (settling again goes on from there).
+    pub fn settle_until(&mut self, stop: &Stop) -> Result<()> {
         if let Engine::Multibody(m) = &mut self.engine {
-            m.settle()?;
+            m.settle_until(stop)?;
         }
         Ok(())
     }
@@ -348,7 +354,7 @@ impl Simulation {
         progress: &mut dyn Progress,
         stop: &Stop,
     ) -> Result<()> {
-        self.settle()?;
+        self.settle_until(stop)?;
         rec.begin(&self.outputs);
         let (duration, interval) = (self.duration, self.interval);
         let mut watch = Watch {

@@ -409,13 +409,23 @@ impl TrackedStepper {
     /// Settles the vehicle (the scenario's `multibody.settle_time`, drive held), takes the
     /// first sample and starts the armament on it; `None` when already settled.
     pub fn settle(&mut self) -> crate::Result<Option<tankdyn_tracked::SettleReport>> {
+        self.settle_until(&crate::progress::Stop::default())
+    }
+
+    /// [`Self::settle`], checking `stop` after every step: a stop request ends it with
+    /// `Interrupted` at run time 0 (not settled; settling again goes on from there).
+    pub fn settle_until(
+        &mut self,
+        stop: &crate::progress::Stop,
+    ) -> crate::Result<Option<tankdyn_tracked::SettleReport>> {
         if self.t0.is_some() {
             return Ok(None);
         }
         let r = self
             .tm
-            .settle(false)
-            .map_err(|e| crate::multibody::run_error(e).context("settling failed"))?;
+            .settle_until(false, &|| stop.requested())
+            .map_err(|e| crate::multibody::run_error(e).context("settling failed"))?
+            .ok_or(crate::SimError::Interrupted { time: 0.0 })?;
         self.t0 = Some(self.tm.data.time);
         self.take_sample()?;
         Ok(Some(r))

@@ -628,16 +628,37 @@ impl TrackedModel {
     /// build's `settle_time` (the damped bounce and the track decay), then, with `polish`, the
     /// engine's static-equilibrium Newton. The run starts afterwards.
     pub fn settle(&mut self, polish: bool) -> Result<SettleReport, RunError> {
+        match self.settle_until(polish, &|| false)? {
+            Some(r) => Ok(r),
+            None => unreachable!("settling that is never asked to stop ends settled"),
+        }
+    }
+
+    /// [`Self::settle`], asking `stop` after every step: `None` when it said stop (the
+    /// vehicle not yet settled; calling again goes on from where it stopped, to the same
+    /// settle time).
+    pub fn settle_until(
+        &mut self,
+        polish: bool,
+        stop: &dyn Fn() -> bool,
+    ) -> Result<Option<SettleReport>, RunError> {
         let start = Instant::now();
         let z0 = self.data.position(self.hull).z;
         let t_end = self.options.settle_time;
         let mut vmax = 0.0f64;
-        self.advance_to(t_end, |tm| {
+        let (_, stopped) = self.advance_to(t_end, |tm| {
             if tm.data.time > t_end - 0.1 {
                 vmax = vmax.max(tm.data.velocity(tm.hull).norm());
             }
-            Ok(ControlFlow::Continue(()))
+            Ok(if stop() {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            })
         })?;
+        if stopped {
+            return Ok(None);
+        }
         let static_residual = if polish {
             let r = tankdyn_mbd::static_equilibrium(&self.model, &mut self.data, 1e-3, 40)?;
             Some(r.force_residual)
@@ -645,13 +666,13 @@ impl TrackedModel {
             None
         };
         self.settled = true;
-        Ok(SettleReport {
+        Ok(Some(SettleReport {
             time: t_end,
             wall_seconds: start.elapsed().as_secs_f64(),
             static_residual,
             sink: self.data.position(self.hull).z - z0,
             final_speed: vmax,
-        })
+        }))
     }
 
     /// Runs for `duration` [s] after settling, delivering the outputs of [`Self::channels`]
