@@ -32,6 +32,7 @@
 //! assert_eq!(sim.values(), &later[..]); // bit for bit
 //! ```
 
+use std::hash::{Hash, Hasher};
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::sync::Arc;
@@ -51,6 +52,9 @@ pub struct Simulation {
     inputs: Vec<Channel>,
     duration: f64,
     interval: f64,
+    /// Fingerprint of what the simulation was prepared from (the scenario and vehicle after
+    /// their overrides, or the mechanism file): a snapshot restores only into its like.
+    origin: u64,
 }
 
 enum Engine {
@@ -75,6 +79,7 @@ struct Mechanism {
 #[derive(Clone)]
 pub struct Snapshot {
     state: State,
+    origin: u64,
 }
 
 #[derive(Clone)]
@@ -115,6 +120,7 @@ pub fn prepare(sc: &LoadedScenario) -> Result<Simulation> {
                 duration: setup.duration,
                 interval: setup.output_interval,
                 engine: Engine::Multibody(Box::new(stepper)),
+                origin: origin_of_scenario(sc),
             })
         }
         _ => {
@@ -127,9 +133,23 @@ pub fn prepare(sc: &LoadedScenario) -> Result<Simulation> {
                 duration: sc.spec.duration,
                 interval: stepper.output_interval(),
                 engine: Engine::Ride(Box::new(stepper)),
+                origin: origin_of_scenario(sc),
             })
         }
     }
+}
+
+/// The fingerprint of a scenario as prepared: its specification and its vehicle's, overrides
+/// applied (serialised; hashed within this process only — snapshots live in memory).
+fn origin_of_scenario(sc: &LoadedScenario) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    serde_json::to_string(&sc.spec)
+        .unwrap_or_default()
+        .hash(&mut h);
+    serde_json::to_string(&sc.vehicle.spec)
+        .unwrap_or_default()
+        .hash(&mut h);
+    h.finish()
 }
 
 /// Prepares a mechanism file (`docs/mbd.md`) at its initial state: consistent accelerations
@@ -154,6 +174,15 @@ pub fn prepare_mechanism(path: &Path) -> Result<Simulation> {
         outputs,
         duration: s.t_end,
         interval: s.h * s.output_every as f64,
+        origin: {
+            // the file as read, at its canonical path
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            std::fs::canonicalize(path)
+                .unwrap_or_else(|_| path.to_path_buf())
+                .hash(&mut h);
+            std::fs::read(path).unwrap_or_default().hash(&mut h);
+            h.finish()
+        },
         engine: Engine::Mechanism(Box::new(Mechanism {
             model,
             data,
@@ -321,12 +350,20 @@ impl Simulation {
                     k: m.k,
                 },
             },
+            origin: self.origin,
         }
     }
 
     /// Returns to a [`Snapshot`] of this simulation (or of another prepared from the same
     /// scenario): the next steps give the outputs that followed the snapshot, bit for bit.
     pub fn restore(&mut self, s: &Snapshot) -> Result<()> {
+        if s.origin != self.origin {
+            return Err(SimError::input(
+                "the snapshot was taken from a simulation of another scenario (or other \
+                 overrides, another vehicle or mechanism file); restore it into a simulation \
+                 prepared from the same one",
+            ));
+        }
         match (&mut self.engine, &s.state) {
             (Engine::Ride(r), State::Ride(snap, _)) => Ok(r.restore(snap)?),
             (Engine::Multibody(m), State::Multibody(snap, _)) => Ok(m.restore(snap)?),

@@ -28,6 +28,33 @@ fn bits(rows: &[Vec<f64>]) -> Vec<Vec<u64>> {
         .collect()
 }
 
+/// A snapshot restores into a simulation prepared from the same scenario (another instance
+/// included) and is refused, as bad input, by one prepared with other overrides or from
+/// another scenario of the same layout (the same channels and state sizes).
+#[test]
+fn a_snapshot_restores_only_into_a_simulation_of_the_same_scenario() {
+    let mut a = sim("t72_stab_class_d_on", &["duration=3"]);
+    a.step_to(0.5).unwrap();
+    let snap = a.snapshot();
+    let mut same = sim("t72_stab_class_d_on", &["duration=3"]);
+    same.restore(&snap).unwrap();
+    assert_eq!(same.time(), snap.time());
+    for other in [
+        sim("t72_stab_class_d_on", &["duration=3", "speed.kmh=30"]),
+        sim(
+            "t72_stab_class_d_on",
+            &["duration=3", "vehicle.hull.mass=40000"],
+        ),
+        sim("t72_stab_class_d_off", &["duration=3"]),
+    ] {
+        let mut other = other;
+        assert_eq!(other.outputs().len(), a.outputs().len(), "same layout");
+        let e = other.restore(&snap).unwrap_err();
+        assert!(e.is_bad_input(), "{e}");
+        assert!(e.to_string().contains("another scenario"), "{e}");
+    }
+}
+
 #[test]
 fn ride_with_the_armament_restores_bit_for_bit() {
     let mut s = sim("t72_stab_class_d_on", &["duration=3"]);
