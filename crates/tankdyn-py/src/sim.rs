@@ -102,9 +102,9 @@ impl Simulation {
             wall,
             failed,
         };
-        let (kind, armament) = {
+        let (kind, course, armament) = {
             let sim = self.get();
-            (sim.kind(), sim.armament_summary().cloned())
+            (sim.kind(), sim.course(), sim.armament_summary().cloned())
         };
         let (sc, sets) = match &self.scenario {
             Some((sc, sets)) => (Some(sc), &sets[..]),
@@ -112,7 +112,7 @@ impl Simulation {
         };
         let source = &self.source;
         let s = py
-            .detach(|| run_summary(kind, armament.as_ref(), sc, sets, source, &run))
+            .detach(|| run_summary(kind, course, armament.as_ref(), sc, sets, source, &run))
             .map_err(|e| sim_error(py, &e, None))?;
         to_py(py, &s)
     }

@@ -28,12 +28,12 @@ pub struct RunRecord<'a> {
 }
 
 /// The summary of a run of a simulation of model `kind` (prepared from `sc` with the overrides
-/// `sets`, or a mechanism file `source` when `sc` is `None`) whose armament ended with the
-/// stabilisation summary `armament`. Rebuilds the course (its length is in the summary):
-/// about as long as preparing the simulation, a few milliseconds; call it with the GIL
-/// released.
+/// `sets`, or a mechanism file `source` when `sc` is `None`; `course`: its course length and
+/// start [m]) whose armament ended with the stabilisation summary `armament`. Compiles the
+/// ride model (its modes) and the armament (its section) again; call it with the GIL released.
 pub fn run_summary(
     kind: &str,
+    course: Option<(f64, f64)>,
     armament: Option<&StabilisationSummary>,
     sc: Option<&LoadedScenario>,
     sets: &[String],
@@ -59,10 +59,9 @@ pub fn run_summary(
             },
         ),
         Some(sc) if sc.spec.model == ModelKind::Multibody => {
-            let setup = tankdyn_sim::multibody::setup(sc)?;
             let mut s = Summary::running(
                 "multibody",
-                ScenarioInfo::of(sc, sets, Some(setup.course.left.s_end()), Some(setup.start)),
+                ScenarioInfo::of(sc, sets, course.map(|c| c.0), course.map(|c| c.1)),
                 VehicleInfo::multibody(sc),
             );
             armament_section(
@@ -73,13 +72,15 @@ pub fn run_summary(
             s
         }
         Some(sc) => {
-            let setup = tankdyn_sim::ride::ride_setup(sc)?;
+            let (ride, _) = sc.vehicle.spec.ride3();
+            let model = tankdyn_ride::RideModel::new(ride.clone())
+                .map_err(|e| SimError::input(e.to_string()))?;
             let mut s = Summary::running(
                 "ride3",
-                ScenarioInfo::of(sc, sets, Some(setup.course.left.s_end()), Some(setup.start)),
-                VehicleInfo::ride(sc, &setup.ride),
+                ScenarioInfo::of(sc, sets, course.map(|c| c.0), course.map(|c| c.1)),
+                VehicleInfo::ride(sc, &ride),
             );
-            s.section("modes", tankdyn_sim::modes::modes_json(&setup.model));
+            s.section("modes", tankdyn_sim::modes::modes_json(&model));
             armament_section(&mut s, armament, tankdyn_sim::armament::armament_setup(sc)?)?;
             s
         }

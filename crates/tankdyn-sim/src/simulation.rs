@@ -55,6 +55,8 @@ pub struct Simulation {
     /// Fingerprint of what the simulation was prepared from (the scenario and vehicle after
     /// their overrides, or the mechanism file): a snapshot restores only into its like.
     origin: u64,
+    /// The course's length and the hull's start position on it [m] (a scenario's run).
+    course: Option<(f64, f64)>,
 }
 
 enum Engine {
@@ -119,6 +121,7 @@ pub fn prepare(sc: &LoadedScenario) -> Result<Simulation> {
                 inputs: stepper.inputs(),
                 duration: setup.duration,
                 interval: setup.output_interval,
+                course: Some((setup.course.left.s_end(), setup.start)),
                 engine: Engine::Multibody(Box::new(stepper)),
                 origin: origin_of_scenario(sc),
             })
@@ -132,6 +135,7 @@ pub fn prepare(sc: &LoadedScenario) -> Result<Simulation> {
                 inputs: stepper.inputs(),
                 duration: sc.spec.duration,
                 interval: stepper.output_interval(),
+                course: Some((setup.course.left.s_end(), setup.start)),
                 engine: Engine::Ride(Box::new(stepper)),
                 origin: origin_of_scenario(sc),
             })
@@ -183,6 +187,7 @@ pub fn prepare_mechanism(path: &Path) -> Result<Simulation> {
             std::fs::read(path).unwrap_or_default().hash(&mut h);
             h.finish()
         },
+        course: None,
         engine: Engine::Mechanism(Box::new(Mechanism {
             model,
             data,
@@ -261,6 +266,12 @@ impl Simulation {
     /// The output interval [s].
     pub fn interval(&self) -> f64 {
         self.interval
+    }
+
+    /// The course's length [m] and the hull's start position on it [m] (the `course_length`
+    /// and `start` of `summary.json`); `None` for a mechanism file.
+    pub fn course(&self) -> Option<(f64, f64)> {
+        self.course
     }
 
     /// Brings the model to its starting state: the multibody vehicle settles on its tracks
