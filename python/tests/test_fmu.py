@@ -5,7 +5,9 @@ and its outputs at every communication point (step = the model's 1 ms output int
 `tankdyn run`'s timeseries.csv of the same scenario bit for bit; getting the state at 5 s,
 running to 10 s, setting the state back and running again repeats the outputs bit for bit;
 a bad call is refused with fmi2Error and a message through the logger, never a crash. The
-multibody T-72 (0.2 s) equals its run bit for bit too."""
+multibody T-72 (0.2 s) equals its run bit for bit too. Under `armament.control = "external"`
+a PID in fmpy's master loop, the built-in stabiliser's law and gains, holds the gun like the
+built-in stabiliser."""
 
 from __future__ import annotations
 
@@ -20,8 +22,10 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
-# The one exact reader of timeseries.csv (Python's correctly rounded float()).
-from test_simulation import read_csv_exact as read_csv
+import tankdyn as td
+# The one exact reader of timeseries.csv (Python's correctly rounded float()), and the
+# built-in stabiliser's law written in Python (one axis).
+from test_simulation import Pi, read_csv_exact as read_csv
 
 SCENARIO = "t72_stab_class_d_on"  # the ride model with the armament and its stabiliser
 DURATION = 10.0
@@ -241,3 +245,69 @@ def test_a_parameter_set_by_the_master_equals_the_run_with_that_override(run_cli
         else:
             # The gain acted: another gun error.
             assert not np.array_equal(default_gun, data[:, names.index("gun_elev_error_mrad")])
+
+
+def test_a_pid_in_the_fmpy_master_loop_holds_the_gun_like_the_builtin_stabiliser(
+        exported, run_cli, tmp_path):
+    """The FMU of the same scenario with `armament.control = "external"`: the built-in loops
+    are off and the drives follow `input.gun_valve_command` (servo-valve spool fraction, ±1)
+    and `input.turret_motor_command` (motor torque at the shaft, N*m). fmpy's master loop
+    closes the built-in stabiliser's law (S0.7, docs/armament.md) around it at the stabiliser's
+    sample rate, the output rate of 1 kHz (communication step 1 ms): per axis the angle loop
+    ω_d = sat(K_a·(reference − gyro_angle) + reference_rate, rate_limit) and the PI rate loop
+    u = sat(K_p·(ω_d − gyro) + I, u_lim) with anti-windup, the vehicle's gains, the integral by
+    forward Euler over the step (`Pi` of test_simulation.py). It maps to the built-in law
+    one to one — same loops, gains, limits and feedback signals (the FMU's outputs
+    `gun_gyro`, `gun_gyro_angle`, `turret_gyro`, `turret_gyro_angle`, `reference_*`); it
+    differs in being sampled and held at 1 ms, where the built-in law is continuous inside
+    the armament's RK4 steps, and this scenario has no feed-forward. Its RMS gun elevation
+    error from the scenario's settle time on is within 10 % of the built-in stabiliser's."""
+    _, csv_path = exported
+    fmu = tmp_path / "external.fmu"
+    r = run_cli("fmu", SCENARIO, "--out", str(fmu), "--set", f"duration={DURATION}",
+                "--set", "armament.control=external")
+    assert "4 inputs" in r.stdout, r.stdout
+    assert validate_fmu(str(fmu)) == []
+
+    arm = td.load_scenario(SCENARIO).vehicle.to_dict()["armament"]
+    stab, drive = arm["stabiliser"], arm["gun"]["drive"]
+    assert drive["type"] == "hydraulic" and not stab["elevation"]["feedforward"]
+    pid_el = Pi(stab["elevation"], 1.0)  # spool fraction, limited to ±1
+    pid_az = Pi(stab["azimuth"], arm["turret"]["drive"]["torque_limit"])
+
+    m = Master(fmu, tmp_path)
+    m.start()
+    vr = m.vr
+    read = [vr[n] for n in (
+        "reference_elevation", "reference_elevation_rate", "gun_gyro_angle", "gun_gyro",
+        "reference_azimuth", "reference_azimuth_rate", "turret_gyro_angle", "turret_gyro")]
+    cmd = [vr["input.gun_valve_command"], vr["input.turret_motor_command"]]
+    err = vr["gun_elev_error_mrad"]
+    n = round(DURATION / STEP)
+    gun = np.empty(n + 1)
+    for k in range(n + 1):
+        v = m.slave.getReal(read + [err])
+        gun[k] = v[8]
+        if k == n:
+            break
+        u = [pid_el.command(v[0], v[1], v[2], v[3], STEP),
+             pid_az.command(v[4], v[5], v[6], v[7], STEP)]
+        m.slave.setReal(cmd, u)
+        m.slave.doStep(k * STEP, STEP)
+    m.slave.terminate()
+    m.slave.freeInstance()
+
+    names, _, data = read_csv(csv_path)
+    settle = td.load_scenario(SCENARIO).to_dict()["armament"]["settle"]
+    after = data[:, 0] >= settle - 0.5 * STEP
+    builtin = data[:, names.index("gun_elev_error_mrad")]
+    rms_b = np.sqrt(np.mean(builtin[after] ** 2))
+    rms_e = np.sqrt(np.mean(gun[after] ** 2))
+    print(f"RMS gun elevation error from {settle} s to {DURATION} s: built-in stabiliser "
+          f"{rms_b:.6f} mrad, PID in fmpy's master loop {rms_e:.6f} mrad "
+          f"({100 * (rms_e / rms_b - 1):+.3f} %)")
+    assert abs(rms_e / rms_b - 1.0) < 0.10
+    # Not two idle runs: without the commands the gun error is many times larger.
+    idle = simulate_fmu(str(fmu), stop_time=DURATION, step_size=STEP, output_interval=STEP,
+                        output=["gun_elev_error_mrad"])
+    assert np.sqrt(np.mean(idle["gun_elev_error_mrad"][after] ** 2)) > 5 * rms_b

@@ -21,6 +21,7 @@
 
 pub mod barrel;
 pub mod input;
+pub mod law;
 pub mod linear;
 mod model;
 mod sim;
@@ -29,15 +30,34 @@ pub mod spec;
 pub use input::{
     GunnerReference, HeldRates, HullMotion, HullSample, HullYaw, Input, ReferenceSample, inputs,
 };
+pub use law::{AxisLaw, AxisMeasured, SampledLaw};
 pub use linear::{RatioPoint, check_stability, eigenvalues, stabilisation_ratio};
 pub use model::{ArmamentModel, Geometry};
 pub use sim::{
     ArmamentSim, ArmamentStepper, Aux, CHANNELS, Control, ErrorStats, Friction, HullChannels,
     StabilisationSummary, channels, coupled_channels,
 };
-pub use spec::{ArmamentRunSpec, ArmamentSpec, ControlMode, parse};
+pub use spec::{ArmamentRunSpec, ArmamentSpec, ControlMode, ControllerSpec, parse};
 
 use tankdyn_core::Violation;
+
+/// The signals a stabiliser measures, by channel name ([`CHANNELS`]): the rate gyros after
+/// their filters (with bias and noise) [rad/s], the ∫gyro angle estimates [rad], the hull-rate
+/// gyros of the feed-forward [rad/s], and the gunner's reference angles [rad] and rates
+/// [rad/s] in space. What a control law outside the model may read (a controller FMU's inputs
+/// are matched to these names).
+pub const MEASURED: [&str; 10] = [
+    "gun_gyro",
+    "gun_gyro_angle",
+    "turret_gyro",
+    "turret_gyro_angle",
+    "hull_pitch_gyro",
+    "hull_yaw_gyro",
+    "reference_elevation",
+    "reference_elevation_rate",
+    "reference_azimuth",
+    "reference_azimuth_rate",
+];
 
 /// Errors of the armament model.
 #[derive(Debug, Clone, thiserror::Error)]

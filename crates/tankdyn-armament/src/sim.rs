@@ -39,6 +39,7 @@ use crate::ArmamentError;
 use crate::input::{
     GunnerReference, HullSample, HullYaw, Input, ReferenceSample, gaussian_pair, rng_for,
 };
+use crate::law;
 use crate::model::ArmamentModel;
 use crate::spec::{ArmamentRunSpec, ControlMode, GunDriveKind, GyroSpec};
 
@@ -282,13 +283,12 @@ impl ArmamentModel {
         let t_cmd = if ctl.external {
             sat(ctl.command[1], t_lim)
         } else if ctl.stabiliser {
-            let e = r.azimuth - x[EST_AZ];
             let lim = if mode.linear {
                 f64::INFINITY
             } else {
                 az.rate_limit
             };
-            let wd = sat(az.angle_gain * e + r.azimuth_rate, lim);
+            let wd = law::rate_demand(az.angle_gain, r.azimuth, x[EST_AZ], r.azimuth_rate, lim);
             let ew = wd - y_tur;
             let ff = if ctl.feedforward_azimuth {
                 az.feedforward_gain * (-(td.damping + race.viscous) * y_hy - self.j_drive * dy_hy)
@@ -296,13 +296,8 @@ impl ArmamentModel {
             } else {
                 0.0
             };
-            let raw = az.rate_kp * ew + x[I_AZ] + ff;
-            let u = sat(raw, t_lim);
-            dx[I_AZ] = if (raw > t_lim && ew > 0.0) || (raw < -t_lim && ew < 0.0) {
-                0.0
-            } else {
-                az.rate_ki * ew
-            };
+            let (u, di) = law::rate_loop(az.rate_kp, az.rate_ki, ew, x[I_AZ], ff, t_lim);
+            dx[I_AZ] = di;
             u
         } else {
             0.0
@@ -425,13 +420,12 @@ impl ArmamentModel {
                 if mode.linear { f64::INFINITY } else { u_lim },
             )
         } else if ctl.stabiliser {
-            let e = r.elevation - x[EST_EL];
             let lim = if mode.linear {
                 f64::INFINITY
             } else {
                 el.rate_limit
             };
-            let wd = sat(el.angle_gain * e + r.elevation_rate, lim);
+            let wd = law::rate_demand(el.angle_gain, r.elevation, x[EST_EL], r.elevation_rate, lim);
             let ew = wd - y_gun;
             let (ff_gain, u_lim) = match sp.gun.drive.kind {
                 GunDriveKind::Hydraulic => {
@@ -449,13 +443,8 @@ impl ArmamentModel {
             } else {
                 0.0
             };
-            let raw = el.rate_kp * ew + x[I_EL] + ff;
-            let u = sat(raw, u_lim);
-            dx[I_EL] = if (raw > u_lim && ew > 0.0) || (raw < -u_lim && ew < 0.0) {
-                0.0
-            } else {
-                el.rate_ki * ew
-            };
+            let (u, di) = law::rate_loop(el.rate_kp, el.rate_ki, ew, x[I_EL], ff, u_lim);
+            dx[I_EL] = di;
             u
         } else {
             0.0

@@ -466,6 +466,20 @@ pub struct ArmamentRunSpec {
     pub hull_yaw: HullYawSpec,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ratio: Option<RatioSpec>,
+    /// The stabiliser's control law as a co-simulation FMU (`[armament.controller]`), under
+    /// `control = "external"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<ControllerSpec>,
+}
+
+/// The scenario's `[armament.controller]` table: a control law given as an FMI 2.0
+/// co-simulation FMU, stepped at the output interval, its inputs and outputs mapped by name
+/// to the measured signals ([`crate::MEASURED`]) and the drive commands (docs/fmu.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// The FMU file, relative to the scenario file that names it.
+    pub fmu: String,
 }
 
 impl Default for ArmamentRunSpec {
@@ -481,6 +495,7 @@ impl Default for ArmamentRunSpec {
             reference: ReferenceSpec::default(),
             hull_yaw: HullYawSpec::default(),
             ratio: None,
+            controller: None,
         }
     }
 }
@@ -734,6 +749,18 @@ impl ArmamentRunSpec {
                 "\"external\" needs stabiliser = true (with the stabiliser off the drives are \
                  unpowered and no command acts)",
             );
+        }
+        if let Some(ctl) = &self.controller {
+            if self.control != ControlMode::External {
+                c.push(
+                    "controller",
+                    "a controller FMU drives the stabiliser's commands: it needs control = \
+                     \"external\" (the built-in law's loops off)",
+                );
+            }
+            if ctl.fmu.trim().is_empty() {
+                c.push("controller.fmu", "must name an FMU file");
+            }
         }
         ERROR_THRESHOLD.positive(&mut c, "error_threshold_mrad", self.error_threshold_mrad);
         TIME.non_negative(&mut c, "settle", self.settle);

@@ -7,7 +7,6 @@
 
 use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::path::PathBuf;
 
 use crate::ffi::*;
 use crate::instance::{Fail, Instance, State};
@@ -118,34 +117,7 @@ unsafe fn text(s: fmi2String) -> String {
     }
 }
 
-/// The folder of a `file:` URI (`file:///a/b`, `file:/a/b`, `file://localhost/a/b`), with
-/// `%XX` escapes decoded.
-pub fn uri_path(uri: &str) -> Result<PathBuf, Fail> {
-    let rest = uri
-        .strip_prefix("file://localhost/")
-        .map(|r| format!("/{r}"))
-        .or_else(|| uri.strip_prefix("file:///").map(|r| format!("/{r}")))
-        .or_else(|| uri.strip_prefix("file:/").map(|r| format!("/{r}")))
-        .ok_or_else(|| format!("fmuResourceLocation `{uri}` is not a file: URI"))?;
-    let b = rest.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            let hex = std::str::from_utf8(&b[i + 1..i + 3]).ok();
-            if let Some(v) = hex.and_then(|h| u8::from_str_radix(h, 16).ok()) {
-                out.push(v);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    let s =
-        String::from_utf8(out).map_err(|_| format!("fmuResourceLocation `{uri}` is not UTF-8"))?;
-    Ok(PathBuf::from(s))
-}
+pub use tankdyn_fmi::uri::uri_path;
 
 #[unsafe(no_mangle)]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
@@ -595,3 +567,20 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 ) -> fmi2Status {
     unsafe { with(c, "fmi2GetStringStatus", |_| Err(NO_STATUS.into())) }
 }
+
+// The entry points have the function types of the standard that the importer calls through
+// (tankdyn_fmi::ffi): a signature that drifts from them does not compile.
+const _: fmi2GetVersionTYPE = fmi2GetVersion;
+const _: fmi2GetTypesPlatformTYPE = fmi2GetTypesPlatform;
+const _: fmi2InstantiateTYPE = fmi2Instantiate;
+const _: fmi2FreeInstanceTYPE = fmi2FreeInstance;
+const _: fmi2SetupExperimentTYPE = fmi2SetupExperiment;
+const _: fmi2EnterInitializationModeTYPE = fmi2EnterInitializationMode;
+const _: fmi2ExitInitializationModeTYPE = fmi2ExitInitializationMode;
+const _: fmi2TerminateTYPE = fmi2Terminate;
+const _: fmi2GetRealTYPE = fmi2GetReal;
+const _: fmi2SetRealTYPE = fmi2SetReal;
+const _: fmi2DoStepTYPE = fmi2DoStep;
+const _: fmi2GetFMUstateTYPE = fmi2GetFMUstate;
+const _: fmi2SetFMUstateTYPE = fmi2SetFMUstate;
+const _: fmi2FreeFMUstateTYPE = fmi2FreeFMUstate;

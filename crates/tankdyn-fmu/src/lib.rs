@@ -18,7 +18,7 @@
 //! - Every failure goes through the master's logger with `fmi2Error`; every entry point
 //!   catches panics.
 
-pub mod ffi;
+pub use tankdyn_fmi::ffi;
 pub mod instance;
 pub mod model;
 

@@ -8,6 +8,8 @@ use crate::error::{InputError, Result, SimError};
 pub struct ArmamentSetup {
     pub model: std::sync::Arc<tankdyn_armament::ArmamentModel>,
     pub run: tankdyn_armament::ArmamentRunSpec,
+    /// The control law as an FMU (`[armament.controller]`), opened and mapped.
+    pub controller: Option<std::sync::Arc<crate::controller::ControllerFmu>>,
 }
 
 /// Reads, validates and compiles the armament of a loaded scenario; `None` when the vehicle has
@@ -86,9 +88,14 @@ pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<Armame
         tankdyn_armament::check_stability(&model, &ctl)
             .map_err(|e| SimError::at(vdoc, "armament.stabiliser", e))?;
     }
+    let controller = match &run.controller {
+        Some(c) => Some(std::sync::Arc::new(crate::controller::load(sc, c)?)),
+        None => None,
+    };
     Ok(Some(ArmamentSetup {
         model: std::sync::Arc::new(model),
         run,
+        controller,
     }))
 }
 

@@ -44,6 +44,7 @@ pub mod armament;
 pub mod bench;
 pub mod channels;
 pub mod compare;
+pub mod controller;
 pub mod error;
 pub mod files;
 pub mod mechanism;

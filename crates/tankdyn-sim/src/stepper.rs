@@ -16,6 +16,7 @@ use tankdyn_core::{Channel, Recorder};
 use tankdyn_ride::{CourseInput, CourseMemory, RideError, RideSim, RideState, RunReport};
 
 use crate::armament::ArmamentSetup;
+use crate::controller::{COMMANDS, Controller, ControllerError};
 use crate::ride::RideSetup;
 
 /// Why a coupled ride run cannot go on.
@@ -34,6 +35,19 @@ pub enum StepError {
     /// `restore` with a snapshot of a run with other channels or no armament.
     #[error("the snapshot is of another run (its channels differ)")]
     ForeignSnapshot,
+    /// The controller FMU refused a call or gave a non-finite command during the run.
+    #[error(transparent)]
+    Controller(ControllerError),
+    /// The controller FMU cannot be put back to a snapshot's state (it cannot get and set its
+    /// state, or refused).
+    #[error("restoring the snapshot: {0}")]
+    ControllerState(ControllerError),
+    /// A drive command set by the caller while a controller FMU computes it.
+    #[error(
+        "input `{name}` is computed by the controller FMU {file} ([armament.controller]): it \
+         cannot be set from outside"
+    )]
+    ControlledInput { name: String, file: String },
 }
 
 impl StepError {
@@ -48,6 +62,7 @@ impl StepError {
             | StepError::Armament(ArmamentError::HullNotFinite { time, quantity }) => {
                 (Some(*time), Some(quantity.to_string()))
             }
+            StepError::Controller(e) => (Some(e.time), Some("armament.controller".to_string())),
             _ => (None, None),
         }
     }
@@ -60,6 +75,8 @@ impl From<&StepError> for crate::SimError {
         match e {
             StepError::UnknownInput { .. }
             | StepError::ForeignSnapshot
+            | StepError::ControllerState(_)
+            | StepError::ControlledInput { .. }
             | StepError::Armament(ArmamentError::Input { .. }) => {
                 crate::SimError::input(e.to_string())
             }
@@ -84,34 +101,76 @@ impl From<StepError> for crate::SimError {
 
 /// The armament riding on a hull model (either kind): its stepper, where the hull quantities
 /// it reads sit in the hull model's sample, and where its own channels start (after the hull
-/// model's, [`tankdyn_armament::coupled_channels`]).
-#[derive(Clone)]
+/// model's, [`tankdyn_armament::coupled_channels`]); and the controller FMU that closes its
+/// loops when the scenario has one (`[armament.controller]`).
 struct Carried {
     stepper: ArmamentStepper,
     hull: HullChannels,
     n_hull: usize,
+    controller: Option<Controller>,
+}
+
+/// The armament's part of a snapshot: its stepper and the controller FMU's state.
+#[derive(Clone)]
+struct CarriedSnapshot {
+    stepper: ArmamentStepper,
+    controller: Option<std::result::Result<tankdyn_fmi::SlaveState, tankdyn_fmi::FmuError>>,
 }
 
 impl Carried {
     /// The armament of `a` on a hull model with the channels `hull` (which must include the
-    /// hull motion of [`HullChannels::find`]), and the channels of the coupled sample.
-    fn new(hull: &[Channel], a: &ArmamentSetup) -> Result<(Self, Vec<Channel>), ArmamentError> {
+    /// hull motion of [`HullChannels::find`]), sampled every `interval` [s], and the channels
+    /// of the coupled sample.
+    fn new(
+        hull: &[Channel],
+        a: &ArmamentSetup,
+        interval: f64,
+    ) -> Result<(Self, Vec<Channel>), StepError> {
         let found = HullChannels::find(hull)?;
         let stepper = ArmamentStepper::new(Arc::clone(&a.model), &a.run)?;
+        let controller = match &a.controller {
+            Some(c) => Some(Controller::new(c, interval).map_err(StepError::Controller)?),
+            None => None,
+        };
         let c = Self {
             stepper,
             hull: found,
             n_hull: hull.len(),
+            controller,
         };
         Ok((c, tankdyn_armament::coupled_channels(hull)))
     }
 
     /// The armament follows the hull sample now in `sample[..n_hull]` to time `t` [s] and
-    /// writes its channels into the rest of `sample`.
+    /// writes its channels into the rest of `sample`; the controller FMU, if any, reads them
+    /// and sets the commands held until the next sample.
     #[inline]
-    fn follow(&mut self, t: f64, sample: &mut [f64]) -> Result<(), ArmamentError> {
+    fn follow(&mut self, t: f64, sample: &mut [f64]) -> Result<(), StepError> {
         let (hull, out) = sample.split_at_mut(self.n_hull);
-        self.stepper.advance(t, &self.hull.sample(hull), out)
+        self.stepper.advance(t, &self.hull.sample(hull), out)?;
+        if let Some(c) = &mut self.controller {
+            let u = c.sample(t, out).map_err(StepError::Controller)?;
+            for (i, v) in COMMANDS.into_iter().zip(u) {
+                self.stepper.set_input(i, v)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn snapshot(&self) -> CarriedSnapshot {
+        CarriedSnapshot {
+            stepper: self.stepper.clone(),
+            controller: self.controller.as_ref().map(Controller::state),
+        }
+    }
+
+    fn restore(&mut self, s: &CarriedSnapshot) -> Result<(), StepError> {
+        if let (Some(c), Some(state)) = (&mut self.controller, &s.controller) {
+            c.set_state(s.stepper.time(), state)
+                .map_err(StepError::ControllerState)?;
+        }
+        self.stepper.clone_from(&s.stepper);
+        Ok(())
     }
 
     /// The inputs of a run carrying `arm` (none without the armament).
@@ -122,6 +181,16 @@ impl Carried {
     /// Sets the input `name` of a run carrying `arm`.
     fn set_input(arm: Option<&mut Self>, name: &str, value: f64) -> Result<(), StepError> {
         let arm = match (Input::from_name(name), arm) {
+            (Some(i), Some(c)) if c.controller.is_some() && COMMANDS.contains(&i) => {
+                return Err(StepError::ControlledInput {
+                    name: name.to_string(),
+                    file: c
+                        .controller
+                        .as_ref()
+                        .map(|k| k.file().to_string())
+                        .unwrap_or_default(),
+                });
+            }
             (Some(i), Some(c)) => return Ok(c.stepper.set_input(i, value)?),
             (_, arm) => arm,
         };
@@ -167,7 +236,7 @@ pub struct RideStepper {
 #[derive(Clone)]
 pub struct RideSnapshot {
     ride: RideState<CourseMemory>,
-    arm: Option<ArmamentStepper>,
+    arm: Option<CarriedSnapshot>,
     sample: Vec<f64>,
 }
 
@@ -180,7 +249,7 @@ impl RideStepper {
         let n_ride = ride.channels().len();
         let (arm, channels) = match armament {
             Some(a) => {
-                let (c, channels) = Carried::new(ride.channels(), a)?;
+                let (c, channels) = Carried::new(ride.channels(), a, setup.opts.output_dt)?;
                 (Some(c), channels)
             }
             None => (None, ride.channels().to_vec()),
@@ -290,7 +359,7 @@ impl RideStepper {
     pub fn snapshot(&self) -> RideSnapshot {
         RideSnapshot {
             ride: self.ride.snapshot(),
-            arm: self.arm.as_ref().map(|c| c.stepper.clone()),
+            arm: self.arm.as_ref().map(Carried::snapshot),
             sample: self.sample.clone(),
         }
     }
@@ -301,10 +370,11 @@ impl RideStepper {
         if snap.sample.len() != self.sample.len() || snap.arm.is_some() != self.arm.is_some() {
             return Err(StepError::ForeignSnapshot);
         }
-        self.ride.restore(&snap.ride);
+        // The fallible part first: a refused controller state leaves the run as it was.
         if let (Some(c), Some(a)) = (&mut self.arm, &snap.arm) {
-            c.stepper.clone_from(a);
+            c.restore(a)?;
         }
+        self.ride.restore(&snap.ride);
         self.sample.copy_from_slice(&snap.sample);
         Ok(())
     }
@@ -369,7 +439,7 @@ pub struct TrackedStepper {
 #[derive(Clone)]
 pub struct TrackedSnapshot {
     state: tankdyn_tracked::TrackedState,
-    arm: Option<ArmamentStepper>,
+    arm: Option<CarriedSnapshot>,
     sample: Vec<f64>,
     t0: Option<f64>,
     time: f64,
@@ -387,7 +457,7 @@ impl TrackedStepper {
         let hull = tm.channels();
         let (arm, channels) = match armament {
             Some(a) => {
-                let (c, channels) = Carried::new(&hull, a)?;
+                let (c, channels) = Carried::new(&hull, a, interval)?;
                 (Some(c), channels)
             }
             None => (None, hull.clone()),
@@ -440,7 +510,7 @@ impl TrackedStepper {
         self.time = self.tm.data.time - self.t0.unwrap_or(0.0);
         if let Some(c) = &mut self.arm {
             c.follow(self.time, &mut self.sample)
-                .map_err(|e| crate::SimError::from(StepError::Armament(e)))?;
+                .map_err(crate::SimError::from)?;
         }
         Ok(())
     }
@@ -507,7 +577,7 @@ impl TrackedStepper {
     pub fn snapshot(&self) -> TrackedSnapshot {
         TrackedSnapshot {
             state: self.tm.snapshot(),
-            arm: self.arm.as_ref().map(|c| c.stepper.clone()),
+            arm: self.arm.as_ref().map(Carried::snapshot),
             sample: self.sample.clone(),
             t0: self.t0,
             time: self.time,
@@ -521,10 +591,11 @@ impl TrackedStepper {
         if snap.sample.len() != self.sample.len() || snap.arm.is_some() != self.arm.is_some() {
             return Err(StepError::ForeignSnapshot);
         }
-        self.tm.restore(&snap.state);
+        // The fallible part first: a refused controller state leaves the run as it was.
         if let (Some(c), Some(a)) = (&mut self.arm, &snap.arm) {
-            c.stepper.clone_from(a);
+            c.restore(a)?;
         }
+        self.tm.restore(&snap.state);
         self.sample.copy_from_slice(&snap.sample);
         self.t0 = snap.t0;
         self.time = snap.time;
