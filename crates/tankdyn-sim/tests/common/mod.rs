@@ -57,6 +57,7 @@ impl Ride {
         let arm = ArmamentSetup {
             model: self.arm().model.clone(),
             run: run.clone(),
+            controller: None,
         };
         RideStepper::new(&self.setup, Some(&arm)).unwrap()
     }
