@@ -400,7 +400,11 @@ fn attempt(
 /// norms: independent of the frame), each multiplier as β'·δλ against rtol·max(|λ_n|, |λ|) +
 /// atol·m̄; the position tolerance gets a round-off allowance of 16 ε of the position (at
 /// least the model's length scale) or of 1 rad, so that a tolerance below the resolution of
-/// the positions (small steps: β' ∝ h⁻²) cannot stall Newton.
+/// the positions (small steps: β' ∝ h⁻²) cannot stall Newton. The multipliers get the same
+/// allowance as a force, m̄·β'·16 ε·L (L the length scale): a constraint residual at the
+/// resolution of the positions, 16 ε·L, is corrected by multipliers of that order (δλ ≈
+/// m̄·β'·Φ), so a multiplier correction below it is the round-off of the positions, not an
+/// error that another iteration could remove.
 fn scaled_error(model: &Model, d: &Data, sol: &[f64], beta_p: f64) -> f64 {
     let (rtol, atol) = (model.solver.rtol, model.solver.atol_acc);
     let round = 16.0 * f64::EPSILON;
@@ -409,7 +413,7 @@ fn scaled_error(model: &Model, d: &Data, sol: &[f64], beta_p: f64) -> f64 {
     let mut sum = 0.0;
     // multipliers: δλ = β'·(solution), against rtol·|λ| + atol·m̄ (a force of the median mass
     // at the absolute acceleration tolerance)
-    let atol_l = atol * model.mass_scale;
+    let atol_l = atol * model.mass_scale + model.mass_scale * beta_p * round * model.length_scale;
     for r in 0..dl.len() {
         let tol = rtol * d.lambda_n[r].abs().max(d.lambda[r].abs()) + atol_l;
         let e = beta_p * dl[r] / tol;
