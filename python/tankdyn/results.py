@@ -144,10 +144,11 @@ def read_summary(folder: PathLike) -> Summary:
 
 
 def _summary_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    """A JSON object of summary.json. A multibody or mechanism run's summary writes the key
-    ``model`` twice: the model kind (``"multibody"``) and, later, its ``model`` section (the
-    bodies, coordinates, contacts); ``json.load`` alone keeps only the section. Both are
-    kept: the kind as ``model``, the section as ``model`` of :attr:`Summary.sections`."""
+    """A JSON object of summary.json. A multibody run's summary of schema 2 (before
+    tankdyn's schema 3) wrote the key ``model`` twice: the model kind (``"multibody"``) and,
+    later, its section (the bodies, coordinates, contacts), now ``structure``; ``json.load``
+    alone keeps only the section. Both are kept: the kind as ``model``, the section as
+    ``structure`` of :attr:`Summary.sections`."""
     d: dict[str, Any] = {}
     for k, v in pairs:
         if k == "model" and k in d and isinstance(d[k], str) and isinstance(v, dict):

@@ -184,8 +184,8 @@ class _Statistics(Mapping):
         return f"<statistics of {len(self._names)} channels>"
 
 
-#: Where :func:`~tankdyn.read_summary` keeps the ``model`` section of a summary.json that
-#: writes the key ``model`` twice (the kind, then the multibody ``model`` section).
+#: Where :func:`~tankdyn.read_summary` keeps the ``model`` section of a schema-2 summary.json,
+#: which wrote the key ``model`` twice (the kind, then the multibody section, now ``structure``).
 _MODEL_SECTION = "\0model section"
 
 _TOP = {
@@ -225,7 +225,7 @@ class Summary:
     statistics: Mapping[str, ChannelStats]
     #: The model's own sections as plain values (ride: ``modes``, ``armament``, and in a
     #: results folder ``static``, ``run``, ``analysis``; multibody: ``armament``, and in a
-    #: results folder ``model``, ``drive``, ``settle``, ``run``, ``analysis``, ``notes``).
+    #: results folder ``structure``, ``drive``, ``settle``, ``run``, ``analysis``, ``notes``).
     sections: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -275,11 +275,13 @@ class Summary:
         """From ``summary.json``'s values (``statistics`` given: used instead of the dict's)."""
         model = d.get("model", "")
         sections = {k: v for k, v in d.items() if k not in _TOP and k != _MODEL_SECTION}
+        # Schema 2 wrote the multibody section as a second key ``model``; it is
+        # ``structure`` since schema 3.
         if _MODEL_SECTION in d:
-            sections["model"] = d[_MODEL_SECTION]
+            sections["structure"] = d[_MODEL_SECTION]
         elif isinstance(model, dict):
             # read by json.load alone: the section overwrote the kind
-            sections["model"] = model
+            sections["structure"] = model
             model = "multibody" if (d.get("vehicle") or {}).get("multibody") else ""
         sc = d.get("scenario") or {}
         ve = d.get("vehicle") or {}

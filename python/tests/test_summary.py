@@ -112,6 +112,9 @@ def test_multibody_summary_keeps_its_kind_and_its_model_section(run_cli, tmp_pat
     out = tmp_path / "out"
     run_cli("run", "t72_mb_class_d_20kmh", "--out", str(out), "--quiet", "--set", "duration=0.2")
     s = td.read_summary(out)
-    assert s.model == "multibody"
-    assert s.sections["model"]["dof"] == 1217 and s.sections["model"]["bodies"] > 200
+    assert s.model == "multibody" and s.schema_version == 3
+    assert s.sections["structure"]["dof"] == 1217 and s.sections["structure"]["bodies"] > 200
+    # each key once in the file (schema 2 wrote `model` twice)
+    pairs = json.loads((out / "summary.json").read_text(), object_pairs_hook=lambda p: p)
+    assert [k for k, _ in pairs].count("model") == 1
     assert s.sections["settle"]["time"] > 0

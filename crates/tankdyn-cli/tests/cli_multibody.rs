@@ -100,6 +100,17 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
 
     let s = summary(&d.join("res"));
     assert_eq!(s["status"], "completed");
+    // Each key once: the model kind is `model`, the multibody model's section `structure`
+    // (schema 2 wrote a second `model` key, which a JSON reader silently keeps or drops).
+    // (top-level keys are the lines indented by two spaces in the pretty-printed file)
+    let text = std::fs::read_to_string(d.join("res/summary.json")).unwrap();
+    let top_model = text
+        .lines()
+        .filter(|l| l.starts_with("  \"model\":"))
+        .count();
+    assert_eq!(top_model, 1, "{text}");
+    assert_eq!(s["model"], "multibody");
+    assert_eq!(s["schema_version"], 3);
     // summary.json records the multibody table as run and the provenance of the file's
     // values; the value set on the command line is the user's (USER, naming the --set)
     let mb = &s["vehicle"]["multibody"];
@@ -123,17 +134,17 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
     // bodies); 12 contact elements per shoe (6 wheels, 3 rollers, idler, sprocket, ground)
     // and the trunnion friction (2 353); the DOF of the seed, S1.3 (the speed-driven
     // sprockets are constraints).
-    let bodies = s["model"]["bodies"].as_u64().unwrap();
+    let bodies = s["structure"]["bodies"].as_u64().unwrap();
     assert_eq!(bodies, 196 + 24 + 6 + 6 + 5, "{bodies} bodies");
     assert!(
         out.contains(&format!("model multibody: {bodies} bodies")),
         "{out}"
     );
     assert_eq!(
-        s["model"]["contact_elements"].as_u64().unwrap(),
+        s["structure"]["contact_elements"].as_u64().unwrap(),
         2 * 98 * 12 + 1
     );
-    assert_eq!(s["model"]["dof"].as_i64().unwrap(), 1217);
+    assert_eq!(s["structure"]["dof"].as_i64().unwrap(), 1217);
     assert_eq!(s["run"]["steps"], 1000, "1 s at the default 1 ms step");
     assert!(s["run"]["newton_iterations"].as_u64().unwrap() >= 1000);
     assert!(s["run"]["real_time_factor"].as_f64().unwrap() > 0.0);
@@ -152,7 +163,7 @@ fn short_multibody_run_writes_channels_and_a_sane_summary() {
         "distance {dist} m, track laid 1.125 m"
     );
     // The ground carries the weight (mean over the run; the launch pitches the hull).
-    let w = s["model"]["weight"].as_f64().unwrap();
+    let w = s["structure"]["weight"].as_f64().unwrap();
     let st = &s["statistics"];
     let g = st["L.ground_force"]["mean"].as_f64().unwrap()
         + st["R.ground_force"]["mean"].as_f64().unwrap();

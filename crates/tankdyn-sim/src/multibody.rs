@@ -711,7 +711,7 @@ pub fn execute(
     summary.channels = csv.channels.clone();
     summary.statistics = csv.statistics();
     summary.section("thrown_track", thrown);
-    summary.section("model", &model_json);
+    summary.section("structure", &model_json);
     summary.section("drive", &s.drive_json);
     summary.section("settle", &settle_json);
     summary.section("run", report.as_ref().map(report_json));

@@ -10,7 +10,9 @@ use tankdyn_core::Channel;
 use crate::error::{ErrorKind, SimError};
 
 /// Version of the `summary.json` layout; raised when a field changes meaning or is removed.
-pub const SCHEMA_VERSION: u32 = 2;
+/// 3: the multibody model's section (bodies, coordinates, contact elements, weight) is
+/// `structure`; version 2 wrote it as a second key `model`, after the model kind.
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// How a run ended (or that it is still going).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -169,7 +171,7 @@ pub struct Summary {
     pub channels: Vec<Channel>,
     pub statistics: BTreeMap<String, ChannelStats>,
     /// The model's own sections (ride: static, modes, run, analysis, armament; multibody:
-    /// model, drive, settle, run, analysis, notes).
+    /// structure, drive, settle, run, analysis, notes).
     #[serde(flatten)]
     pub sections: serde_json::Map<String, serde_json::Value>,
 }

@@ -37,9 +37,9 @@ pub fn run(
         "  vehicle {} ({}), model multibody: {} bodies, {} DOF, {} contact elements",
         sc.vehicle.spec.name,
         sc.vehicle.doc.file,
-        sm["model"]["bodies"],
-        sm["model"]["dof"],
-        sm["model"]["contact_elements"]
+        sm["structure"]["bodies"],
+        sm["structure"]["dof"],
+        sm["structure"]["contact_elements"]
     );
     if let Some(st) = sm["settle"].as_object() {
         println!(
