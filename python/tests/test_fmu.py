@@ -218,16 +218,16 @@ def test_a_parameter_set_by_the_master_equals_the_run_with_that_override(run_cli
     the master before initialization, the FMU runs the scenario with `--set PATH=value`: its
     outputs equal `tankdyn run --set PATH=value` bit for bit (and at the start value, the
     plain run's)."""
-    path, duration = "vehicle.armament.stabiliser.elevation.rate_kp", 1.0
+    path, duration = "vehicle.armament.sensors.gun_gyro.bandwidth", 1.0
     fmu = tmp_path / "kp.fmu"
     r = run_cli("fmu", SCENARIO, "--out", str(fmu), "--set", f"duration={duration}",
                 "--param", path)
     assert "1 parameters" in r.stdout, r.stdout
     assert validate_fmu(str(fmu)) == []
     md = read_model_description(str(fmu))
-    (p,) = [v for v in md.modelVariables if v.causality == "parameter"]
-    assert (p.name, p.variability, float(p.start)) == (path, "fixed", 15.0)
-    for kp in (None, 20.0):
+    (p,) = [v for v in md.modelVariables if v.variability == "fixed"]
+    assert (p.name, p.causality, float(p.start)) == (path, "parameter", 40.0)
+    for kp in (None, 30.0):
         sets = ["--set", f"duration={duration}"] + ([] if kp is None else ["--set", f"{path}={kp}"])
         out = tmp_path / f"run_{kp}"
         run_cli("run", SCENARIO, "--out", str(out), *sets, "--quiet")
@@ -243,7 +243,7 @@ def test_a_parameter_set_by_the_master_equals_the_run_with_that_override(run_cli
         if kp is None:
             default_gun = data[:, names.index("gun_elev_error_mrad")]
         else:
-            # The gain acted: another gun error.
+            # The parameter acted: another gun error.
             assert not np.array_equal(default_gun, data[:, names.index("gun_elev_error_mrad")])
 
 

@@ -37,7 +37,7 @@ pub use sim::{
     ArmamentSim, ArmamentStepper, Aux, CHANNELS, Control, ErrorStats, Friction, HullChannels,
     StabilisationSummary, channels, coupled_channels,
 };
-pub use spec::{ArmamentRunSpec, ArmamentSpec, ControlMode, ControllerSpec, parse};
+pub use spec::{ArmamentRunSpec, ArmamentSpec, ControlMode, ControllerSpec, StabiliserSpec, parse};
 
 use tankdyn_core::Violation;
 

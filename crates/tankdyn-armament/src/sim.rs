@@ -1308,6 +1308,53 @@ impl ArmamentStepper {
         self.sim.set_input(input, value)
     }
 
+    /// The gains that may change during this run ([`crate::StabiliserSpec::TUNABLE`], paths
+    /// in the vehicle's `[armament]`) with their values now: those of the built-in stabiliser
+    /// while its loops run, none under external control or with the stabiliser off.
+    pub fn gains(&self) -> Vec<(&'static str, f64)> {
+        if !self.sim.control.builtin_loops() {
+            return Vec::new();
+        }
+        let mut s = self.sim.model.spec.stabiliser;
+        crate::StabiliserSpec::TUNABLE
+            .iter()
+            .map(|&p| (p, s.gain_mut(p).map_or(f64::NAN, |g| *g)))
+            .collect()
+    }
+
+    /// Changes a gain of [`Self::gains`] from the current time on, without preparing the run
+    /// again: the run's model is copied once with the new gain (a snapshot taken before keeps
+    /// the old one), checked by the vehicle file's rules and the start-up stability check.
+    pub fn set_gain(&mut self, path: &str, value: f64) -> Result<(), ArmamentError> {
+        let refused = |rule: String| ArmamentError::Input {
+            name: path.to_string(),
+            rule,
+        };
+        if !self.sim.control.builtin_loops() {
+            return Err(refused(
+                "is a gain of the built-in stabiliser, whose loops do not run here".into(),
+            ));
+        }
+        let mut m = (*self.sim.model).clone();
+        let g = m.spec.stabiliser.gain_mut(path).ok_or_else(|| {
+            refused(format!(
+                "is not a tunable gain (they are: {})",
+                crate::StabiliserSpec::TUNABLE.join(", ")
+            ))
+        })?;
+        if !value.is_finite() {
+            return Err(refused(format!("must be finite (got {value})")));
+        }
+        *g = value;
+        let v = m.spec.validate();
+        if !v.is_empty() {
+            return Err(ArmamentError::Invalid(v));
+        }
+        crate::linear::check_stability(&m, &self.sim.control)?;
+        self.sim.model = Arc::new(m);
+        Ok(())
+    }
+
     /// The declared inputs of this run's model.
     pub fn inputs(&self) -> Vec<Channel> {
         crate::input::inputs(&self.sim.model)

@@ -275,6 +275,42 @@ fn default_seed() -> u64 {
     1
 }
 
+impl StabiliserSpec {
+    /// The gains that may change during a run (tunable), as paths in the vehicle's
+    /// `[armament]` table: per axis the angle gain [1/s], the rate loop's K_p and K_i, the rate
+    /// limit [rad/s] and the feed-forward gain [-].
+    pub const TUNABLE: [&'static str; 10] = [
+        "stabiliser.elevation.angle_gain",
+        "stabiliser.elevation.rate_kp",
+        "stabiliser.elevation.rate_ki",
+        "stabiliser.elevation.rate_limit",
+        "stabiliser.elevation.feedforward_gain",
+        "stabiliser.azimuth.angle_gain",
+        "stabiliser.azimuth.rate_kp",
+        "stabiliser.azimuth.rate_ki",
+        "stabiliser.azimuth.rate_limit",
+        "stabiliser.azimuth.feedforward_gain",
+    ];
+
+    /// The gain at `path` (one of [`Self::TUNABLE`]).
+    pub fn gain_mut(&mut self, path: &str) -> Option<&mut f64> {
+        let (axis, gain) = path.strip_prefix("stabiliser.")?.split_once('.')?;
+        let l = match axis {
+            "elevation" => &mut self.elevation,
+            "azimuth" => &mut self.azimuth,
+            _ => return None,
+        };
+        match gain {
+            "angle_gain" => Some(&mut l.angle_gain),
+            "rate_kp" => Some(&mut l.rate_kp),
+            "rate_ki" => Some(&mut l.rate_ki),
+            "rate_limit" => Some(&mut l.rate_limit),
+            "feedforward_gain" => Some(&mut l.feedforward_gain),
+            _ => None,
+        }
+    }
+}
+
 /// The vehicle's `[armament]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

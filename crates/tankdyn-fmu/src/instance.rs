@@ -167,10 +167,13 @@ impl Instance {
         self.sim = l.sim;
         self.reprepared = true;
         for (vr, v) in self.vars.iter().enumerate() {
-            if v.causality == Causality::Input && self.set[vr] {
-                self.sim
-                    .set_input(&v.channel, self.held[vr])
-                    .map_err(|e| format!("`{}`: {e}", v.name))?;
+            if self.set[vr] {
+                let r = match v.causality {
+                    Causality::Input => self.sim.set_input(&v.channel, self.held[vr]),
+                    Causality::Tunable => self.sim.set_parameter(&v.channel, self.held[vr]),
+                    _ => Ok(()),
+                };
+                r.map_err(|e| format!("`{}`: {e}", v.name))?;
             }
         }
         Ok(())
@@ -215,14 +218,17 @@ impl Instance {
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
             let v = self.var(*vr)?;
             *o = match v.causality {
-                Causality::Input | Causality::Parameter => self.held[*vr as usize],
+                Causality::Input | Causality::Parameter | Causality::Tunable => {
+                    self.held[*vr as usize]
+                }
                 Causality::Output => values[v.index],
             };
         }
         Ok(())
     }
 
-    /// `fmi2SetReal`: inputs only, held from now until set again.
+    /// `fmi2SetReal`: inputs and tunable parameters (held from now until set again), fixed
+    /// parameters before `fmi2ExitInitializationMode`.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Fail> {
         if matches!(self.phase, Phase::Terminated | Phase::Failed) {
             return Err(format!("fmi2SetReal in phase {:?}", self.phase));
@@ -251,12 +257,20 @@ impl Instance {
                     self.held[*vr as usize] = *x;
                     continue;
                 }
-                Causality::Input => {}
+                Causality::Input | Causality::Tunable => {}
             }
-            let (channel, name) = (v.channel.clone(), v.name.clone());
-            self.sim
-                .set_input(&channel, *x)
-                .map_err(|e| format!("`{name}`: {e}"))?;
+            let (channel, name, causality) = (v.channel.clone(), v.name.clone(), v.causality);
+            if causality == Causality::Tunable {
+                // Applied to the run as it is (before initialization too: a fixed parameter
+                // that prepares the scenario again re-applies it).
+                self.sim
+                    .set_parameter(&channel, *x)
+                    .map_err(|e| e.to_string())?;
+            } else {
+                self.sim
+                    .set_input(&channel, *x)
+                    .map_err(|e| format!("`{name}`: {e}"))?;
+            }
             self.held[*vr as usize] = *x;
             self.set[*vr as usize] = true;
         }

@@ -19,6 +19,7 @@
 //!   catches panics.
 
 pub use tankdyn_fmi::ffi;
+pub mod bench;
 pub mod instance;
 pub mod model;
 

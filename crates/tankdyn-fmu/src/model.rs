@@ -34,9 +34,13 @@ pub struct Manifest {
 pub enum Causality {
     Input,
     Output,
-    /// A scenario or vehicle path (`vehicle.armament.stabiliser.elevation.rate_kp`): set
-    /// before `fmi2ExitInitializationMode`, which then prepares the scenario with it.
+    /// A scenario or vehicle path (`--param`, e.g. `vehicle.armament.sensors.gun_gyro.
+    /// bandwidth`): set before `fmi2ExitInitializationMode`, which then prepares the scenario
+    /// with it (`variability="fixed"`).
     Parameter,
+    /// A parameter of the run that may change between steps (`variability="tunable"`): the
+    /// built-in stabiliser's gains ([`Simulation::parameters`]), applied to the run as it is.
+    Tunable,
 }
 
 /// One FMI variable: its value reference is its position in [`variables`]' list.
@@ -52,8 +56,8 @@ pub struct Variable {
     pub unit: String,
     pub description: String,
     pub causality: Causality,
-    /// Position in [`Simulation::inputs`], [`Simulation::outputs`] or the manifest's
-    /// parameters.
+    /// Position in [`Simulation::inputs`], [`Simulation::outputs`], the manifest's
+    /// parameters or [`Simulation::parameters`].
     pub index: usize,
     /// The start value: 0 for an input, the files' value for a parameter, none for an output.
     pub start: Option<f64>,
@@ -175,6 +179,27 @@ pub fn load_with(resources: &Path, extra: &[String]) -> Result<Loaded> {
             start: Some(start),
         });
     }
+    for (index, (name, value)) in sim.parameters().into_iter().enumerate() {
+        if m.params.contains(&name) {
+            return Err(SimError::input(format!(
+                "parameter `{name}`: a stabiliser gain is a tunable parameter of every FMU with \
+                 the built-in stabiliser already; `--param` is for the other paths"
+            )));
+        }
+        vars.push(Variable {
+            description: format!(
+                "the built-in stabiliser's gain `{}` (docs/armament.md; SI units), tunable: \
+                 set between steps, it acts from the current time on; start: the files' value",
+                name.trim_start_matches("vehicle.armament.")
+            ),
+            channel: name.clone(),
+            name,
+            unit: String::new(),
+            causality: Causality::Tunable,
+            index,
+            start: Some(value),
+        });
+    }
     let guid = guid(&manifest_text, &sim, &vars);
     Ok(Loaded {
         resources: resources.to_path_buf(),
@@ -187,9 +212,10 @@ pub fn load_with(resources: &Path, extra: &[String]) -> Result<Loaded> {
 }
 
 /// Writes the `resources/` folder of an FMU of scenario `name` (a built-in name or a file;
-/// `sc` is it loaded with `sets`): the scenario file, the files it includes and the vehicle
-/// files (a built-in vehicle is embedded in the binary), the built-in data files when the
-/// scenario is built in, and the manifest. Files keep their layout relative to the folder
+/// `sc` is it loaded with `sets`): the scenario file, the files it includes, the vehicle
+/// files (a built-in vehicle is embedded in the binary) and the data files a scenario file
+/// names ([`data_files`]), or the built-in data files when the scenario is built in, and the
+/// manifest. Files keep their layout relative to the folder
 /// that holds them all. Returns the manifest.
 pub fn write_resources(
     sc: &LoadedScenario,
@@ -247,8 +273,69 @@ fn canonical(file: &str) -> Result<PathBuf> {
     std::fs::canonicalize(file).map_err(|e| SimError::io(file.to_string(), e))
 }
 
+/// The data files the scenario names — every string under a key `file` of its specification
+/// (a measured road profile, a speed or sprocket time table) and the controller FMU
+/// (`armament.controller.fmu`) — as tankdyn reads them (relative to the scenario file),
+/// canonical. A missing file or an absolute path (which would not travel with the FMU) is bad
+/// input at its key.
+fn data_files(sc: &LoadedScenario) -> Result<Vec<PathBuf>> {
+    fn walk(v: &serde_json::Value, path: &str, out: &mut Vec<(String, String)>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    match x {
+                        serde_json::Value::String(name)
+                            if k == "file" || p == "armament.controller.fmu" =>
+                        {
+                            out.push((p, name.clone()))
+                        }
+                        _ => walk(x, &p, out),
+                    }
+                }
+            }
+            serde_json::Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    walk(x, &format!("{path}[{i}]"), out);
+                }
+            }
+            _ => {}
+        }
+    }
+    let spec = serde_json::to_value(&sc.spec).map_err(|e| SimError::input(e.to_string()))?;
+    let mut named = Vec::new();
+    walk(&spec, "", &mut named);
+    named
+        .into_iter()
+        .map(|(key, name)| {
+            if Path::new(&name).is_absolute() {
+                return Err(SimError::at(
+                    &sc.doc,
+                    &key,
+                    format!(
+                        "`{name}`: an absolute path cannot be packed into the FMU; name the \
+                         file relative to the scenario file"
+                    ),
+                ));
+            }
+            let p = tankdyn_sim::files::FsResolver::path(&sc.doc.file, &name);
+            std::fs::canonicalize(&p).map_err(|e| {
+                SimError::at(
+                    &sc.doc,
+                    &key,
+                    format!("{}: cannot be packed into the FMU: {e}", p.display()),
+                )
+            })
+        })
+        .collect()
+}
+
 /// Every file on disk that the scenario and its vehicle were read from (built-in ones left
-/// out), canonical.
+/// out), and the data files it names ([`data_files`]), canonical.
 fn source_files(sc: &LoadedScenario) -> Result<Vec<PathBuf>> {
     let mut names = BTreeSet::new();
     names.insert(sc.doc.file.clone());
@@ -262,12 +349,13 @@ fn source_files(sc: &LoadedScenario) -> Result<Vec<PathBuf>> {
             names.insert(file.clone());
         }
     }
-    names
+    let mut files = names
         .iter()
         .filter(|n| !n.starts_with("builtin:"))
         .map(|n| canonical(n))
-        .collect::<Result<BTreeSet<_>>>()
-        .map(|s| s.into_iter().collect())
+        .collect::<Result<BTreeSet<_>>>()?;
+    files.extend(data_files(sc)?);
+    Ok(files.into_iter().collect())
 }
 
 /// The deepest folder that holds all `files`.
@@ -364,6 +452,10 @@ pub fn model_description(l: &Loaded) -> String {
                 r#"parameter" variability="fixed"#,
                 format!(r#"<Real{unit} start="{start:?}"/>"#),
             ),
+            Causality::Tunable => (
+                r#"parameter" variability="tunable"#,
+                format!(r#"<Real{unit} start="{start:?}"/>"#),
+            ),
             Causality::Output => (
                 r#"output" initial="calculated"#,
                 format!(r#"<Real{unit}/>"#),
@@ -374,7 +466,7 @@ pub fn model_description(l: &Loaded) -> String {
             r#"    <ScalarVariable name="{}" valueReference="{vr}" description="{}" causality="{causality}"{variability}>{tail}</ScalarVariable>"#,
             xml(&v.name),
             xml(&v.description),
-            variability = if v.causality == Causality::Parameter {
+            variability = if matches!(v.causality, Causality::Parameter | Causality::Tunable) {
                 ""
             } else {
                 r#" variability="continuous""#

@@ -325,17 +325,19 @@ fn the_resource_uri_is_decoded() {
 #[test]
 fn a_parameter_is_set_before_initialization_only_and_checked_by_the_files_rules() {
     let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
-    let path = "vehicle.armament.stabiliser.elevation.rate_kp";
+    let path = "vehicle.armament.sensors.gun_gyro.bandwidth";
     let (dir, guid) = resources_with("param", "t72_stab_class_d_on", &["duration=0.1"], &[path]);
     let cb = callbacks();
     let l = model::load(&dir).unwrap();
     let vr = l.vars.iter().position(|v| v.name == path).unwrap() as u32;
-    assert_eq!(l.vars[vr as usize].start, Some(15.0));
+    assert_eq!(l.vars[vr as usize].causality, model::Causality::Parameter);
+    assert_eq!(l.vars[vr as usize].start, Some(40.0));
     unsafe {
-        // A negative gain: refused by the files' rules when the scenario is prepared with it.
+        // A negative bandwidth: refused by the files' rules when the scenario is prepared
+        // with it.
         let c = instantiate(&dir, &guid, &cb);
         assert!(!c.is_null(), "{}", last_log());
-        assert_eq!(get(c, &[vr]), [15.0]);
+        assert_eq!(get(c, &[vr]), [40.0]);
         assert_eq!(fmi2SetReal(c, [vr].as_ptr(), 1, [-1.0].as_ptr()), FMI2_OK);
         assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
         assert_eq!(fmi2ExitInitializationMode(c), FMI2_ERROR);
@@ -343,7 +345,7 @@ fn a_parameter_is_set_before_initialization_only_and_checked_by_the_files_rules(
         fmi2FreeInstance(c);
         // A good value; after initialization the parameter is fixed.
         let c = instantiate(&dir, &guid, &cb);
-        assert_eq!(fmi2SetReal(c, [vr].as_ptr(), 1, [20.0].as_ptr()), FMI2_OK);
+        assert_eq!(fmi2SetReal(c, [vr].as_ptr(), 1, [30.0].as_ptr()), FMI2_OK);
         assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
         assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK, "{}", last_log());
         assert_eq!(
@@ -351,9 +353,190 @@ fn a_parameter_is_set_before_initialization_only_and_checked_by_the_files_rules(
             FMI2_ERROR
         );
         assert!(last_log().contains("fixed parameter"), "{}", last_log());
-        assert_eq!(get(c, &[vr]), [20.0]);
+        assert_eq!(get(c, &[vr]), [30.0]);
         assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 0), FMI2_OK, "{}", last_log());
         fmi2FreeInstance(c);
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_gain_set_between_steps_equals_the_run_with_that_gain_changed_then() {
+    let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+    let (dir, guid) = resources("tune", "t72_stab_class_d_on", &["duration=10"]);
+    let l = model::load(&dir).unwrap();
+    let tunable: Vec<&model::Variable> = l
+        .vars
+        .iter()
+        .filter(|v| v.causality == model::Causality::Tunable)
+        .collect();
+    assert_eq!(tunable.len(), 10, "five gains per axis");
+    // --param of a gain: refused, it is tunable already.
+    let (d2, _) = (
+        std::env::temp_dir().join(format!("tankdyn_fmu_test_dup_{}", std::process::id())),
+        (),
+    );
+    let _ = std::fs::remove_dir_all(&d2);
+    let sc = tankdyn_sim::files::scenario(Some("t72_stab_class_d_on"), &[]).unwrap();
+    let path = "vehicle.armament.stabiliser.elevation.rate_kp";
+    model::write_resources(&sc, &[], &[path.to_string()], &d2).unwrap();
+    let e = model::load(&d2).err().unwrap();
+    assert!(
+        e.is_bad_input() && e.to_string().contains("tunable parameter"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&d2);
+
+    let vr = l.vars.iter().position(|v| v.name == path).unwrap() as u32;
+    assert_eq!(l.vars[vr as usize].start, Some(15.0));
+    let outs: Vec<u32> = (0..l.vars.len() as u32)
+        .filter(|&i| l.vars[i as usize].causality == model::Causality::Output)
+        .collect();
+    let err = l
+        .vars
+        .iter()
+        .position(|v| v.name == "gun_elev_error_mrad")
+        .unwrap() as u32;
+    let cb = callbacks();
+    let c = unsafe { instantiate(&dir, &guid, &cb) };
+    assert!(!c.is_null(), "{}", last_log());
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 10.0), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    }
+    // In Rust: the gain changed at 5 s on one run, kept on another.
+    let sc =
+        tankdyn_sim::files::scenario(Some("t72_stab_class_d_on"), &["duration=10".into()]).unwrap();
+    let (mut changed, mut kept) = (
+        tankdyn_sim::prepare(&sc).unwrap(),
+        tankdyn_sim::prepare(&sc).unwrap(),
+    );
+    assert_eq!(
+        changed
+            .parameters()
+            .iter()
+            .find(|p| p.0 == path)
+            .map(|p| p.1),
+        Some(15.0)
+    );
+    let (mut n_diff, mut sq_changed, mut sq_kept) = (0usize, 0.0, 0.0);
+    for k in 0..10_000usize {
+        if k == 5000 {
+            // Refused values leave the gain as it was: a negative gain (the files' rule) and
+            // one the stability check rejects.
+            for bad in [-1.0, 1.0e4] {
+                assert_eq!(
+                    unsafe { fmi2SetReal(c, [vr].as_ptr(), 1, [bad].as_ptr()) },
+                    FMI2_ERROR,
+                    "{bad}"
+                );
+                assert!(last_log().contains("rate_kp"), "{}", last_log());
+                println!("K_p = {bad} refused: {}", last_log());
+            }
+            assert_eq!(get(c, &[vr]), [15.0]);
+            assert_eq!(
+                unsafe { fmi2SetReal(c, [vr].as_ptr(), 1, [20.0].as_ptr()) },
+                FMI2_OK,
+                "{}",
+                last_log()
+            );
+            changed.set_parameter(path, 20.0).unwrap();
+        }
+        let t = k as f64 * 1e-3;
+        assert_eq!(
+            unsafe { fmi2DoStep(c, t, 1e-3, 0) },
+            FMI2_OK,
+            "{}",
+            last_log()
+        );
+        changed.step().unwrap();
+        kept.step().unwrap();
+        let v = get(c, &outs);
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&v), bits(changed.values()), "at {} s", t + 1e-3);
+        if k < 5000 {
+            assert_eq!(bits(changed.values()), bits(kept.values()), "before 5 s");
+        } else {
+            n_diff += usize::from(bits(changed.values()) != bits(kept.values()));
+            let i = (err - outs[0]) as usize;
+            sq_changed += changed.values()[i].powi(2);
+            sq_kept += kept.values()[i].powi(2);
+        }
+    }
+    assert_eq!(get(c, &[vr]), [20.0]);
+    // The gain acted: every sample after 5 s differs, and the RMS gun error moved.
+    assert_eq!(n_diff, 5000);
+    let (rms_c, rms_k) = ((sq_changed / 5000.0).sqrt(), (sq_kept / 5000.0).sqrt());
+    println!(
+        "RMS gun elevation error 5-10 s: K_p 15 -> 20 at 5 s {rms_c:.6} mrad, kept {rms_k:.6} mrad"
+    );
+    assert!((rms_c / rms_k - 1.0).abs() > 1e-3);
+    unsafe {
+        assert_eq!(fmi2Terminate(c), FMI2_OK);
+        fmi2FreeInstance(c);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_data_files_a_scenario_names_are_packed_or_refused_at_their_key() {
+    // A scenario file on a measured road profile in a folder beside it.
+    let d = std::env::temp_dir().join(format!("tankdyn_fmu_test_data_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(d.join("case").join("data")).unwrap();
+    let mut csv = String::from("s,z\n");
+    for k in 0..=200 {
+        let s = k as f64 * 0.5;
+        csv.push_str(&format!("{s},{}\n", 0.02 * (0.7 * s).sin()));
+    }
+    std::fs::write(d.join("case/data/road.csv"), &csv).unwrap();
+    let scenario = |file: &str| {
+        format!(
+            "name = \"measured\"\nvehicle = \"t72\"\nduration = 2.0\nspeed = 5.0\n[course]\n\
+             length = 80.0\nlead_in = 1.0\n[course.surface]\ntype = \"measured\"\nfile = \"{file}\"\n"
+        )
+    };
+    let f = d.join("case/s.toml");
+    std::fs::write(&f, scenario("data/road.csv")).unwrap();
+    let sc = tankdyn_sim::files::scenario(Some(&f.display().to_string()), &[]).unwrap();
+    let res = d.join("resources");
+    model::write_resources(&sc, &[], &[], &res).unwrap();
+    // Copied beside the scenario as it lay: the FMU's model is the scenario's.
+    assert_eq!(
+        std::fs::read_to_string(res.join("data/road.csv")).unwrap(),
+        csv
+    );
+    let l = model::load(&res).unwrap();
+    let mut plain = tankdyn_sim::prepare(&sc).unwrap();
+    let mut packed = l.sim;
+    let z = plain
+        .outputs()
+        .iter()
+        .position(|c| c.name == "hull.z")
+        .unwrap();
+    let mut moved: f64 = 0.0;
+    while !plain.finished() {
+        plain.step().unwrap();
+        packed.step().unwrap();
+        assert_eq!(plain.values(), packed.values());
+        moved = moved.max(plain.values()[z].abs());
+    }
+    assert!(moved > 1e-4, "the profile moves the hull ({moved} m)");
+    // A missing file and an absolute path: bad input at the key, the file named.
+    for (name, expect) in [
+        ("data/none.csv", "cannot be packed into the FMU"),
+        ("/tmp/road.csv", "an absolute path cannot be packed"),
+    ] {
+        std::fs::write(&f, scenario(name)).unwrap();
+        let sc = tankdyn_sim::files::scenario(Some(&f.display().to_string()), &[]).unwrap();
+        let e = model::write_resources(&sc, &[], &[], &d.join("r2")).unwrap_err();
+        let msg = e.to_string();
+        assert!(e.is_bad_input(), "{msg}");
+        assert!(
+            msg.contains("course.surface.file") && msg.contains(name) && msg.contains(expect),
+            "{msg}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -45,6 +45,9 @@ use crate::error::{Result, SimError};
 use crate::progress::{Progress, Stop};
 use crate::stepper::{RideSnapshot, RideStepper, TrackedSnapshot, TrackedStepper};
 
+/// Where the stabiliser's gains sit among the scenario's paths.
+const GAIN_PREFIX: &str = "vehicle.armament.";
+
 /// A prepared run of one scenario (see the module documentation).
 pub struct Simulation {
     engine: Engine,
@@ -347,6 +350,46 @@ impl Simulation {
                 Ok(())
             }
         }
+    }
+
+    /// The parameters that may change between steps (tunable), with their values now: the
+    /// built-in stabiliser's gains, as scenario paths (`vehicle.armament.stabiliser.
+    /// elevation.rate_kp`, the paths of `--set`; docs/fmu.md); none without the built-in
+    /// stabiliser's loops.
+    pub fn parameters(&self) -> Vec<(String, f64)> {
+        let g = match &self.engine {
+            Engine::Ride(r) => r.gains(),
+            Engine::Multibody(m) => m.gains(),
+            Engine::Mechanism(_) => Vec::new(),
+        };
+        g.into_iter()
+            .map(|(p, v)| (format!("{GAIN_PREFIX}{p}"), v))
+            .collect()
+    }
+
+    /// Sets a parameter of [`Self::parameters`] from now on, in the run as it is (not prepared
+    /// again); a snapshot taken before restores the old value. An unknown name or a value that
+    /// the vehicle file's rules or the stabiliser's stability check refuse is bad input.
+    pub fn set_parameter(&mut self, name: &str, value: f64) -> Result<()> {
+        let bad = |e: &dyn std::fmt::Display| SimError::input(format!("parameter `{name}`: {e}"));
+        let Some(path) = name.strip_prefix(GAIN_PREFIX) else {
+            return Err(bad(&format!(
+                "not a tunable parameter (they are: {})",
+                self.parameters()
+                    .into_iter()
+                    .map(|p| p.0)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        };
+        match &mut self.engine {
+            Engine::Ride(r) => r.set_gain(path, value),
+            Engine::Multibody(m) => m.set_gain(path, value),
+            Engine::Mechanism(_) => {
+                return Err(bad(&"a mechanism file has no tunable parameters"));
+            }
+        }
+        .map_err(|e| bad(&e))
     }
 
     /// The run state now (a copy of the state; allocates).

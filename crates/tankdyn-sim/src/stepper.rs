@@ -209,6 +209,22 @@ impl Carried {
         })
     }
 
+    /// The tunable gains of a run carrying `arm` (paths in the vehicle's `[armament]`).
+    fn gains(arm: Option<&Self>) -> Vec<(&'static str, f64)> {
+        arm.map(|c| c.stepper.gains()).unwrap_or_default()
+    }
+
+    /// Changes the gain `path` of a run carrying `arm`.
+    fn set_gain(arm: Option<&mut Self>, path: &str, value: f64) -> Result<(), StepError> {
+        match arm {
+            Some(c) => Ok(c.stepper.set_gain(path, value)?),
+            None => Err(StepError::Armament(ArmamentError::Input {
+                name: path.to_string(),
+                rule: "is a gain of the armament, which this run does not carry".into(),
+            })),
+        }
+    }
+
     /// The value input `name` holds now.
     fn input(arm: Option<&Self>, name: &str) -> Option<f64> {
         Some(arm?.stepper.sim().input(Input::from_name(name)?))
@@ -353,6 +369,17 @@ impl RideStepper {
     /// The value input `name` holds now, if there is such an input.
     pub fn input(&self, name: &str) -> Option<f64> {
         Carried::input(self.arm.as_ref(), name)
+    }
+
+    /// The stabiliser gains that may change between steps, with their values now (paths in
+    /// the vehicle's `[armament]`; none unless the built-in stabiliser runs).
+    pub fn gains(&self) -> Vec<(&'static str, f64)> {
+        Carried::gains(self.arm.as_ref())
+    }
+
+    /// Changes a gain of [`Self::gains`] from the current time on.
+    pub fn set_gain(&mut self, path: &str, value: f64) -> Result<(), StepError> {
+        Carried::set_gain(self.arm.as_mut(), path, value)
     }
 
     /// The run state now (a copy; allocates).
@@ -571,6 +598,17 @@ impl TrackedStepper {
     /// The value input `name` holds now, if there is such an input.
     pub fn input(&self, name: &str) -> Option<f64> {
         Carried::input(self.arm.as_ref(), name)
+    }
+
+    /// The stabiliser gains that may change between steps, with their values now (paths in
+    /// the vehicle's `[armament]`; none unless the built-in stabiliser runs).
+    pub fn gains(&self) -> Vec<(&'static str, f64)> {
+        Carried::gains(self.arm.as_ref())
+    }
+
+    /// Changes a gain of [`Self::gains`] from the current time on.
+    pub fn set_gain(&mut self, path: &str, value: f64) -> Result<(), StepError> {
+        Carried::set_gain(self.arm.as_mut(), path, value)
     }
 
     /// The run state now (a copy; allocates).

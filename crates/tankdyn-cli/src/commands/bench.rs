@@ -18,6 +18,25 @@ pub enum BenchCommand {
     /// real-time factor on one core (wall and thread CPU time), solver statistics, and checks
     /// that the physics is sane (settled, on the ground, moving as driven).
     Multibody(MultibodyArgs),
+    /// The cost of one fmi2DoStep of an FMU of `tankdyn fmu` against a plain
+    /// Simulation::step_to of the same scenario, side by side (docs/benchmarks.md).
+    Fmu(FmuArgs),
+}
+
+#[derive(ClapArgs)]
+pub struct FmuArgs {
+    /// The FMU (written by `tankdyn fmu`).
+    pub fmu: PathBuf,
+    /// Output intervals stepped per timed run (within the FMU's duration).
+    #[arg(long, default_value_t = 5000)]
+    pub steps: usize,
+    /// Timed repetitions per mode (median and minimum are reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeat: usize,
+    /// Run one mode only (for instruction counts under callgrind): plain, do-step or
+    /// do-step-get.
+    #[arg(long)]
+    pub only: Option<String>,
 }
 
 #[derive(ClapArgs)]
@@ -79,7 +98,48 @@ pub struct RideArgs {
     pub json: bool,
 }
 
+/// `tankdyn bench fmu`: wall time per step of each mode, and the ratios to the plain step.
+fn fmu(a: &FmuArgs) -> anyhow::Result<()> {
+    use tankdyn_fmu::bench::Mode;
+    let modes: Vec<Mode> = match a.only.as_deref() {
+        None => Mode::ALL.to_vec(),
+        Some("plain") => vec![Mode::Plain],
+        Some("do-step") => vec![Mode::DoStep],
+        Some("do-step-get") => vec![Mode::DoStepGet],
+        Some(o) => {
+            return Err(tankdyn_sim::SimError::input(format!(
+                "--only {o}: one of plain, do-step, do-step-get"
+            ))
+            .into());
+        }
+    };
+    let (dt, t) = tankdyn_fmu::bench::do_step_cost(&a.fmu, a.steps, a.repeat, &modes)?;
+    println!(
+        "{}: {} steps of {dt} s, {} repetitions",
+        a.fmu.display(),
+        a.steps,
+        a.repeat
+    );
+    let plain = t.iter().find(|x| x.mode == Mode::Plain).map(|x| x.median);
+    for x in &t {
+        let ratio = plain
+            .map(|p| format!(", {:.3}x the plain step", x.median / p))
+            .unwrap_or_default();
+        println!(
+            "  {:<40} median {:8.3} us/step (min {:8.3}), real-time factor {:.1}{ratio}",
+            x.mode.name(),
+            x.median * 1e6,
+            x.min * 1e6,
+            dt / x.median
+        );
+    }
+    Ok(())
+}
+
 pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
+    if let BenchCommand::Fmu(a) = cmd {
+        return fmu(a);
+    }
     let (json, (result, text)) = match cmd {
         BenchCommand::Ride(a) => (
             a.json,
@@ -108,6 +168,7 @@ pub fn run(cmd: &BenchCommand) -> anyhow::Result<()> {
                 repeat: a.repeat,
             })?,
         ),
+        BenchCommand::Fmu(_) => unreachable!("handled above"),
     };
     if json {
         println!("{}", serde_json::to_string_pretty(&result)?);

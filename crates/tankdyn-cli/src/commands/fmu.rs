@@ -78,13 +78,14 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let count = |c| l.vars.iter().filter(|v| v.causality == c).count();
     println!(
         "{}: FMI 2.0 co-simulation FMU of {} ({} model, {} inputs, {} outputs, {} parameters, \
-         step {} s, {} s)",
+         {} tunable parameters, step {} s, {} s)",
         a.out.display(),
         l.scenario.spec.name,
         l.sim.kind(),
         count(model::Causality::Input),
         count(model::Causality::Output),
         count(model::Causality::Parameter),
+        count(model::Causality::Tunable),
         l.sim.interval(),
         l.sim.duration()
     );
