@@ -56,7 +56,9 @@ fn a_builtin_scenario_and_a_scenario_file_with_its_vehicle_files() {
     assert!(o.status.success(), "{}", common::stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(
-        out.contains("2 inputs, 61 outputs, 0 parameters, step 0.001 s, 2 s"),
+        out.contains(
+            "2 inputs, 61 outputs, 0 parameters, 10 tunable parameters, step 0.001 s, 2 s"
+        ),
         "{out}"
     );
     assert_eq!(
