@@ -28,14 +28,17 @@ impl AccelerationAnalysis {
 }
 
 /// Spectra, natural frequency and ride-comfort figures of the vertical accelerations, and the
-/// report plots. Returns the analyses and notes on what failed.
+/// report plots (`caption`: what the run is, [`crate::results::caption`], in every title;
+/// `armament`: [`crate::results::armament_caption`]).
+/// Returns the analyses and notes on what failed.
 pub fn analyse_ride(
     mem: &tankdyn_core::MemoryRecorder,
     fs: f64,
     out: &std::path::Path,
     plots: bool,
+    caption: &str,
+    armament: &str,
 ) -> (Vec<AccelerationAnalysis>, Vec<String>) {
-    use tankdyn_plot::Trace;
     let mut notes = Vec::new();
     let mut section = Vec::new();
     let acc_channels: Vec<&Channel> = mem
@@ -63,56 +66,87 @@ pub fn analyse_ride(
         });
     }
     if plots {
-        let col = |n: &str| mem.column(n).unwrap_or_default();
-        let (z, p, r) = (col("hull.z"), col("hull.pitch"), col("hull.roll"));
-        let traces = [
-            Trace {
-                label: "hull.z",
-                unit: "m",
-                t: &mem.time,
-                y: &z,
-            },
-            Trace {
-                label: "hull.pitch",
-                unit: "rad",
-                t: &mem.time,
-                y: &p,
-            },
-            Trace {
-                label: "hull.roll",
-                unit: "rad",
-                t: &mem.time,
-                y: &r,
-            },
-        ];
-        if let Err(e) =
-            tankdyn_plot::time_histories(&out.join("hull_motion.png"), "Hull motion", &traces)
-        {
-            notes.push(format!("hull_motion.png not written: {e}"));
-        }
-        let accs: Vec<(String, Vec<f64>)> = acc_channels
-            .iter()
-            .map(|c| (c.name.clone(), col(&c.name)))
-            .collect();
-        let traces: Vec<Trace> = accs
-            .iter()
-            .map(|(n, y)| Trace {
-                label: n,
-                unit: "m/s^2",
-                t: &mem.time,
-                y,
-            })
-            .collect();
-        if let Err(e) = tankdyn_plot::time_histories(
+        let acc: Vec<&str> = acc_channels.iter().map(|c| c.name.as_str()).collect();
+        time_plot(
+            mem,
+            &["hull.z", "hull.pitch", "hull.roll"],
+            &out.join("hull_motion.png"),
+            &format!("Hull motion — {caption}"),
+            &mut notes,
+        );
+        time_plot(
+            mem,
+            &acc,
             &out.join("accelerations.png"),
-            "Vertical accelerations",
-            &traces,
-        ) {
-            notes.push(format!("accelerations.png not written: {e}"));
-        }
-        psd_plot(out, &spectra, &mut notes);
+            &format!("Vertical accelerations — {caption}"),
+            &mut notes,
+        );
+        psd_plot(out, &spectra, caption, &mut notes);
+        armament_plot(mem, out, caption, armament, &mut notes);
     }
     (section, notes)
+}
+
+/// A time-history figure of the channels `names` of `mem` that it has (one panel each, with
+/// the unit `mem` gives; none of them: no file); a note when it cannot be written.
+pub fn time_plot(
+    mem: &tankdyn_core::MemoryRecorder,
+    names: &[&str],
+    path: &std::path::Path,
+    title: &str,
+    notes: &mut Vec<String>,
+) {
+    let cols: Vec<(&Channel, Vec<f64>)> = names
+        .iter()
+        .filter_map(|n| {
+            let c = mem.channels.iter().find(|c| c.name == *n)?;
+            Some((c, mem.column(n)?))
+        })
+        .collect();
+    if cols.is_empty() {
+        return;
+    }
+    let traces: Vec<tankdyn_plot::Trace> = cols
+        .iter()
+        .map(|(c, y)| tankdyn_plot::Trace {
+            label: &c.name,
+            unit: &c.unit,
+            t: &mem.time,
+            y,
+        })
+        .collect();
+    if let Err(e) = tankdyn_plot::time_histories(path, title, &traces) {
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        notes.push(format!("{name} not written: {e}"));
+    }
+}
+
+/// The armament's errors (gun and muzzle, elevation and azimuth) and the hull pitch at the
+/// gun they reject, in mrad, as `armament.png` — when the run carries the armament
+/// (`setting`: [`crate::results::armament_caption`]).
+pub fn armament_plot(
+    mem: &tankdyn_core::MemoryRecorder,
+    out: &std::path::Path,
+    caption: &str,
+    setting: &str,
+    notes: &mut Vec<String>,
+) {
+    if mem.index("gun_elev_error_mrad").is_none() {
+        return;
+    }
+    time_plot(
+        mem,
+        &[
+            "gun_elev_error_mrad",
+            "gun_azim_error_mrad",
+            "muzzle_elev_error_mrad",
+            "muzzle_azim_error_mrad",
+            "hull_pitch_at_gun_mrad",
+        ],
+        &out.join("armament.png"),
+        &format!("Armament errors ({setting}) — {caption}"),
+        notes,
+    );
 }
 
 /// `psd_vertical_acceleration.png` of the named spectra (a note instead when it cannot be
@@ -120,6 +154,7 @@ pub fn analyse_ride(
 pub fn psd_plot<S: AsRef<str>>(
     out: &std::path::Path,
     spectra: &[(S, tankdyn_signal::spectral::Spectrum)],
+    caption: &str,
     notes: &mut Vec<String>,
 ) {
     let series: Vec<tankdyn_plot::Series> = spectra
@@ -135,7 +170,7 @@ pub fn psd_plot<S: AsRef<str>>(
     }
     if let Err(e) = tankdyn_plot::psd(
         &out.join("psd_vertical_acceleration.png"),
-        "PSD of the vertical accelerations (Welch)",
+        &format!("PSD of the vertical accelerations (Welch) — {caption}"),
         "m/s^2",
         &series,
     ) {

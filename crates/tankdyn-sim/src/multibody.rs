@@ -693,7 +693,9 @@ pub fn execute(
     }
     let mut notes = analysis.notes.clone();
     if sc.spec.outputs.plots && mem.time.len() > 16 {
-        notes.extend(plots(&mem, out, &analysis, nperseg));
+        let caption = crate::results::caption(sc);
+        let arm = crate::results::armament_caption(sc);
+        notes.extend(plots(&mem, out, &analysis, nperseg, &caption, &arm));
     }
     let wall = t_all.elapsed().as_secs_f64();
     let simulated = mem.time.last().copied().unwrap_or(0.0);
@@ -738,58 +740,33 @@ pub fn execute(
     })
 }
 
-fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>) -> Vec<String> {
-    use tankdyn_plot::Trace;
+fn plots(
+    mem: &MemoryRecorder,
+    out: &Path,
+    a: &Analysis,
+    nperseg: Option<usize>,
+    caption: &str,
+    armament: &str,
+) -> Vec<String> {
+    use crate::analysis::time_plot;
     let mut notes = Vec::new();
     let col = |n: &str| mem.column(n).unwrap_or_default();
-    let (z, p, u) = (col("hull.height"), col("hull.pitch"), col("hull.speed"));
-    let traces = [
-        Trace {
-            label: "hull.height",
-            unit: "m",
-            t: &mem.time,
-            y: &z,
-        },
-        Trace {
-            label: "hull.pitch",
-            unit: "rad",
-            t: &mem.time,
-            y: &p,
-        },
-        Trace {
-            label: "hull.speed",
-            unit: "m/s",
-            t: &mem.time,
-            y: &u,
-        },
-    ];
-    if let Err(e) =
-        tankdyn_plot::time_histories(&out.join("hull_motion.png"), "Hull motion", &traces)
-    {
-        notes.push(format!("hull_motion.png not written: {e}"));
-    }
-    let (aw, a1) = (col("above_wheel_1.az"), col("L.wheel1.az"));
-    let traces = [
-        Trace {
-            label: "above_wheel_1.az",
-            unit: "m/s^2",
-            t: &mem.time,
-            y: &aw,
-        },
-        Trace {
-            label: "L.wheel1.az",
-            unit: "m/s^2",
-            t: &mem.time,
-            y: &a1,
-        },
-    ];
-    if let Err(e) = tankdyn_plot::time_histories(
+    time_plot(
+        mem,
+        &["hull.height", "hull.pitch", "hull.speed"],
+        &out.join("hull_motion.png"),
+        &format!("Hull motion — {caption}"),
+        &mut notes,
+    );
+    time_plot(
+        mem,
+        &["above_wheel_1.az", "L.wheel1.az"],
         &out.join("accelerations.png"),
-        "Vertical accelerations",
-        &traces,
-    ) {
-        notes.push(format!("accelerations.png not written: {e}"));
-    }
+        &format!("Vertical accelerations — {caption}"),
+        &mut notes,
+    );
+    crate::analysis::armament_plot(mem, out, caption, armament, &mut notes);
+    let (aw, a1) = (col("above_wheel_1.az"), col("L.wheel1.az"));
     let idx: Vec<usize> = (0..mem.time.len())
         .filter(|&i| mem.time[i] >= a.from - 1e-9)
         .collect();
@@ -808,7 +785,7 @@ fn plots(mem: &MemoryRecorder, out: &Path, a: &Analysis, nperseg: Option<usize>)
                         .map(|(_, s)| (n, s))
                 })
                 .collect();
-        crate::analysis::psd_plot(out, &spectra, &mut notes);
+        crate::analysis::psd_plot(out, &spectra, caption, &mut notes);
     }
     notes
 }

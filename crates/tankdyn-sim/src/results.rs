@@ -253,6 +253,158 @@ pub fn title(sc: &tankdyn_spec::LoadedScenario, sets: &[String]) -> String {
     }
 }
 
+/// The scenario a results folder was run from: the `scenario.file` of its `summary.json`
+/// (a built-in name or a file path), reloaded with the run's `--set` overrides. `Err`: why
+/// not (no summary, a scenario file that has moved, …), in words.
+pub fn scenario_of_folder(dir: &Path) -> std::result::Result<tankdyn_spec::LoadedScenario, String> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let file = v["scenario"]["file"]
+        .as_str()
+        .ok_or_else(|| format!("{}: names no scenario file", path.display()))?;
+    let name = file
+        .strip_prefix("builtin:")
+        .map(|n| n.trim_end_matches(".toml"))
+        .unwrap_or(file);
+    let sets: Vec<String> = v["scenario"]["overrides"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .filter_map(|s| s.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    crate::files::scenario(Some(name), &sets).map_err(|e| e.to_string())
+}
+
+/// What a run's plots say it is: vehicle, road and speed, from the scenario as run (after
+/// `--set`), e.g. `T-72, ISO 8608 class D road (seed 1), 20 km/h` or `T-72 multibody, flat
+/// road + platform, 1 m/s` — not the scenario's name, which a user's file may not give.
+pub fn caption(sc: &tankdyn_spec::LoadedScenario) -> String {
+    let spec = &sc.spec;
+    let multibody = matches!(spec.model, tankdyn_spec::ModelKind::Multibody);
+    let vehicle = if multibody {
+        format!("{} multibody", sc.vehicle.spec.name)
+    } else {
+        sc.vehicle.spec.name.clone()
+    };
+    let speed = if multibody && !spec.multibody_spec().drive_from_speed() {
+        "sprocket-speed drive".to_string()
+    } else {
+        speed_caption(&spec.speed)
+    };
+    format!("{vehicle}, {}, {speed}", road_caption(&spec.course))
+}
+
+/// How the scenario runs its armament, for the armament plot's title: `stabiliser on`,
+/// `stabiliser on, feed-forward`, `stabiliser off`, `drives locked`, `external control`
+/// (the scenario's `[armament]` keys; defaults: enabled, stabiliser on, built-in control).
+pub fn armament_caption(sc: &tankdyn_spec::LoadedScenario) -> String {
+    let a = sc.spec.armament.as_ref();
+    let get = |k: &str| a.and_then(|a| a.get(k));
+    let flag = |k: &str| get(k).and_then(|v| v.as_bool());
+    if flag("locked") == Some(true) {
+        return "drives locked".into();
+    }
+    if get("control").and_then(|v| v.as_str()) == Some("external") {
+        return "external control".into();
+    }
+    match (flag("stabiliser").unwrap_or(true), flag("feedforward")) {
+        (false, _) => "stabiliser off".into(),
+        (true, Some(true)) => "stabiliser on, feed-forward".into(),
+        (true, _) => "stabiliser on".into(),
+    }
+}
+
+/// `ISO 8608 class D road (seed 1)`, `sine road 20 mm, 10 m`, `flat road + half_round`.
+pub fn road_caption(c: &tankdyn_terrain::CourseSpec) -> String {
+    use tankdyn_terrain::SurfaceKind;
+    let s = &c.surface;
+    let mut road = match s.kind {
+        SurfaceKind::Flat => "flat road".to_string(),
+        SurfaceKind::Sine => format!(
+            "sine road {} mm, {} m{}",
+            num(1e3 * s.amplitude.unwrap_or(0.0)),
+            num(s.wavelength.unwrap_or(0.0)),
+            match s.right_phase {
+                Some(p) if p != 0.0 => format!(", right track {} rad out of phase", num(p)),
+                _ => String::new(),
+            }
+        ),
+        SurfaceKind::Iso8608 => {
+            let class = match (&s.class, s.gd_n0) {
+                (_, Some(g)) => format!("Gd(n0) {} m³", num(g)),
+                (Some(c), None) => format!("class {c}"),
+                (None, None) => "class D".to_string(),
+            };
+            format!("ISO 8608 {class} road (seed {})", s.seed.unwrap_or(1))
+        }
+        SurfaceKind::Measured => format!(
+            "measured road {}",
+            s.file
+                .as_deref()
+                .map(|f| Path::new(f)
+                    .file_name()
+                    .map(|n| n.to_string_lossy().to_string())
+                    .unwrap_or_default())
+                .unwrap_or_default()
+        ),
+    };
+    let mut seen: Vec<&str> = Vec::new();
+    for f in &c.features {
+        if !seen.contains(&f.kind.name()) {
+            seen.push(f.kind.name());
+        }
+    }
+    if !seen.is_empty() {
+        road.push_str(" + ");
+        road.push_str(&seen.join(", "));
+    }
+    road
+}
+
+/// `20 km/h`, `1 m/s` (a speed given in m/s keeps its unit), `speed table 0–20 km/h`,
+/// `speed from FILE`.
+pub fn speed_caption(s: &tankdyn_terrain::SpeedSpec) -> String {
+    use tankdyn_terrain::SpeedSpec;
+    match s {
+        SpeedSpec::Constant(v) => format!("{} m/s", num(*v)),
+        SpeedSpec::Kmh(k) => format!("{} km/h", num(*k)),
+        SpeedSpec::Table { table, unit } => {
+            let (lo, hi) = table
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| {
+                    (l.min(r[1]), h.max(r[1]))
+                });
+            format!("speed table {}–{} {}", num(lo), num(hi), unit.name())
+        }
+        SpeedSpec::File { file, .. } => format!(
+            "speed from {}",
+            Path::new(file)
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default()
+        ),
+    }
+}
+
+/// A number with four significant digits (at most six decimals), without trailing zeros.
+fn num(v: f64) -> String {
+    let d = if v == 0.0 || !v.is_finite() {
+        0
+    } else {
+        (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize
+    };
+    let s = format!("{v:.d$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// Keeps running statistics of every channel and, of the few channels named in `keep`, their
 /// samples (for percentiles and ISO 2631 figures): memory is the statistics plus
 /// `keep.len() × capacity` samples, reserved in `begin` (before the first step).

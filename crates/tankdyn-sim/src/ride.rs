@@ -195,7 +195,16 @@ pub fn execute(
     let io = csv.finish();
     let (analysis, plot_notes) = match &csv.keep {
         Some(mem) if mem.time.len() > 16 => {
-            crate::analysis::analyse_ride(mem, spec.output_rate, out, spec.outputs.plots)
+            let caption = crate::results::caption(sc);
+            let arm = crate::results::armament_caption(sc);
+            crate::analysis::analyse_ride(
+                mem,
+                spec.output_rate,
+                out,
+                spec.outputs.plots,
+                &caption,
+                &arm,
+            )
         }
         _ => (Vec::new(), Vec::new()),
     };

@@ -1350,6 +1350,7 @@ fn write_plots(plan: &Plan, folder: &Path, rows: &[StudyRow]) -> Result<Vec<Stri
                         y: &data[i].2,
                     })
                     .collect(),
+                ..Default::default()
             })
             .collect();
         let title = format!(

@@ -107,7 +107,7 @@ fn the_ride_analysis_reports_each_vertical_acceleration() {
         },
     );
     let out = std::env::temp_dir().join("tankdyn_sim_analysis_ride");
-    let (a, _) = tankdyn_sim::analysis::analyse_ride(&m, fs, &out, false);
+    let (a, _) = tankdyn_sim::analysis::analyse_ride(&m, fs, &out, false, "", "");
     let names: Vec<&str> = a.iter().map(|x| x.channel.as_str()).collect();
     assert_eq!(names, ["hull.z_acc", "above_wheel_1.az"]);
     for (x, f, amp) in [(&a[0], 1.4, 0.5), (&a[1], 1.9, 0.9)] {

@@ -154,6 +154,8 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
                         log_x: true,
                         log_y: true,
                         series,
+                        spectrum: true,
+                        ..Default::default()
                     }],
                     size: Some((1200, 650)),
                 },
