@@ -107,6 +107,13 @@ pub struct Report {
     pub segment: Option<f64>,
     pub error_definition: &'static str,
     pub pairs: Vec<PairReport>,
+    /// The shoe-passing excitation of the simulated run the frequencies were checked against
+    /// (`None`: not known, see `notes`).
+    pub shoe_passing: Option<ShoePassing>,
+    /// Natural frequencies that are likely not resonances: on a band edge or on the
+    /// shoe-passing frequency (or a harmonic) — [`frequency_warnings`]; omitted when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// What reading the files noted (a unit not known, sampling resampled); omitted when none.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
@@ -183,7 +190,11 @@ fn spectrum(r: &Rec, segment: f64) -> Result<Spectrum> {
         .map_err(|e| input(format!("{}: column `{}`: {e}", r.path.display(), r.name)))
 }
 
-fn record_stats(r: &Rec, s: &Spectrum, band: (f64, f64)) -> Result<RecordStats> {
+fn record_stats(
+    r: &Rec,
+    s: &Spectrum,
+    band: (f64, f64),
+) -> Result<(RecordStats, tankdyn_signal::stats::Peak)> {
     let st = stats::stats(r.values)
         .map_err(|e| input(format!("{}: column `{}`: {e}", r.path.display(), r.name)))?;
     let pk = find_peak(s, band).map_err(|e| {
@@ -193,20 +204,162 @@ fn record_stats(r: &Rec, s: &Spectrum, band: (f64, f64)) -> Result<RecordStats> 
             r.name
         ))
     })?;
-    Ok(RecordStats {
-        column: r.name.to_string(),
-        unit: r.unit.to_string(),
-        samples: r.values.len(),
-        fs: r.fs,
-        duration: r.duration(),
-        peak: st.peak,
-        rms: st.rms,
-        mean: st.mean,
-        std: st.std,
-        natural_frequency: pk.frequency,
-        resolution: pk.resolution,
-        nperseg: s.resolved.nperseg,
-        segments: s.resolved.segments,
+    Ok((
+        RecordStats {
+            column: r.name.to_string(),
+            unit: r.unit.to_string(),
+            samples: r.values.len(),
+            fs: r.fs,
+            duration: r.duration(),
+            peak: st.peak,
+            rms: st.rms,
+            mean: st.mean,
+            std: st.std,
+            natural_frequency: pk.frequency,
+            resolution: pk.resolution,
+            nperseg: s.resolved.nperseg,
+            segments: s.resolved.segments,
+        },
+        pk,
+    ))
+}
+
+/// The band edge a picked peak lies on, if it does: the peak is the band's first (last) bin
+/// and the PSD just outside the band, one bin lower (higher), is at least as high — or there
+/// is no bin there. Then the search stopped at the edge on a PSD still rising beyond it, and
+/// the "natural frequency" is the edge, not a resonance.
+pub fn band_edge(
+    s: &Spectrum,
+    band: (f64, f64),
+    peak: &tankdyn_signal::stats::Peak,
+) -> Option<f64> {
+    let k = peak.index;
+    let inside = |j: usize| s.frequency[j] >= band.0 && s.frequency[j] <= band.1;
+    let low_edge = k == 0 || !inside(k - 1);
+    let high_edge = k + 1 >= s.frequency.len() || !inside(k + 1);
+    let rising = |j: Option<usize>| match j {
+        Some(j) if j < s.value.len() => s.value[j] >= s.value[k],
+        _ => true,
+    };
+    if low_edge && rising(k.checked_sub(1)) {
+        Some(band.0)
+    } else if high_edge && rising(Some(k + 1)) {
+        Some(band.1)
+    } else {
+        None
+    }
+}
+
+/// The shoe-passing excitation of a run: the track's pitch and the hull's speed over the
+/// analysed interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ShoePassing {
+    /// Shoe pitch (pin to pin) of the vehicle's track [m].
+    pub pitch: f64,
+    /// Mean, lowest and highest hull speed over the analysed interval [m/s].
+    pub speed: f64,
+    pub speed_min: f64,
+    pub speed_max: f64,
+}
+
+impl ShoePassing {
+    /// The shoe-passing frequency v̄/p [Hz].
+    pub fn frequency(&self) -> f64 {
+        self.speed / self.pitch
+    }
+
+    /// The harmonic k·v̄/p that `f` lies on, with the tolerance it was held to, if any.
+    ///
+    /// Rule: `f` is on harmonic k (k = 1, 2, …) when |f − k·v̄/p| ≤ Δf + k·(v_max − v_min)/(2p):
+    /// one bin of the spectrum (`df`) plus the spread of the k-th harmonic over the speeds of
+    /// the interval. No check when the fundamental is under 2·Δf (the harmonics are not
+    /// resolved apart).
+    pub fn harmonic(&self, f: f64, df: f64) -> Option<(u32, f64, f64)> {
+        let f1 = self.frequency();
+        if !(self.pitch > 0.0 && f1.is_finite() && f1 >= 2.0 * df && f.is_finite()) {
+            return None;
+        }
+        let spread = (self.speed_max - self.speed_min).max(0.0) / (2.0 * self.pitch);
+        let k = (f / f1).round().max(1.0);
+        let tol = df + k * spread;
+        ((f - k * f1).abs() <= tol).then_some((k as u32, k * f1, tol))
+    }
+}
+
+/// The warnings about the natural frequency `f` of `record` picked in `band` from `s`: on a
+/// band edge ([`band_edge`]) or on a shoe-passing harmonic ([`ShoePassing::harmonic`]).
+pub fn frequency_warnings(
+    record: &str,
+    s: &Spectrum,
+    band: (f64, f64),
+    peak: &tankdyn_signal::stats::Peak,
+    shoe: Option<&ShoePassing>,
+) -> Vec<String> {
+    let mut w = Vec::new();
+    if let Some(edge) = band_edge(s, band, peak) {
+        w.push(format!(
+            "{record}: the natural frequency {:.3} Hz lies on the band edge {edge} Hz (the PSD still rises beyond it): not a resonance inside {}–{} Hz; widen --band",
+            peak.frequency, band.0, band.1
+        ));
+    }
+    if let Some(sp) = shoe
+        && let Some((k, fk, tol)) = sp.harmonic(peak.frequency, peak.resolution)
+    {
+        w.push(format!(
+            "{record}: the natural frequency {:.3} Hz lies on the shoe-passing frequency{} {fk:.3} Hz (±{tol:.3} Hz; speed {:.3} m/s / track pitch {} m): the track's excitation, not a resonance; narrow --band",
+            peak.frequency,
+            if k == 1 {
+                String::new()
+            } else {
+                format!("'s harmonic {k}")
+            },
+            sp.speed,
+            sp.pitch
+        ));
+    }
+    w
+}
+
+/// The shoe-passing excitation of the simulated run in `sim` (a results folder): the track
+/// pitch of its vehicle (the scenario of its `summary.json`, reloaded with the run's
+/// overrides) and the hull speed `hull.speed` of its `timeseries.csv` from `lo` to `hi`
+/// (simulation time). `Err`: why it is not known (a CSV file without a folder, no summary,
+/// no `hull.speed`).
+fn shoe_passing_of(
+    sim: &Path,
+    sim_csv: &Path,
+    lo: f64,
+    hi: f64,
+) -> std::result::Result<ShoePassing, String> {
+    let dir = if sim.is_dir() {
+        sim.to_path_buf()
+    } else {
+        return Err("the simulation is a CSV file, not a results folder with summary.json".into());
+    };
+    let sc = crate::results::scenario_of_folder(&dir)?;
+    let pitch = sc.vehicle.spec.track.pitch;
+    let t = read_table(
+        sim_csv,
+        &["hull.speed".to_string()],
+        &TimeSource::Column(None),
+    )
+    .map_err(|e| e.to_string())?;
+    let v: Vec<f64> = t
+        .time
+        .iter()
+        .zip(&t.columns[0].values)
+        .filter(|(t, _)| **t >= lo && **t <= hi)
+        .map(|(_, v)| *v)
+        .collect();
+    if v.is_empty() {
+        return Err("no hull.speed sample in the analysed interval".into());
+    }
+    let st = stats::stats(&v).map_err(|e| e.to_string())?;
+    Ok(ShoePassing {
+        pitch,
+        speed: st.mean,
+        speed_min: v.iter().copied().fold(f64::INFINITY, f64::min),
+        speed_max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     })
 }
 
@@ -354,6 +507,8 @@ pub fn run(a: &Settings) -> Result<(Report, Vec<String>)> {
     let mut tables = Vec::new();
 
     let mut reports = Vec::new();
+    let mut warnings: Vec<String> = Vec::new();
+    let mut shoe: Option<std::result::Result<ShoePassing, String>> = None;
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -396,8 +551,20 @@ pub fn run(a: &Settings) -> Result<(Report, Vec<String>)> {
         let segment = a.segment.unwrap_or(wt.duration().min(ws.duration()) / 4.0);
         let st = spectrum(&wt, segment)?;
         let ss = spectrum(&ws, segment)?;
-        let rt = record_stats(&wt, &st, band)?;
-        let rs = record_stats(&ws, &ss, band)?;
+        let (rt, pt) = record_stats(&wt, &st, band)?;
+        let (rs, ps) = record_stats(&ws, &ss, band)?;
+        // the simulated run's shoe passing, over its analysed interval (its own time base)
+        let shoe = shoe.get_or_insert_with(|| {
+            shoe_passing_of(&a.sim, &sim_path, ws.time[0], ws.time[ws.time.len() - 1])
+                .map_err(|e| format!("shoe-passing frequency not checked: {e}"))
+        });
+        let pair_warnings: Vec<String> = [
+            (format!("test `{}`", tc.name), &st, &pt),
+            (format!("simulation `{}`", sc.name), &ss, &ps),
+        ]
+        .iter()
+        .flat_map(|(who, s, p)| frequency_warnings(who, s, band, p, shoe.as_ref().ok()))
+        .collect();
         let interval = [wt.time[0], wt.time[wt.time.len() - 1]];
         let rep = PairReport {
             error_percent: Errors {
@@ -412,7 +579,11 @@ pub fn run(a: &Settings) -> Result<(Report, Vec<String>)> {
             interval,
             segment,
         };
-        let table = markdown(&rep);
+        let mut table = markdown(&rep);
+        for w in &pair_warnings {
+            let _ = writeln!(table, "\n**Warning:** {w}");
+        }
+        warnings.extend(pair_warnings);
         md.push_str(&table);
         tables.push(table);
         md.push('\n');
@@ -491,7 +662,15 @@ pub fn run(a: &Settings) -> Result<(Report, Vec<String>)> {
         segment: a.segment,
         error_definition: "(simulation - test) / test * 100, signed, percent",
         pairs: reports,
-        notes: test.notes.iter().chain(&sim.notes).cloned().collect(),
+        shoe_passing: shoe.as_ref().and_then(|s| s.as_ref().ok()).copied(),
+        warnings,
+        notes: test
+            .notes
+            .iter()
+            .chain(&sim.notes)
+            .cloned()
+            .chain(shoe.and_then(|s| s.err()))
+            .collect(),
     };
     let w = |name: &str, text: &str| -> Result<()> {
         let p = a.out.join(name);
@@ -518,5 +697,84 @@ mod tests {
         assert!((rms - 8.8194).abs() < 1e-3, "{rms}");
         assert!((nf - 1.9868).abs() < 1e-3, "{nf}");
         assert_eq!(error_percent(0.0, 1.0), None);
+    }
+
+    /// A PSD on a 0.125 Hz grid to 20 Hz with `value(f)`.
+    fn spectrum(value: impl Fn(f64) -> f64) -> Spectrum {
+        let frequency: Vec<f64> = (0..=160).map(|k| k as f64 * 0.125).collect();
+        Spectrum {
+            value: frequency.iter().map(|&f| value(f)).collect(),
+            frequency,
+            fs: 40.0,
+            scaling: tankdyn_signal::spectral::Scaling::Density,
+            resolved: tankdyn_signal::spectral::Resolved {
+                nperseg: 320,
+                noverlap: 160,
+                nfft: 320,
+                segments: 7,
+            },
+        }
+    }
+
+    #[test]
+    fn a_peak_on_the_band_edge_is_flagged_and_a_resonance_is_not() {
+        let band = (0.5, 10.0);
+        // a PSD falling with frequency: the largest bin in the band is its first, 0.5 Hz
+        let falling = spectrum(|f| 1.0 / (0.01 + f * f));
+        let pk = find_peak(&falling, band).unwrap();
+        assert_eq!(pk.bin_frequency, 0.5);
+        assert_eq!(band_edge(&falling, band, &pk), Some(0.5));
+        let w = frequency_warnings("test `az`", &falling, band, &pk, None);
+        assert_eq!(w.len(), 1);
+        assert!(w[0].contains("band edge 0.5 Hz"), "{w:?}");
+        // rising to the top of the band: the high edge
+        let rising = spectrum(|f| f * f);
+        let pk = find_peak(&rising, band).unwrap();
+        assert_eq!(band_edge(&rising, band, &pk), Some(10.0));
+        // a resonance at 1.5 Hz: no warning
+        let mode =
+            spectrum(|f| 1.0 / ((1.0 - (f / 1.5).powi(2)).powi(2) + (0.5 * f / 1.5).powi(2)));
+        let pk = find_peak(&mode, band).unwrap();
+        assert!((pk.frequency - 1.5).abs() < 0.2, "{}", pk.frequency);
+        assert_eq!(band_edge(&mode, band, &pk), None);
+        assert!(frequency_warnings("x", &mode, band, &pk, None).is_empty());
+        // a peak in the first bin that is a true maximum (the bin below is lower) is kept
+        let at_edge = spectrum(|f| 1.0 / (1e-3 + (f - 0.5).powi(2)));
+        let pk = find_peak(&at_edge, band).unwrap();
+        assert_eq!(pk.bin_frequency, 0.5);
+        assert_eq!(band_edge(&at_edge, band, &pk), None);
+    }
+
+    #[test]
+    fn a_peak_on_the_shoe_passing_frequency_is_flagged() {
+        // the multibody T-72 on the platform at 1 m/s: 0.137 m pitch, 7.30 Hz
+        let sp = ShoePassing {
+            pitch: 0.137,
+            speed: 1.0,
+            speed_min: 0.98,
+            speed_max: 1.02,
+        };
+        let f1 = 1.0 / 0.137;
+        let df = 0.125;
+        let (k, fk, tol) = sp.harmonic(7.2, df).unwrap();
+        assert_eq!(k, 1);
+        assert!((fk - f1).abs() < 1e-12);
+        assert!((tol - (0.125 + 0.04 / 0.274)).abs() < 1e-12, "{tol}");
+        assert_eq!(sp.harmonic(2.0 * f1 + 0.2, df).map(|h| h.0), Some(2));
+        assert_eq!(sp.harmonic(1.51, df), None);
+        assert_eq!(sp.harmonic(f1 + 0.3, df), None);
+        // at a walking pace the harmonics are closer than two bins: no check
+        let slow = ShoePassing {
+            speed: 0.03,
+            speed_min: 0.03,
+            speed_max: 0.03,
+            ..sp
+        };
+        assert_eq!(slow.harmonic(0.219, df), None);
+        let shoe_peak = spectrum(|f| 1.0 / (1e-2 + (f - 7.25).powi(2)));
+        let pk = find_peak(&shoe_peak, (0.5, 10.0)).unwrap();
+        let w = frequency_warnings("simulation `az`", &shoe_peak, (0.5, 10.0), &pk, Some(&sp));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("shoe-passing frequency 7.299 Hz"), "{w:?}");
     }
 }

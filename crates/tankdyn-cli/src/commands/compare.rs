@@ -101,6 +101,9 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     for n in &report.notes {
         eprintln!("note: {n}");
     }
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
     for t in tables {
         println!("{t}");
     }
