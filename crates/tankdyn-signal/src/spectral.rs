@@ -507,6 +507,36 @@ pub fn auto_nperseg(n: usize) -> usize {
     p.min(n.max(1))
 }
 
+/// Phase angles [rad] made continuous along their sequence (numpy's `unwrap` with the default
+/// discontinuity π): where a step exceeds π in size, 2π multiples are added to it and to
+/// every later angle, so each step becomes the equivalent one in [−π, π] (a step of exactly
+/// ±π keeps its sign). Non-finite angles are kept and do not shift the rest.
+pub fn unwrap_phase(phase: &[f64]) -> Vec<f64> {
+    use std::f64::consts::{PI, TAU};
+    let mut out = Vec::with_capacity(phase.len());
+    let mut shift = 0.0;
+    let mut prev: Option<f64> = None;
+    for &p in phase {
+        if !p.is_finite() {
+            out.push(p);
+            continue;
+        }
+        if let Some(q) = prev {
+            let d = p - q;
+            let mut dm = (d + PI).rem_euclid(TAU) - PI;
+            if dm == -PI && d > 0.0 {
+                dm = PI;
+            }
+            if d.abs() >= PI {
+                shift += dm - d;
+            }
+        }
+        out.push(p + shift);
+        prev = Some(p);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -727,5 +757,24 @@ mod tests {
                 assert!(s.value.iter().all(|v| *v >= 0.0));
             }
         }
+    }
+
+    #[test]
+    fn unwrap_phase_matches_numpy() {
+        use std::f64::consts::PI;
+        // a phase falling steadily through -pi: atan2 wraps it to +pi
+        let true_phase: Vec<f64> = (0..50).map(|k| -0.2 * k as f64).collect();
+        let wrapped: Vec<f64> = true_phase.iter().map(|p| p.sin().atan2(p.cos())).collect();
+        assert!(wrapped.iter().any(|p| *p > 0.0));
+        let u = unwrap_phase(&wrapped);
+        for (a, b) in u.iter().zip(&true_phase) {
+            assert!((a - b).abs() < 1e-12, "{a} {b}");
+        }
+        // numpy.unwrap([0, 3.5, 7.0]) = [0, 3.5 - 2pi, 7.0 - 4pi]
+        let u = unwrap_phase(&[0.0, 3.5, 7.0]);
+        assert!((u[1] - (3.5 - 2.0 * PI)).abs() < 1e-12 && (u[2] - (7.0 - 4.0 * PI)).abs() < 1e-12);
+        // small steps are untouched; a NaN is kept and does not shift the rest
+        assert_eq!(unwrap_phase(&[0.1, 0.2, f64::NAN, 0.3])[3], 0.3);
+        assert!(unwrap_phase(&[]).is_empty());
     }
 }

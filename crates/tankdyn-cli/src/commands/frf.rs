@@ -41,9 +41,16 @@ pub struct Args {
     /// Number of log-spaced frequencies.
     #[arg(long, default_value_t = 400)]
     pub points: usize,
-    /// Write the CSV here instead of standard output.
+    /// Write the CSV here instead of standard output (and the Bode plot beside it,
+    /// `NAME_bode.png`, unless --plot or --no-plot says otherwise).
     #[arg(long)]
     pub out: Option<std::path::PathBuf>,
+    /// Bode plot (magnitude and phase against log frequency) to this file (.png or .svg).
+    #[arg(long, value_name = "FILE.png|svg", conflicts_with = "no_plot")]
+    pub plot: Option<std::path::PathBuf>,
+    /// No Bode plot beside the CSV.
+    #[arg(long)]
+    pub no_plot: bool,
     /// Override a vehicle parameter: PATH=VALUE (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
@@ -87,6 +94,15 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             RoadInput::AllWheels
         }
     };
+    let plot = match (&a.plot, &a.out, a.no_plot) {
+        (_, _, true) => None,
+        (Some(p), _, _) => Some(p.clone()),
+        (None, Some(csv), _) => Some(bode_path(csv)),
+        (None, None, _) => None,
+    };
+    if let Some(p) = &plot {
+        tankdyn_plot::Format::from_path(p).map_err(|e| input(e.to_string()))?;
+    }
     let v = load::vehicle(&a.vehicle, &a.sets)?;
     let (ride, _) = v.spec.ride3();
     let model = RideModel::new(ride)?;
@@ -99,12 +115,23 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     }
     text.push('\n');
     let r = (a.fmax / a.fmin).ln();
+    let mut freqs = Vec::with_capacity(a.points);
+    // |H| and arg H of each column (z, pitch, roll, the points' az), for the plot
+    let mut mags: Vec<Vec<f64>> = Vec::new();
+    let mut phases: Vec<Vec<f64>> = Vec::new();
     for i in 0..a.points {
         let f = a.fmin * (r * i as f64 / (a.points - 1) as f64).exp();
         let h = response.at(f, input_kind, &mut points);
         text.push_str(&format!("{f}"));
-        for c in h.iter().chain(&points) {
+        freqs.push(f);
+        for (j, c) in h.iter().chain(&points).enumerate() {
             text.push_str(&format!(",{:e},{:e}", c.norm(), c.arg()));
+            if mags.len() <= j {
+                mags.push(Vec::with_capacity(a.points));
+                phases.push(Vec::with_capacity(a.points));
+            }
+            mags[j].push(c.norm());
+            phases[j].push(c.arg());
         }
         text.push('\n');
     }
@@ -120,5 +147,69 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             v.spec.name
         );
     }
+    if let Some(p) = plot {
+        let names: Vec<String> = ["hull.z", "hull.pitch", "hull.roll"]
+            .into_iter()
+            .map(String::from)
+            .chain(v.spec.points.iter().map(|p| format!("{}.az", p.name)))
+            .collect();
+        let unwrapped: Vec<Vec<f64>> = phases
+            .iter()
+            .map(|ph| tankdyn_signal::spectral::unwrap_phase(ph))
+            .collect();
+        let resp = |j: usize| tankdyn_plot::Response {
+            label: &names[j],
+            frequency: &freqs,
+            magnitude: &mags[j],
+            phase: &unwrapped[j],
+        };
+        // |H| per metre of road: the floor of the output's unit (1e-9 m, rad, m/s² per m)
+        let group = |quantity, unit, out_unit, js: Vec<usize>| tankdyn_plot::ResponseGroup {
+            quantity,
+            unit,
+            floor: tankdyn_plot::zero_floor(out_unit),
+            responses: js.into_iter().map(resp).collect(),
+        };
+        let groups = [
+            group("bounce", "m/m", "m", vec![0]),
+            group("pitch and roll", "rad/m", "rad", vec![1, 2]),
+            group(
+                "vertical accelerations of the hull points",
+                "(m/s^2)/m",
+                "m/s^2",
+                (3..names.len()).collect(),
+            ),
+        ];
+        let title = format!(
+            "Frequency response of the {} ride model to road input — {}",
+            v.spec.name,
+            match input_kind {
+                RoadInput::AllWheels => "all wheels together".to_string(),
+                RoadInput::Travelling { speed, .. } => format!(
+                    "travelled at {speed} m/s, {}",
+                    match a.tracks {
+                        Tracks::InPhase => "tracks in phase",
+                        Tracks::AntiPhase => "tracks in anti-phase",
+                        Tracks::Left => "left track only",
+                    }
+                ),
+            }
+        );
+        let notes = tankdyn_plot::bode(&p, &title, &groups)
+            .with_context(|| format!("plotting {}", p.display()))?;
+        for n in notes {
+            eprintln!("note: {n}");
+        }
+        eprintln!("wrote {}", p.display());
+    }
     Ok(())
+}
+
+/// `DIR/NAME_bode.png` beside `DIR/NAME.csv`.
+fn bode_path(csv: &std::path::Path) -> std::path::PathBuf {
+    let stem = csv
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "frf".into());
+    csv.with_file_name(format!("{stem}_bode.png"))
 }
