@@ -113,8 +113,16 @@ class Comparison:
     segment: Optional[float]
     error_definition: str
     pairs: list[ComparedPair]
-    #: What reading the files noted (an unknown unit, resampled sampling).
+    #: What reading the files noted (an unknown unit, resampled sampling, why the
+    #: shoe-passing frequency was not checked).
     notes: list[str] = field(default_factory=list)
+    #: Natural frequencies that are likely not resonances: on a band edge, or on the
+    #: shoe-passing frequency or a harmonic (``docs/plots.md``); the command prints them as
+    #: ``warning: …``.
+    warnings: list[str] = field(default_factory=list)
+    #: The simulated run's shoe passing the frequencies were checked against: ``pitch`` [m],
+    #: ``speed``, ``speed_min``, ``speed_max`` [m/s]; ``None`` when not known.
+    shoe_passing: Optional[dict] = None
     #: The folder holding compare.csv, compare.md, compare.json and the plots (``None``
     #: when :func:`compare` was given no ``out``).
     out: Optional[str] = None
@@ -244,6 +252,8 @@ def _compare(test, sim, pairs, out, a, keep: bool) -> Comparison:
             for p, md in zip(report["pairs"], tables)
         ],
         notes=list(report.get("notes", [])),
+        warnings=list(report.get("warnings", [])),
+        shoe_passing=report.get("shoe_passing"),
         out=out if keep else None,
     )
 

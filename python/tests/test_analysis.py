@@ -78,6 +78,9 @@ def test_compare_equals_the_command(run_cli, measured, tmp_path):
     for side in ("test", "simulation"):
         assert vars(getattr(pair, side)) == j["pairs"][0][side]
     assert pair.error_percent == j["pairs"][0]["error_percent"]
+    # 5.56 m/s over 0.137 m shoes: 40.6 Hz, outside the band; a resonance, not an edge
+    assert c.warnings == j.get("warnings", []) == []
+    assert c.shoe_passing == j["shoe_passing"] and c.shoe_passing["pitch"] == 0.137
     # The Markdown table the command prints.
     assert pair.markdown.strip() in p.stdout
     assert (tmp_path / "py" / "compare.csv").read_text() == (cli_out / "compare.csv").read_text()
