@@ -53,6 +53,9 @@ enum Command {
     Verify(commands::verify::Args),
     /// Export a scenario as an FMI 2.0 co-simulation FMU (docs/fmu.md).
     Fmu(commands::fmu::Args),
+    /// One self-contained report.html of runs, studies, verify and compare results:
+    /// tables, interactive plots, the multibody vehicle's 3D player (docs/report.md).
+    Report(commands::report::Args),
 }
 
 /// Every option value may be a negative number: `--fmin -1` is a value to refuse with a rule
@@ -87,6 +90,7 @@ fn main() {
         Command::Plot(a) => commands::plot::run(a),
         Command::Verify(a) => commands::verify::run(a),
         Command::Fmu(a) => commands::fmu::run(a),
+        Command::Report(a) => commands::report::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -146,6 +146,36 @@ pub enum Status {
     User,
 }
 
+impl Status {
+    /// Every status, in declaration order (the order of [`status_counts`]).
+    pub const ALL: [Status; 5] = [
+        Status::Firm,
+        Status::Est,
+        Status::Calibrated,
+        Status::Derived,
+        Status::User,
+    ];
+
+    /// The name as the files write it: `FIRM`, `EST`, `CALIBRATED`, `DERIVED`, `USER`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Firm => "FIRM",
+            Status::Est => "EST",
+            Status::Calibrated => "CALIBRATED",
+            Status::Derived => "DERIVED",
+            Status::User => "USER",
+        }
+    }
+}
+
+/// How many of `provenance` have each status, in the order of [`Status::ALL`].
+pub fn status_counts<'a>(provenance: impl IntoIterator<Item = &'a Provenance>) -> [usize; 5] {
+    provenance.into_iter().fold([0usize; 5], |mut acc, p| {
+        acc[p.status as usize] += 1;
+        acc
+    })
+}
+
 /// Where a number came from.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Provenance {

@@ -56,6 +56,7 @@ pub fn run_summary(
                 ride3: None,
                 multibody: None,
                 multibody_provenance: None,
+                provenance: None,
             },
         ),
         Some(sc) if sc.spec.model == ModelKind::Multibody => {

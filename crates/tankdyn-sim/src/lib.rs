@@ -51,6 +51,7 @@ pub mod mechanism;
 pub mod modes;
 pub mod multibody;
 mod parquet_table;
+pub mod poses;
 pub mod progress;
 pub mod results;
 pub mod ride;

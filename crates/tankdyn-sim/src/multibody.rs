@@ -605,8 +605,37 @@ pub fn execute(
         crate::summary::VehicleInfo::multibody(sc),
     );
     write_json(&out.join("summary.json"), &summary)?;
+    // the bodies' poses for the report's 3D player and the glTF export, every
+    // `pose_every`-th output sample (`outputs.pose_rate`), streamed to poses.bin
+    let pose_rate = sc.spec.outputs.pose_rate;
+    let pose_every = (pose_rate > 0.0)
+        .then(|| ((1.0 / (s.output_interval * pose_rate)).round() as usize).max(1));
+    let mut poses = match pose_every {
+        Some(k) => Some(crate::poses::PoseWriter::create(
+            out,
+            &crate::poses::PoseHeader {
+                rate: 1.0 / (k as f64 * s.output_interval),
+                bodies: tankdyn_tracked::visual::visual_bodies(&tm, &sc.vehicle.spec)
+                    .iter()
+                    .map(crate::poses::PoseBody::of)
+                    .collect(),
+            },
+        )?),
+        None => None,
+    };
     let mut stepper = TrackedStepper::new(tm, armament.as_ref(), s.output_interval)?;
     let mut csv = CsvRecorder::create(out, false)?;
+    let write_pose =
+        |poses: &mut Option<crate::poses::PoseWriter>, sample: usize, stepper: &TrackedStepper| {
+            if let (Some(w), Some(k)) = (poses.as_mut(), pose_every) {
+                if sample % k == 0 {
+                    let v = stepper.vehicle();
+                    w.write(stepper.time(), |i| {
+                        tankdyn_tracked::visual::pose(&v.data, tankdyn_mbd::BodyId(i as u32))
+                    });
+                }
+            }
+        };
     progress.phase("settling");
     let settle = stepper.settle_until(stop);
     let settle_json = match &settle {
@@ -634,10 +663,16 @@ pub fn execute(
             let start = Instant::now();
             rec.begin(stepper.channels());
             let mut flow = rec.record(stepper.time(), stepper.sample());
+            let mut sample = 0usize;
+            write_pose(&mut poses, sample, &stepper);
             let mut last = 0.0;
             while flow.is_continue() && stepper.time() < s.duration - 0.5 * s.output_interval {
                 match stepper.step() {
-                    Ok(t) => flow = rec.record(t, stepper.sample()),
+                    Ok(t) => {
+                        flow = rec.record(t, stepper.sample());
+                        sample += 1;
+                        write_pose(&mut poses, sample, &stepper);
+                    }
                     Err(e) => {
                         thrown = stepper.thrown_track();
                         error = Some(e);
@@ -668,6 +703,11 @@ pub fn execute(
     let io = csv.finish();
     if let (Err(e), None) = (io, &error) {
         error = Some(e);
+    }
+    if let Some(w) = poses.as_mut() {
+        if let (Err(e), None) = (w.finish(), &error) {
+            error = Some(e);
+        }
     }
     let target = s.mb.drive_from_speed().then_some(&s.speed);
     let mut from = s.mb.analysis_start();

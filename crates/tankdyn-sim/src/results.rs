@@ -127,6 +127,7 @@ const RESULT_FILES: &[&str] = &[
     "psd_vertical_acceleration.png",
     "armament.png",
     "report.html",
+    "poses.bin",
 ];
 
 /// Makes `dir` ready for a new run: creates it, or, when it is an earlier tankdyn results

@@ -140,6 +140,9 @@ pub struct RideOutcome {
     pub notes: Vec<String>,
     /// The failure, if the run did not complete (the results so far are on disk).
     pub error: Option<SimError>,
+    /// Every sample of `timeseries.csv`, as kept in memory for the analysis (so that a report
+    /// need not read the file back).
+    pub samples: tankdyn_core::MemoryRecorder,
 }
 
 /// Runs a ride-model scenario (with its armament unless disabled) into the results folder
@@ -271,6 +274,7 @@ pub fn execute(
         report: result.ok(),
         notes,
         error,
+        samples: csv.keep.take().unwrap_or_default(),
     })
 }
 

@@ -1059,6 +1059,100 @@ fn write_tables(plan: &Plan, folder: &Path, rows: &[StudyRow]) -> Result<()> {
     Ok(())
 }
 
+/// A study's `study.csv` read back: the parameter columns (between `point` or `seed` and
+/// `status`) as written, and the figure columns (after `error`) as numbers with their units.
+#[derive(Debug, Clone)]
+pub struct StudyTable {
+    /// Varied parameters' paths, and per case their values as written.
+    pub parameters: Vec<String>,
+    /// Figure names (without the unit) and units.
+    pub figures: Vec<(String, String)>,
+    pub rows: Vec<StudyTableRow>,
+    /// `seed` column present (a Monte Carlo study).
+    pub monte_carlo: bool,
+}
+
+/// One case of [`StudyTable`].
+#[derive(Debug, Clone)]
+pub struct StudyTableRow {
+    pub case: usize,
+    pub point: usize,
+    pub seed: Option<i64>,
+    pub values: Vec<String>,
+    pub status: String,
+    pub error: String,
+    /// One per figure column; `None` where the case has no value.
+    pub figures: Vec<Option<f64>>,
+}
+
+/// Reads a study folder's `study.csv` (written by `write_tables`); bad input naming the file
+/// and line when it is not one.
+pub fn read_table(folder: &Path) -> Result<StudyTable> {
+    let path = folder.join("study.csv");
+    let bad = |what: String| SimError::input(format!("{}: {what}", path.display()));
+    let mut r = csv::ReaderBuilder::new()
+        .from_path(&path)
+        .map_err(|e| bad(format!("cannot read: {e}")))?;
+    let head: Vec<String> = r
+        .headers()
+        .map_err(|e| bad(e.to_string()))?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let pos = |n: &str| head.iter().position(|h| h == n);
+    let (Some(0), Some(1), Some(status), Some(error)) =
+        (pos("case"), pos("point"), pos("status"), pos("error"))
+    else {
+        return Err(bad(
+            "not a study table (its header needs case, point, status and error)".into(),
+        ));
+    };
+    let monte_carlo = pos("seed") == Some(2);
+    let first = if monte_carlo { 3 } else { 2 };
+    if !(first <= status && error == status + 1) {
+        return Err(bad("not a study table (columns out of order)".into()));
+    }
+    let figures: Vec<(String, String)> = head[error + 1..]
+        .iter()
+        .map(|h| {
+            let (n, u) = tankdyn_core::units::split_header(h);
+            (n.to_string(), u.unwrap_or("").to_string())
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for (k, rec) in r.records().enumerate() {
+        let line = k + 2;
+        let rec = rec.map_err(|e| bad(format!("line {line}: {e}")))?;
+        let int = |i: usize| -> Result<i64> {
+            rec.get(i).unwrap_or("").parse::<i64>().map_err(|_| {
+                bad(format!(
+                    "line {line}: column `{}` is not an integer",
+                    head[i]
+                ))
+            })
+        };
+        rows.push(StudyTableRow {
+            case: int(0)? as usize,
+            point: int(1)? as usize,
+            seed: if monte_carlo { int(2).ok() } else { None },
+            values: (first..status)
+                .map(|i| rec.get(i).unwrap_or("").to_string())
+                .collect(),
+            status: rec.get(status).unwrap_or("").to_string(),
+            error: rec.get(error).unwrap_or("").to_string(),
+            figures: (error + 1..head.len())
+                .map(|i| rec.get(i).and_then(|v| v.parse::<f64>().ok()))
+                .collect(),
+        });
+    }
+    Ok(StudyTable {
+        parameters: head[first..status].to_vec(),
+        figures,
+        rows,
+        monte_carlo,
+    })
+}
+
 fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(path, bytes)
         .map_err(|e| SimError::io(format!("cannot write {}", path.display()), e))

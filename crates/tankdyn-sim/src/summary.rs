@@ -93,6 +93,39 @@ pub struct VehicleInfo {
     pub multibody: Option<serde_json::Value>,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub multibody_provenance: Option<serde_json::Value>,
+    /// How many of the vehicle's values are FIRM, EST, CALIBRATED, DERIVED and USER (given
+    /// by `--set`), and the keys of the CALIBRATED ones with their sources.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub provenance: Option<ProvenanceSummary>,
+}
+
+/// The provenance of a vehicle's values in short (`tankdyn vehicle show` lists them all).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProvenanceSummary {
+    /// Status name → number of values.
+    pub counts: BTreeMap<String, usize>,
+    /// Key → source of every CALIBRATED value.
+    pub calibrated: BTreeMap<String, String>,
+}
+
+impl ProvenanceSummary {
+    /// The summary of a vehicle document's provenance.
+    pub fn of(doc: &tankdyn_spec::Document) -> Self {
+        let counts = tankdyn_core::status_counts(doc.provenance.values());
+        Self {
+            counts: tankdyn_core::Status::ALL
+                .iter()
+                .zip(counts)
+                .map(|(s, n)| (s.name().to_string(), n))
+                .collect(),
+            calibrated: doc
+                .provenance
+                .iter()
+                .filter(|(_, p)| p.status == tankdyn_core::Status::Calibrated)
+                .map(|(k, p)| (k.clone(), p.source.clone()))
+                .collect(),
+        }
+    }
 }
 
 impl ScenarioInfo {
@@ -123,6 +156,7 @@ impl VehicleInfo {
             ride3: serde_json::to_value(ride).ok(),
             multibody: None,
             multibody_provenance: None,
+            provenance: Some(ProvenanceSummary::of(&sc.vehicle.doc)),
         }
     }
 
@@ -144,6 +178,7 @@ impl VehicleInfo {
                     .collect::<BTreeMap<_, _>>(),
             )
             .ok(),
+            provenance: Some(ProvenanceSummary::of(&vehicle.doc)),
         }
     }
 }

@@ -412,6 +412,19 @@ pub struct OutputSpec {
     /// Write plots into the results folder.
     #[serde(default = "yes")]
     pub plots: bool,
+    /// Rate of the body poses written to `poses.bin` [Hz] (multibody runs: every body's
+    /// position and rotation, for the report's 3D player and the glTF export); 0 writes none.
+    /// Poses are taken at output samples: every `round(output_rate / pose_rate)`-th one.
+    #[serde(default = "default_pose_rate")]
+    pub pose_rate: f64,
+}
+
+/// Default [`OutputSpec::pose_rate`] [Hz]: 25 frames a second (a 60 s run of the T-72's 237
+/// bodies is 10 MB of poses).
+pub const DEFAULT_POSE_RATE: f64 = 25.0;
+
+fn default_pose_rate() -> f64 {
+    DEFAULT_POSE_RATE
 }
 
 impl Default for OutputSpec {
@@ -420,6 +433,7 @@ impl Default for OutputSpec {
             points: None,
             wheel_loads: true,
             plots: true,
+            pose_rate: DEFAULT_POSE_RATE,
         }
     }
 }
@@ -552,6 +566,21 @@ impl ScenarioSpec {
             c.push(
                 "solver.substeps",
                 format!("must lie in [1, 10000] (got {})", self.solver.substeps),
+            );
+        }
+        let pr = self.outputs.pose_rate;
+        if !(pr.is_finite() && pr >= 0.0) {
+            c.push(
+                "outputs.pose_rate",
+                format!("must be a rate >= 0 Hz (0: no poses; got {pr})"),
+            );
+        } else if pr > self.output_rate && self.output_rate.is_finite() {
+            c.push(
+                "outputs.pose_rate",
+                format!(
+                    "must not exceed output_rate = {} Hz (poses are taken at output samples; got {pr})",
+                    self.output_rate
+                ),
             );
         }
         c.extend_prefixed("speed", self.speed.validate());

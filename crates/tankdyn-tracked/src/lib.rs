@@ -16,6 +16,7 @@ pub mod geometry;
 pub mod modes;
 pub mod params;
 pub mod run;
+pub mod visual;
 
 pub use build::{
     BuildError, BuildOptions, ContactInfo, Drive, Partner, SideModel, TimeTable, TrackedModel,

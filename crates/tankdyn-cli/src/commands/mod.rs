@@ -8,6 +8,7 @@ pub mod mbd;
 pub mod modes;
 pub mod plot;
 pub mod psd;
+pub mod report;
 pub mod run;
 pub mod run_multibody;
 pub mod study;

@@ -30,6 +30,9 @@ pub struct Args {
     /// List the built-in scenarios and exit.
     #[arg(long)]
     pub list: bool,
+    /// Do not write report.html (the HTML report of the run, `tankdyn report`).
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 pub fn run(a: &Args) -> anyhow::Result<()> {
@@ -61,12 +64,15 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
     let stop = progress::stop_on_signals();
     let title = tankdyn_sim::results::title(&sc, &a.sets);
     if sc.spec.model == tankdyn_spec::ModelKind::Multibody {
-        return super::run_multibody::run(&sc, &title, &out, a.quiet, &a.sets, &stop);
+        return super::run_multibody::run(&sc, &title, &out, a.quiet, &a.sets, &stop, !a.no_report);
     }
     let mut bar = progress::bar(a.quiet, sc.spec.duration, "ride");
     let o = tankdyn_sim::ride::execute(&sc, &out, bar.as_mut(), &stop, &a.sets)?;
     print_ride(&sc, &title, &o);
     println!("  results: {}", out.display());
+    if !a.no_report {
+        super::report::after_run(&out, &o.samples);
+    }
     match o.error {
         None => Ok(()),
         Some(e) => Err(anyhow::Error::new(e).context(format!(

@@ -26,6 +26,7 @@ pub fn run(
     quiet: bool,
     sets: &[String],
     stop: &Stop,
+    report: bool,
 ) -> anyhow::Result<()> {
     let s = setup(sc)?;
     let mut bar = crate::progress::bar(quiet, s.duration, "multibody");
@@ -105,6 +106,9 @@ pub fn run(
         }
     }
     println!("  results: {}", out.display());
+    if report {
+        super::report::after_run(out, &o.samples);
+    }
     match o.error {
         None => Ok(()),
         Some(e) => Err(anyhow::Error::new(e)).with_context(|| {

@@ -121,10 +121,7 @@ fn show(a: &ShowArgs) -> anyhow::Result<()> {
                 );
             }
             // one count per tankdyn_core::Status, in its order
-            let counts = v.doc.provenance.values().fold([0usize; 5], |mut acc, p| {
-                acc[p.status as usize] += 1;
-                acc
-            });
+            let counts = tankdyn_core::status_counts(v.doc.provenance.values());
             println!(
                 "  provenance: {} FIRM, {} EST, {} CALIBRATED, {} DERIVED, {} USER",
                 counts[0], counts[1], counts[2], counts[3], counts[4]

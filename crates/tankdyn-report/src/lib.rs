@@ -1,0 +1,602 @@
+//! # tankdyn-report: one self-contained `report.html`
+//!
+//! [`write_report`] reads results — run folders (`summary.json`, `timeseries.csv`,
+//! `poses.bin`), study folders (`study.json`, `rows.jsonl`), `verify.json`, `compare.csv` —
+//! and writes one HTML file that opens from the file system with no server and no network:
+//! the scenario and vehicle with the provenance of its values, the modes, the summary
+//! tables, the comfort and armament figures as static HTML; interactive plots (zoom, values
+//! on hover, runs overlaid with their labels) of the time histories, the spectra with the
+//! modes marked, the stabilisation errors and ratio; for a multibody run with poses, a 3D
+//! player whose timeline moves a cursor on every plot over time; for a study, each metric
+//! against each parameter.
+//!
+//! The plots and the player are uPlot's and three.js's, bundled from the npm registry by
+//! `web/` and embedded in the binary by this crate's build script when the bundle was built
+//! ([`INTERACTIVE`]); without it the page has its tables and says how to get the rest
+//! (docs/report.md).
+
+mod html;
+mod run;
+mod store;
+mod study;
+
+use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
+use tankdyn_sim::{Result, SimError};
+
+use crate::html::{Table, esc, script_text};
+use crate::run::Run;
+use crate::store::Store;
+
+pub use store::{BUCKETS, MAX_SAMPLES, base64};
+
+/// The file name a report gets in a results folder.
+pub const FILE: &str = "report.html";
+
+/// True when this build embeds the JavaScript bundle (interactive plots and the 3D player).
+pub const INTERACTIVE: bool = matches!(env!("TANKDYN_REPORT_BUNDLE").as_bytes(), b"1");
+
+const VENDOR_JS: &str = include_str!(concat!(env!("OUT_DIR"), "/vendor.js"));
+const VENDOR_CSS: &str = include_str!(concat!(env!("OUT_DIR"), "/vendor.css"));
+const LICENSES: &str = include_str!(concat!(env!("OUT_DIR"), "/LICENSES.txt"));
+const REPORT_JS: &str = include_str!("../assets/report.js");
+const REPORT_CSS: &str = include_str!("../assets/report.css");
+
+/// One thing to report on: a folder or file, and its label in legends.
+#[derive(Debug, Clone)]
+pub struct Input {
+    pub path: PathBuf,
+    pub label: Option<String>,
+}
+
+/// What [`write_report`] wrote.
+#[derive(Debug, Clone)]
+pub struct Written {
+    pub path: PathBuf,
+    pub bytes: usize,
+    pub interactive: bool,
+    pub runs: usize,
+    pub studies: usize,
+    pub plots: usize,
+    /// Frames of the 3D player (0: no player).
+    pub frames: usize,
+    pub notes: Vec<String>,
+}
+
+enum Item {
+    Run(Box<Run>),
+    Study(study::Study),
+    Verify(PathBuf, Value),
+    Compare(PathBuf, Vec<Vec<String>>),
+}
+
+fn read_json(p: &Path) -> Result<Value> {
+    let text = std::fs::read_to_string(p)
+        .map_err(|e| SimError::input(format!("cannot read {}: {e}", p.display())))?;
+    serde_json::from_str(&text)
+        .map_err(|e| SimError::input(format!("{}: not valid JSON: {e}", p.display())))
+}
+
+fn read_compare(p: &Path) -> Result<Vec<Vec<String>>> {
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_path(p)
+        .map_err(|e| SimError::input(format!("cannot read {}: {e}", p.display())))?;
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        let rec = rec.map_err(|e| SimError::input(format!("{}: {e}", p.display())))?;
+        rows.push(rec.iter().map(str::to_string).collect());
+    }
+    Ok(rows)
+}
+
+/// What `path` holds: a run folder, a study folder, verify.json or compare.csv (or a folder
+/// holding them); every other path is bad input.
+fn classify(input: &Input) -> Result<Vec<Item>> {
+    let p = &input.path;
+    if p.is_file() {
+        let name = p.file_name().map(|s| s.to_string_lossy().to_string());
+        return match name.as_deref() {
+            Some("summary.json") => classify(&Input {
+                path: p.parent().map(Path::to_path_buf).unwrap_or_default(),
+                label: input.label.clone(),
+            }),
+            Some("verify.json") => Ok(vec![Item::Verify(p.clone(), read_json(p)?)]),
+            Some("compare.csv") => Ok(vec![Item::Compare(p.clone(), read_compare(p)?)]),
+            _ => Err(SimError::input(format!(
+                "{}: not a results folder, study folder, verify.json or compare.csv",
+                p.display()
+            ))),
+        };
+    }
+    if !p.is_dir() {
+        return Err(SimError::input(format!(
+            "{}: no such results folder or file",
+            p.display()
+        )));
+    }
+    let mut items = Vec::new();
+    if tankdyn_sim::results::is_results_folder(p) {
+        items.push(Item::Run(Box::new(run::load(
+            p,
+            input.label.as_deref(),
+            None,
+        )?)));
+    } else if p.join("study.json").is_file() {
+        items.push(Item::Study(study::load(p, input.label.as_deref())?));
+    }
+    if p.join("verify.json").is_file() {
+        let v = p.join("verify.json");
+        items.push(Item::Verify(v.clone(), read_json(&v)?));
+    }
+    if p.join("compare.csv").is_file() {
+        let c = p.join("compare.csv");
+        items.push(Item::Compare(c.clone(), read_compare(&c)?));
+    }
+    if items.is_empty() {
+        return Err(SimError::input(format!(
+            "{}: not a tankdyn results folder (no summary.json of a run), study folder (study.json), verify.json or compare.csv",
+            p.display()
+        )));
+    }
+    Ok(items)
+}
+
+/// The report of `inputs`, written to `out` (through a temporary file renamed into place).
+pub fn write_report(inputs: &[Input], out: &Path) -> Result<Written> {
+    if inputs.is_empty() {
+        return Err(SimError::input("no results to report on"));
+    }
+    let mut items = Vec::new();
+    for i in inputs {
+        items.extend(classify(i)?);
+    }
+    write_items(&items, out)
+}
+
+/// The report of the run in the results folder `folder`, whose samples are `samples` (the
+/// run's own, in memory), written to `folder/report.html`: what `tankdyn run` does after a
+/// run without reading timeseries.csv back.
+pub fn write_run_report(folder: &Path, samples: &tankdyn_core::MemoryRecorder) -> Result<Written> {
+    let items = vec![Item::Run(Box::new(run::load(folder, None, Some(samples))?))];
+    write_items(&items, &folder.join(FILE))
+}
+
+fn write_items(items: &[Item], out: &Path) -> Result<Written> {
+    let page = build(items)?;
+    let tmp = out.with_extension("html.tmp");
+    std::fs::write(&tmp, &page.html)
+        .and_then(|_| std::fs::rename(&tmp, out))
+        .map_err(|e| SimError::io(format!("cannot write {}", out.display()), e))?;
+    Ok(Written {
+        path: out.to_path_buf(),
+        bytes: page.html.len(),
+        interactive: INTERACTIVE,
+        runs: items.iter().filter(|i| matches!(i, Item::Run(_))).count(),
+        studies: items.iter().filter(|i| matches!(i, Item::Study(_))).count(),
+        plots: page.plots,
+        frames: page.frames,
+        notes: page.notes,
+    })
+}
+
+struct Page {
+    html: String,
+    plots: usize,
+    frames: usize,
+    notes: Vec<String>,
+}
+
+/// Time-history plots: (group title, channels picked by name).
+const TIME_GROUPS: &[(&str, &str, fn(&str) -> bool)] = &[
+    ("td-hull", "Hull motion", |n| {
+        matches!(
+            n,
+            "hull.z" | "hull.height" | "hull.pitch" | "hull.roll" | "hull.speed"
+        )
+    }),
+    ("td-acc", "Vertical accelerations", |n| {
+        n == "hull.z_acc" || n.ends_with(".az")
+    }),
+    ("td-arm", "Stabilisation errors", |n| {
+        n.ends_with("_error_mrad") || n == "hull_pitch_at_gun_mrad"
+    }),
+];
+
+fn is_acc(n: &str) -> bool {
+    n == "hull.z_acc" || n.ends_with(".az")
+}
+
+fn is_arm_error(n: &str) -> bool {
+    n.ends_with("_error_mrad") || n == "hull_pitch_at_gun_mrad"
+}
+
+/// The channels of `runs` in first-seen order, with their unit.
+fn channels(runs: &[&Run]) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    for r in runs {
+        for c in &r.columns {
+            if !out.iter().any(|(n, _)| n == &c.0) {
+                out.push((c.0.clone(), c.1.clone()));
+            }
+        }
+    }
+    out
+}
+
+fn axis(name: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name} [{unit}]")
+    }
+}
+
+fn build(items: &[Item]) -> Result<Page> {
+    let runs: Vec<&Run> = items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Run(r) => Some(r.as_ref()),
+            _ => None,
+        })
+        .collect();
+    let mut store = Store::default();
+    let mut notes = Vec::new();
+    let mut groups: Vec<Value> = Vec::new();
+    let mut body = String::new();
+    let mut plots = 0usize;
+
+    // each run's time base for plotting (decimated when long), stored once
+    let bases: Vec<(store::Decimated, Value)> = runs
+        .iter()
+        .map(|r| {
+            let d = store::decimate(&r.time);
+            let x = store.f32(d.time.iter().copied());
+            (d, x)
+        })
+        .collect();
+    let decimation_note = |r: &Run, d: &store::Decimated| -> Option<String> {
+        (d.bucket > 1).then(|| {
+            format!(
+                "{}: {} samples drawn as the minimum and maximum of every {} samples ({} s)",
+                r.label,
+                r.time.len(),
+                d.bucket,
+                html::num(d.bucket as f64 / r.fs)
+            )
+        })
+    };
+    let dec_notes: Vec<String> = runs
+        .iter()
+        .zip(&bases)
+        .filter_map(|(r, (d, _))| decimation_note(r, d))
+        .collect();
+    let all = channels(&runs);
+    // every channel of every run once in the store
+    let mut refs: Vec<Vec<Option<Value>>> = Vec::new();
+    for (r, (d, _)) in runs.iter().zip(&bases) {
+        refs.push(
+            all.iter()
+                .map(|(n, _)| {
+                    r.column(n)
+                        .map(|c| store.f32(store::envelope(&c.2, d.bucket)))
+                })
+                .collect(),
+        );
+    }
+    let series_of = |j: usize| -> Vec<Value> {
+        runs.iter()
+            .enumerate()
+            .filter_map(|(i, r)| {
+                refs[i][j]
+                    .as_ref()
+                    .map(|y| json!({"label": r.label, "x": bases[i].1, "y": y}))
+            })
+            .collect()
+    };
+    let note = if dec_notes.is_empty() {
+        Value::Null
+    } else {
+        json!(format!("Decimated for drawing: {}.", dec_notes.join("; ")))
+    };
+
+    // ---- time histories
+    for (host, title, pick) in TIME_GROUPS {
+        let specs: Vec<Value> = all
+            .iter()
+            .enumerate()
+            .filter(|(_, (n, _))| pick(n))
+            .map(|(j, (n, u))| {
+                json!({
+                    "id": format!("{host}-{}", n.replace('.', "-")),
+                    "title": n, "xlabel": "time [s]", "ylabel": axis(n, u),
+                    "x_is_time": true, "series": series_of(j), "note": note,
+                })
+            })
+            .collect();
+        if !specs.is_empty() {
+            plots += specs.len();
+            body.push_str(&format!(
+                "<section class=\"td-plots\"><h2>{}</h2><div id=\"{host}\" class=\"td-plot-host\"></div></section>",
+                esc(title)
+            ));
+            groups.push(json!({"host": host, "plots": specs}));
+        }
+    }
+
+    // ---- spectra with the modes marked
+    let multi = runs.len() > 1;
+    let marks: Vec<Value> = runs
+        .iter()
+        .flat_map(|r| {
+            r.mode_marks().into_iter().map(move |(f, l)| {
+                json!({"x": f, "label": if multi { format!("{}: {l}", r.label) } else { l }})
+            })
+        })
+        .collect();
+    for (host, title, pick, from_settle) in [
+        (
+            "td-psd",
+            "Spectra of the vertical accelerations (Welch PSD)",
+            is_acc as fn(&str) -> bool,
+            false,
+        ),
+        (
+            "td-arm-psd",
+            "Spectra of the stabilisation errors (Welch PSD)",
+            is_arm_error,
+            true,
+        ),
+    ] {
+        let mut specs = Vec::new();
+        for (n, u) in all.iter().filter(|(n, _)| pick(n)) {
+            let mut series = Vec::new();
+            let mut fmax: f64 = 0.0;
+            let mut res = Vec::new();
+            for r in &runs {
+                let from = if from_settle {
+                    r.section("armament")["summary"]["settle"]
+                        .as_f64()
+                        .unwrap_or(0.0)
+                        .max(r.analysis_from())
+                } else {
+                    r.analysis_from()
+                };
+                let Some(sp) = r.psd(n, from) else { continue };
+                // from the first bin above 0 Hz (a log axis)
+                let f = store.f32(sp.frequency[1..].iter().copied());
+                let y = store.f32(sp.value[1..].iter().map(|v| v.max(1e-300)));
+                fmax = fmax.max(sp.fs / 2.0);
+                res.push(format!(
+                    "{}: from t = {} s, {} segments of {} samples, resolution {} Hz",
+                    r.label,
+                    html::num(from),
+                    sp.resolved.segments,
+                    sp.resolved.nperseg,
+                    html::num(sp.resolution())
+                ));
+                series.push(json!({"label": r.label, "x": f, "y": y}));
+            }
+            if series.is_empty() {
+                continue;
+            }
+            let unit = if u.is_empty() {
+                "1/Hz".to_string()
+            } else {
+                format!("({u})²/Hz")
+            };
+            specs.push(json!({
+                "id": format!("{host}-{}", n.replace('.', "-")),
+                "title": format!("PSD of {n}"), "xlabel": "frequency [Hz]",
+                "ylabel": format!("PSD [{unit}]"), "ylog": true,
+                "xrange": [0.0, fmax.min(25.0)], "series": series, "marks": marks,
+                "note": format!("Hann window, 50 % overlap, density scaling; {}. Shown to 25 Hz; drag to zoom, double-click for the whole band.", res.join("; ")),
+            }));
+        }
+        if !specs.is_empty() {
+            plots += specs.len();
+            body.push_str(&format!(
+                "<section class=\"td-plots\"><h2>{}</h2><p>Dashed lines: the modes (ride model: undamped natural frequencies; multibody: the PSD peaks of the hull's rates).</p><div id=\"{host}\" class=\"td-plot-host\"></div></section>",
+                esc(title)
+            ));
+            groups.push(json!({"host": host, "plots": specs}));
+        }
+    }
+
+    // ---- stabilisation ratio against frequency
+    let ratio_series: Vec<Value> = runs
+        .iter()
+        .filter_map(|r| {
+            let pts = r.section("armament")["stabilisation_ratio"].as_array()?;
+            let mut p: Vec<(f64, f64)> = pts
+                .iter()
+                .filter_map(|p| Some((p["frequency"].as_f64()?, p["ratio_db"].as_f64()?)))
+                .collect();
+            p.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (!p.is_empty()).then(|| {
+                json!({"label": r.label, "x": store.f32(p.iter().map(|q| q.0)), "y": store.f32(p.iter().map(|q| q.1))})
+            })
+        })
+        .collect();
+    if !ratio_series.is_empty() {
+        plots += 1;
+        body.push_str("<section class=\"td-plots\"><h2>Stabilisation ratio against frequency</h2><div id=\"td-ratio\" class=\"td-plot-host\"></div></section>");
+        groups.push(json!({"host": "td-ratio", "plots": [{
+            "id": "td-ratio-db", "title": "Stabilisation ratio (hull pitch sine: RMS disturbance / RMS gun elevation error)",
+            "xlabel": "frequency [Hz]", "ylabel": "ratio [dB]", "kind": "scatter", "xlog": true,
+            "series": ratio_series,
+        }]}));
+    }
+
+    // ---- the 3D player (the first run with poses)
+    let mut frames = 0usize;
+    let mut player = Value::Null;
+    let with_poses: Vec<&&Run> = runs.iter().filter(|r| r.poses.is_some()).collect();
+    if let Some(r) = with_poses.first() {
+        let p = r.poses.as_ref().unwrap();
+        if !p.time.is_empty() {
+            frames = p.time.len();
+            player = json!({
+                "host": "td-player",
+                "run": r.label,
+                "rate": p.header.rate,
+                "bodies": p.header.bodies,
+                "time": store.f64(&p.time),
+                "poses": store.f32_raw(&p.poses),
+            });
+            body.insert_str(0, &format!(
+                "<section class=\"td-plots\"><h2>3D player: {}</h2><p>{} bodies, {} frames at {} Hz (poses.bin). Drag to orbit, wheel to zoom; a click on a plot over time moves the player there, and the player's time is the red line on every plot over time.</p><div id=\"td-player\"></div></section>",
+                esc(&r.label), p.header.bodies.len(), frames, html::num(p.header.rate)
+            ));
+            if with_poses.len() > 1 {
+                notes.push(format!(
+                    "the 3D player shows {} only (one player a report)",
+                    r.label
+                ));
+            }
+        }
+    }
+
+    // ---- the channel explorer
+    let mut explorer = Value::Null;
+    if !all.is_empty() {
+        let mut series = serde_json::Map::new();
+        for (j, (n, u)) in all.iter().enumerate() {
+            series.insert(n.clone(), json!({"unit": u, "runs": series_of(j)}));
+        }
+        explorer = json!({
+            "host": "td-explorer", "channels": all.iter().map(|c| &c.0).collect::<Vec<_>>(),
+            "series": series, "note": note,
+            "initial": all.iter().find(|c| is_acc(&c.0)).map(|c| &c.0),
+        });
+        plots += 1;
+        body.push_str("<section class=\"td-plots\"><h2>Any channel</h2><div id=\"td-explorer\" class=\"td-plot-host\"></div></section>");
+    }
+
+    // ---- tables: runs, studies, verify, compare
+    let mut tables = String::new();
+    for (i, r) in runs.iter().enumerate() {
+        tables.push_str(&run::tables(r, &format!("td-run-{i}")));
+    }
+    for (k, it) in items.iter().enumerate() {
+        match it {
+            Item::Study(s) => {
+                let (html, g, n) = study::section(s, k, &mut store);
+                tables.push_str(&html);
+                plots += n;
+                groups.extend(g);
+            }
+            Item::Verify(p, v) => tables.push_str(&verify_table(p, v)),
+            Item::Compare(p, rows) => tables.push_str(&compare_table(p, rows)),
+            Item::Run(_) => {}
+        }
+    }
+
+    let title = match (runs.len(), items.len()) {
+        (1, _) => runs[0].title(),
+        (0, _) => match &items[0] {
+            Item::Study(s) => format!("Study {}", s.label),
+            Item::Verify(..) => "tankdyn verify".to_string(),
+            _ => "tankdyn report".to_string(),
+        },
+        (n, _) => format!(
+            "{n} runs: {}",
+            runs.iter()
+                .map(|r| r.label.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    let data = json!({
+        "title": title, "plot_groups": groups, "explorer": explorer, "player": player,
+    });
+    let mut h = String::with_capacity(store.len() * 4 / 3 + 1_000_000);
+    h.push_str("<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">");
+    h.push_str(&format!("<title>{}</title>", esc(&title)));
+    h.push_str("<meta name=\"generator\" content=\"tankdyn ");
+    h.push_str(env!("CARGO_PKG_VERSION"));
+    h.push_str("\"><style>");
+    h.push_str(&script_text(VENDOR_CSS));
+    h.push_str(&script_text(REPORT_CSS));
+    h.push_str("</style></head><body>");
+    h.push_str(&format!("<header><h1>{}</h1><p>tankdyn {} report — opens offline; interactive plots: drag to zoom, double-click to reset, values at the cursor in the legend.</p></header>", esc(&title), env!("CARGO_PKG_VERSION")));
+    if !INTERACTIVE {
+        h.push_str("<div id=\"td-no-bundle\" class=\"td-warn\"><b>Static report.</b> This tankdyn was built without the report's JavaScript bundle, so the page has its tables but no interactive plots and no 3D player. To get them: <code>cd web &amp;&amp; npm ci &amp;&amp; npm run build</code>, then <code>cargo build --release</code> and <code>tankdyn report RESULTS</code> again (docs/report.md). The PNG plots of a run are in its results folder.</div>");
+    }
+    for n in &notes {
+        h.push_str(&format!("<p class=\"td-note\">note: {}</p>", esc(n)));
+    }
+    h.push_str("<main>");
+    h.push_str(&tables);
+    if INTERACTIVE {
+        h.push_str(&body);
+    }
+    h.push_str("</main>");
+    if INTERACTIVE {
+        h.push_str("<script type=\"application/json\" id=\"td-data\">");
+        h.push_str(&script_text(&data.to_string()));
+        h.push_str("</script>\n<script type=\"application/octet-stream\" id=\"td-bin-0\">\n");
+        h.push_str(&store.base64());
+        h.push_str("\n</script>\n<script>/*\nThe libraries below are bundled from the npm registry (web/package-lock.json); their licences:\n\n");
+        h.push_str(&script_text(&LICENSES.replace("*/", "* /")));
+        h.push_str("*/\n");
+        h.push_str(&script_text(VENDOR_JS));
+        h.push_str("</script>\n<script>");
+        h.push_str(&script_text(REPORT_JS));
+        h.push_str("</script>");
+    }
+    h.push_str("</body></html>\n");
+    Ok(Page {
+        html: h,
+        plots: if INTERACTIVE { plots } else { 0 },
+        frames: if INTERACTIVE { frames } else { 0 },
+        notes,
+    })
+}
+
+fn verify_table(p: &Path, v: &Value) -> String {
+    let mut t = Table::new(&["check", "rule", "status", "measured"]);
+    for c in v["checks"].as_array().into_iter().flatten() {
+        let status = c["status"].as_str().unwrap_or("");
+        t.row_html(vec![
+            esc(c["id"].as_str().unwrap_or("")),
+            esc(c["rule"].as_str().unwrap_or("")),
+            format!(
+                "<span class=\"td-{}\">{}</span>",
+                esc(&status.to_lowercase()),
+                esc(status)
+            ),
+            esc(c["measured"].as_str().unwrap_or("")),
+        ]);
+    }
+    let k = &v["counts"];
+    format!(
+        "<section class=\"td-verify\"><h2>Verify (S1.13): {}</h2><p>{} — {} pass, {} fail, {} inconclusive, {} skipped</p>{}</section>",
+        esc(v["status"].as_str().unwrap_or("")),
+        esc(&p.display().to_string()),
+        k["pass"],
+        k["fail"],
+        k["inconclusive"],
+        k["skipped"],
+        t.html()
+    )
+}
+
+fn compare_table(p: &Path, rows: &[Vec<String>]) -> String {
+    let mut it = rows.iter();
+    let head: Vec<&str> = it
+        .next()
+        .map(|h| h.iter().map(String::as_str).collect())
+        .unwrap_or_default();
+    let mut t = Table::new(&head);
+    for r in it {
+        t.row(r);
+    }
+    format!(
+        "<section class=\"td-compare\"><h2>Test against simulation (compare)</h2><p>{}</p>{}</section>",
+        esc(&p.display().to_string()),
+        t.html()
+    )
+}
