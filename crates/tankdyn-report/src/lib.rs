@@ -600,3 +600,27 @@ fn compare_table(p: &Path, rows: &[Vec<String>]) -> String {
         t.html()
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Under CI (`CI=true` or `TANKDYN_REQUIRE_REFERENCES=1`) the binary must carry the
+    /// JavaScript bundle: a report without plots would pass every other test.
+    #[test]
+    fn the_bundle_is_embedded_when_ci_requires_it() {
+        let required = std::env::var("CI").is_ok_and(|v| v == "true")
+            || std::env::var("TANKDYN_REQUIRE_REFERENCES").is_ok_and(|v| v == "1");
+        if !INTERACTIVE {
+            assert!(
+                !required,
+                "the report's JavaScript bundle was not built (cd web && npm ci && npm run build, then rebuild)"
+            );
+            eprintln!("SKIPPED the_bundle_is_embedded: built without web/dist");
+            return;
+        }
+        assert!(VENDOR_JS.contains("uPlot") && VENDOR_JS.len() > 100_000);
+        assert!(LICENSES.contains("three") && LICENSES.contains("uplot"));
+        assert!(!VENDOR_JS.contains("</script"));
+    }
+}

@@ -900,6 +900,7 @@ pub fn prepare_folder(folder: &Path, force: bool) -> Result<()> {
                 "study.csv",
                 "study.parquet",
                 "study_stats.csv",
+                "report.html",
             ]
             .contains(&name.as_str())
                 || (name.starts_with("plot_") && name.ends_with(".png"));

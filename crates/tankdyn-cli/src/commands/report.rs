@@ -87,3 +87,17 @@ pub fn after_run(out: &Path, samples: &tankdyn_core::MemoryRecorder) {
         Err(e) => eprintln!("warning: report.html not written: {e}"),
     }
 }
+
+/// The report of the study folder `folder` after `study run` or `study merge` (a failure is a
+/// warning: the study's tables stand).
+pub fn after_study(folder: &Path) {
+    let t0 = std::time::Instant::now();
+    let inputs = [tankdyn_report::Input {
+        path: folder.to_path_buf(),
+        label: None,
+    }];
+    match tankdyn_report::write_report(&inputs, &folder.join(tankdyn_report::FILE)) {
+        Ok(w) => print_written(&w, t0.elapsed().as_secs_f64()),
+        Err(e) => eprintln!("warning: report.html not written: {e}"),
+    }
+}

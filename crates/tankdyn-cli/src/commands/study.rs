@@ -42,6 +42,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Do not write the study's report.html (each metric against each parameter).
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 #[derive(ClapArgs)]
@@ -51,6 +54,9 @@ pub struct MergeArgs {
     /// The study's results folder holding `shard-i-of-N` folders; default as `study run`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Do not write the study's report.html.
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 #[derive(ClapArgs)]
@@ -128,6 +134,10 @@ fn run_study(a: &RunArgs) -> anyhow::Result<()> {
         },
     );
     println!("  results: {}", o.folder.display());
+    // a shard has no study table of its own; the merge writes the whole study's report
+    if !a.no_report && !o.interrupted && o.folder.join("study.csv").is_file() {
+        super::report::after_study(&o.folder);
+    }
     if o.interrupted {
         println!("  interrupted: the finished cases are kept; continue with --resume");
         return Err(SimError::Interrupted { time: wall }.into());
@@ -145,6 +155,9 @@ fn merge(a: &MergeArgs) -> anyhow::Result<()> {
         plan.file,
         out.display()
     );
+    if !a.no_report {
+        super::report::after_study(&out);
+    }
     Ok(())
 }
 
