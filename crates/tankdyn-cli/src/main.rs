@@ -56,6 +56,9 @@ enum Command {
     /// One self-contained report.html of runs, studies, verify and compare results:
     /// tables, interactive plots, the multibody vehicle's 3D player (docs/report.md).
     Report(commands::report::Args),
+    /// A multibody run's bodies and their motion as an animated glTF 2.0 binary (.glb) for
+    /// Blender and any glTF viewer (docs/report.md).
+    Gltf(commands::gltf::Args),
 }
 
 /// Every option value may be a negative number: `--fmin -1` is a value to refuse with a rule
@@ -91,6 +94,7 @@ fn main() {
         Command::Verify(a) => commands::verify::run(a),
         Command::Fmu(a) => commands::fmu::run(a),
         Command::Report(a) => commands::report::run(a),
+        Command::Gltf(a) => commands::gltf::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

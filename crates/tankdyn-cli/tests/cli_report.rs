@@ -247,6 +247,11 @@ fn report_of_bad_input_exits_2() {
         &["outputs.pose_rate", "must be a rate >= 0 Hz"],
     );
     assert_bad_input(
+        &tankdyn(&d, &["run", "--set", "outputs.pose_rate=10", "--quiet"]),
+        &["outputs.pose_rate", "is a multibody option"],
+    );
+    assert_bad_input(&tankdyn(&d, &["gltf", "empty"]), &["empty: no poses.bin"]);
+    assert_bad_input(
         &tankdyn(
             &d,
             &[
@@ -400,6 +405,34 @@ fn a_multibody_run_streams_its_poses_for_the_player() {
         assert_eq!(data["player"]["poses"]["length"], 5 * bodies * 7);
         assert_eq!(data["player"]["bodies"].as_array().unwrap().len(), bodies);
     }
+    // the glTF export: a GLB of version 2 with the bodies as named nodes and the animation
+    let o = tankdyn(&d, &["gltf", "mb", "--out", "mb.glb"]);
+    ok(&o);
+    let glb = std::fs::read(d.join("mb.glb")).unwrap();
+    assert_eq!(&glb[..4], b"glTF");
+    assert_eq!(u32::from_le_bytes(glb[4..8].try_into().unwrap()), 2);
+    assert_eq!(
+        u32::from_le_bytes(glb[8..12].try_into().unwrap()) as usize,
+        glb.len()
+    );
+    let jl = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    assert_eq!(&glb[16..20], b"JSON");
+    let doc: serde_json::Value = serde_json::from_slice(&glb[20..20 + jl]).unwrap();
+    assert_eq!(doc["asset"]["version"], "2.0");
+    let names: Vec<&str> = doc["nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|n| n["name"].as_str())
+        .collect();
+    for b in &p.header.bodies {
+        assert!(names.contains(&b.name.as_str()), "no node {}", b.name);
+    }
+    let anim = &doc["animations"][0];
+    assert_eq!(anim["channels"].as_array().unwrap().len(), 2 * bodies);
+    let input = anim["samplers"][0]["input"].as_u64().unwrap() as usize;
+    assert_eq!(doc["accessors"][input]["count"], 5);
+    assert!((doc["accessors"][input]["max"][0].as_f64().unwrap() - 0.4).abs() < 1e-6);
     let o = tankdyn(
         &d,
         &[
@@ -417,4 +450,93 @@ fn a_multibody_run_streams_its_poses_for_the_player() {
     );
     ok(&o);
     assert!(!d.join("mb/poses.bin").exists());
+}
+
+/// The verify table (verify.json) and the test-against-simulation table (compare.csv) on a
+/// report beside a run.
+#[test]
+fn report_shows_the_verify_and_compare_tables() {
+    let d = tmp("report", "tables");
+    ok(&tankdyn(
+        &d,
+        &[
+            "run",
+            "--set",
+            "duration=3",
+            "--out",
+            "r",
+            "--quiet",
+            "--no-report",
+        ],
+    ));
+    // verify on figures given (no multibody run): a pitch mode out of its band fails
+    let run = |v: f64, rms: f64| {
+        serde_json::json!({
+            "speed_kmh": v, "completed": true, "rms_above_wheel1": rms,
+            "bounce_psd": {"frequency": 1.45, "resolution": 0.1, "segments": 1},
+            "pitch_psd": {"frequency": 1.12, "resolution": 0.1, "segments": 1},
+        })
+    };
+    let figures = serde_json::json!({
+        "vehicle": "T-72",
+        "eigen": {
+            "settle_time": 2.0, "coordinates": 1217, "wall_seconds": 1.0,
+            "hull_modes": [
+                {"frequency": 0.72, "damping_ratio": 0.2, "kind": "surge+pitch",
+                 "bounce": 0.01, "pitch": 0.18, "roll": 0.0, "surge": 0.26},
+                {"frequency": 1.378, "damping_ratio": 0.26, "kind": "bounce",
+                 "bounce": 0.4, "pitch": 0.02, "roll": 0.0, "surge": 0.01},
+            ],
+        },
+        "ride": {"bounce": 1.510, "pitch": 1.059},
+        "runs": [run(10.0, 0.3), run(20.0, 0.9), run(30.0, 1.4)],
+    });
+    std::fs::write(d.join("figures.json"), figures.to_string()).unwrap();
+    let o = tankdyn(&d, &["verify", "--figures", "figures.json", "--out", "v"]);
+    assert_eq!(o.status.code(), Some(1), "a check fails: {}", stderr(&o));
+    let o = tankdyn(
+        &d,
+        &[
+            "compare",
+            "--test",
+            "r/timeseries.csv",
+            "--sim",
+            "r",
+            "--map",
+            "hull.z_acc=hull.z_acc",
+            "--out",
+            "c",
+        ],
+    );
+    ok(&o);
+    ok(&tankdyn(
+        &d,
+        &["report", "r", "v", "c/compare.csv", "--out", "all.html"],
+    ));
+    let html = read(&d.join("all.html"));
+    let verify: serde_json::Value = serde_json::from_str(&read(&d.join("v/verify.json"))).unwrap();
+    assert!(html.contains("Verify (S1.13): fail"));
+    for c in verify["checks"].as_array().unwrap() {
+        let row = format!(
+            "<td>{}</td><td>{}</td>",
+            c["id"].as_str().unwrap(),
+            c["rule"]
+                .as_str()
+                .unwrap()
+                .replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;")
+                .replace('"', "&quot;")
+                .replace('\'', "&#39;")
+        );
+        assert!(html.contains(&row), "verify row {row} missing");
+    }
+    let csv = read(&d.join("c/compare.csv"));
+    assert!(html.contains("Test against simulation (compare)"));
+    for cell in csv.lines().next().unwrap().split(',') {
+        assert!(
+            html.contains(&format!("<th>{cell}</th>")),
+            "compare column {cell} missing"
+        );
+    }
 }

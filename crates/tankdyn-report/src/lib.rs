@@ -15,6 +15,7 @@
 //! ([`INTERACTIVE`]); without it the page has its tables and says how to get the rest
 //! (docs/report.md).
 
+pub mod gltf;
 mod html;
 mod run;
 mod store;

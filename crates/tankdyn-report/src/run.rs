@@ -149,7 +149,13 @@ pub fn load(
             .collect();
         (m.time.clone(), fs, cols)
     } else if csv.is_file() && summary.samples >= 2 {
-        let names: Vec<String> = summary.channels.iter().map(|c| c.name.clone()).collect();
+        // as the run keeps them in memory: without the track pins' tensions
+        let names: Vec<String> = summary
+            .channels
+            .iter()
+            .map(|c| c.name.clone())
+            .filter(|n| !tankdyn_sim::multibody::is_pin_tension(n))
+            .collect();
         let t = tankdyn_sim::table::read_table(
             &csv,
             &names,
@@ -474,14 +480,29 @@ pub fn tables(r: &Run, id: &str) -> String {
             ));
         }
     }
-    let notes: Vec<&str> = r
+    let mut notes: Vec<String> = r
         .section("notes")
         .as_array()
-        .map(|a| a.iter().filter_map(Value::as_str).collect())
+        .map(|a| {
+            a.iter()
+                .filter_map(Value::as_str)
+                .map(str::to_string)
+                .collect()
+        })
         .unwrap_or_default();
+    let pins = s
+        .channels
+        .iter()
+        .filter(|c| tankdyn_sim::multibody::is_pin_tension(&c.name))
+        .count();
+    if pins > 0 {
+        notes.push(format!(
+            "the {pins} track-pin tension channels are in timeseries.csv and the statistics table, not in the plots (`tankdyn plot`)"
+        ));
+    }
     if !notes.is_empty() {
         h.push_str("<h3>Notes</h3><ul>");
-        for n in notes {
+        for n in &notes {
             h.push_str(&format!("<li>{}</li>", esc(n)));
         }
         h.push_str("</ul>");

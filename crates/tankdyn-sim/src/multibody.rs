@@ -275,9 +275,8 @@ struct MbRecorder<'a> {
 
 impl Recorder for MbRecorder<'_> {
     fn begin(&mut self, channels: &[Channel]) {
-        let pin = |c: &Channel| c.name.ends_with(".tension") && c.name.contains(".pin");
         self.to_mem = (0..channels.len())
-            .filter(|&i| !pin(&channels[i]))
+            .filter(|&i| !is_pin_tension(&channels[i].name))
             .collect();
         self.to_csv = if self.keep_pins {
             (0..channels.len()).collect()
@@ -303,6 +302,12 @@ impl Recorder for MbRecorder<'_> {
         }
         flow
     }
+}
+
+/// A track pin's tension channel (`L.pin042.tension`): 2 × 98 of them on the T-72, written to
+/// timeseries.csv only (`multibody.pin_tensions`), not kept in memory nor in the report.
+pub fn is_pin_tension(name: &str) -> bool {
+    name.ends_with(".tension") && name.contains(".pin")
 }
 
 /// RMS and peak of a channel over the analysis window.
@@ -607,7 +612,7 @@ pub fn execute(
     write_json(&out.join("summary.json"), &summary)?;
     // the bodies' poses for the report's 3D player and the glTF export, every
     // `pose_every`-th output sample (`outputs.pose_rate`), streamed to poses.bin
-    let pose_rate = sc.spec.outputs.pose_rate;
+    let pose_rate = sc.spec.outputs.pose_rate(sc.spec.output_rate);
     let pose_every = (pose_rate > 0.0)
         .then(|| ((1.0 / (s.output_interval * pose_rate)).round() as usize).max(1));
     let mut poses = match pose_every {

@@ -413,18 +413,23 @@ pub struct OutputSpec {
     #[serde(default = "yes")]
     pub plots: bool,
     /// Rate of the body poses written to `poses.bin` [Hz] (multibody runs: every body's
-    /// position and rotation, for the report's 3D player and the glTF export); 0 writes none.
+    /// position and rotation, for the report's 3D player and the glTF export); 0 writes none;
+    /// default [`DEFAULT_POSE_RATE`] or the output rate if lower ([`OutputSpec::pose_rate`]).
     /// Poses are taken at output samples: every `round(output_rate / pose_rate)`-th one.
-    #[serde(default = "default_pose_rate")]
-    pub pose_rate: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_rate: Option<f64>,
 }
 
-/// Default [`OutputSpec::pose_rate`] [Hz]: 25 frames a second (a 60 s run of the T-72's 237
-/// bodies is 10 MB of poses).
+/// Default pose rate [Hz]: 25 frames a second (a 60 s run of the T-72's 237 bodies is 10 MB
+/// of poses).
 pub const DEFAULT_POSE_RATE: f64 = 25.0;
 
-fn default_pose_rate() -> f64 {
-    DEFAULT_POSE_RATE
+impl OutputSpec {
+    /// The rate of poses of a multibody run with output rate `output_rate` [Hz]: the one
+    /// given, else [`DEFAULT_POSE_RATE`] or `output_rate` if lower.
+    pub fn pose_rate(&self, output_rate: f64) -> f64 {
+        self.pose_rate.unwrap_or(DEFAULT_POSE_RATE.min(output_rate))
+    }
 }
 
 impl Default for OutputSpec {
@@ -433,7 +438,7 @@ impl Default for OutputSpec {
             points: None,
             wheel_loads: true,
             plots: true,
-            pose_rate: DEFAULT_POSE_RATE,
+            pose_rate: None,
         }
     }
 }
@@ -568,7 +573,7 @@ impl ScenarioSpec {
                 format!("must lie in [1, 10000] (got {})", self.solver.substeps),
             );
         }
-        let pr = self.outputs.pose_rate;
+        let pr = self.outputs.pose_rate.unwrap_or(0.0);
         if !(pr.is_finite() && pr >= 0.0) {
             c.push(
                 "outputs.pose_rate",
@@ -590,6 +595,12 @@ impl ScenarioSpec {
             ModelKind::Ride3 => {
                 if self.multibody.is_some() {
                     c.push("multibody", "is only used with model = \"multibody\"");
+                }
+                if self.outputs.pose_rate.is_some() {
+                    c.push(
+                        "outputs.pose_rate",
+                        "is a multibody option (the ride model writes no body poses)",
+                    );
                 }
             }
             ModelKind::Multibody => {

@@ -4,6 +4,7 @@ pub mod bench;
 pub mod compare;
 pub mod fmu;
 pub mod frf;
+pub mod gltf;
 pub mod mbd;
 pub mod modes;
 pub mod plot;
