@@ -1,7 +1,7 @@
 //! # tankdyn-report: one self-contained `report.html`
 //!
 //! [`write_report`] reads results — run folders (`summary.json`, `timeseries.csv`,
-//! `poses.bin`), study folders (`study.json`, `rows.jsonl`), `verify.json`, `compare.csv` —
+//! `poses.bin`), study folders (`study.json`, `study.csv`), `verify.json`, `compare.csv` —
 //! and writes one HTML file that opens from the file system with no server and no network:
 //! the scenario and vehicle with the provenance of its values, the modes, the summary
 //! tables, the comfort and armament figures as static HTML; interactive plots (zoom, values
@@ -166,7 +166,7 @@ pub fn write_run_report(folder: &Path, samples: &tankdyn_core::MemoryRecorder) -
 }
 
 fn write_items(items: &[Item], out: &Path) -> Result<Written> {
-    let page = build(items)?;
+    let page = build(items, INTERACTIVE)?;
     let tmp = out.with_extension("html.tmp");
     std::fs::write(&tmp, &page.html)
         .and_then(|_| std::fs::rename(&tmp, out))
@@ -235,7 +235,9 @@ fn axis(name: &str, unit: &str) -> String {
     }
 }
 
-fn build(items: &[Item]) -> Result<Page> {
+/// The page of `items`; `interactive`: with the plots, the player and the bundled libraries
+/// (a build with the bundle), else the static tables and the note on how to get the rest.
+fn build(items: &[Item], interactive: bool) -> Result<Page> {
     let runs: Vec<&Run> = items
         .iter()
         .filter_map(|i| match i {
@@ -522,8 +524,17 @@ fn build(items: &[Item]) -> Result<Page> {
     h.push_str(&script_text(VENDOR_CSS));
     h.push_str(&script_text(REPORT_CSS));
     h.push_str("</style></head><body>");
-    h.push_str(&format!("<header><h1>{}</h1><p>tankdyn {} report — opens offline; interactive plots: drag to zoom, double-click to reset, values at the cursor in the legend.</p></header>", esc(&title), env!("CARGO_PKG_VERSION")));
-    if !INTERACTIVE {
+    h.push_str(&format!(
+        "<header><h1>{}</h1><p>tankdyn {} report — opens offline{}</p></header>",
+        esc(&title),
+        env!("CARGO_PKG_VERSION"),
+        if interactive {
+            "; plots: drag to zoom, double-click to reset, values at the cursor in the legend."
+        } else {
+            "."
+        }
+    ));
+    if !interactive {
         h.push_str("<div id=\"td-no-bundle\" class=\"td-warn\"><b>Static report.</b> This tankdyn was built without the report's JavaScript bundle, so the page has its tables but no interactive plots and no 3D player. To get them: <code>cd web &amp;&amp; npm ci &amp;&amp; npm run build</code>, then <code>cargo build --release</code> and <code>tankdyn report RESULTS</code> again (docs/report.md). The PNG plots of a run are in its results folder.</div>");
     }
     for n in &notes {
@@ -531,11 +542,11 @@ fn build(items: &[Item]) -> Result<Page> {
     }
     h.push_str("<main>");
     h.push_str(&tables);
-    if INTERACTIVE {
+    if interactive {
         h.push_str(&body);
     }
     h.push_str("</main>");
-    if INTERACTIVE {
+    if interactive {
         h.push_str("<script type=\"application/json\" id=\"td-data\">");
         h.push_str(&script_text(&data.to_string()));
         h.push_str("</script>\n<script type=\"application/octet-stream\" id=\"td-bin-0\">\n");
@@ -551,8 +562,8 @@ fn build(items: &[Item]) -> Result<Page> {
     h.push_str("</body></html>\n");
     Ok(Page {
         html: h,
-        plots: if INTERACTIVE { plots } else { 0 },
-        frames: if INTERACTIVE { frames } else { 0 },
+        plots: if interactive { plots } else { 0 },
+        frames: if interactive { frames } else { 0 },
         notes,
     })
 }
@@ -623,5 +634,38 @@ mod tests {
         assert!(VENDOR_JS.contains("uPlot") && VENDOR_JS.len() > 100_000);
         assert!(LICENSES.contains("three") && LICENSES.contains("uplot"));
         assert!(!VENDOR_JS.contains("</script"));
+    }
+
+    /// A page without the bundle (a build without web/dist) keeps its tables, carries no
+    /// script, and says how to get the plots.
+    #[test]
+    fn the_static_page_has_the_tables_no_script_and_the_note() {
+        let dir =
+            std::env::temp_dir().join(format!("tankdyn_report_static_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("compare.csv"),
+            "pair,metric,test,simulation,error_percent\naz,RMS,1.5,1.6,6.7\n",
+        )
+        .unwrap();
+        let items = classify(&Input {
+            path: dir.clone(),
+            label: None,
+        })
+        .unwrap();
+        let page = build(&items, false).unwrap();
+        assert!(page.html.contains("id=\"td-no-bundle\""));
+        assert!(page.html.contains("npm ci"));
+        assert!(
+            !page.html.contains("<script"),
+            "a static page has no script"
+        );
+        assert!(page.html.contains("<th>error_percent</th>") && page.html.contains("<td>6.7</td>"));
+        assert_eq!((page.plots, page.frames), (0, 0));
+        let page = build(&items, true).unwrap();
+        assert!(!page.html.contains("id=\"td-no-bundle\""));
+        assert!(page.html.contains("id=\"td-data\""));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
