@@ -69,8 +69,6 @@ const context = await chromium.launchPersistentContext(profile, {
   args: [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
     "--disable-component-update", "--disable-sync", "--no-first-run",
-    // WebGL on the CPU (SwiftShader) with --disable-gpu
-    "--enable-unsafe-swiftshader",
   ],
 });
 // no network: every request that is not the report file itself is refused
