@@ -337,7 +337,13 @@ fn a_multibody_run_streams_its_poses_for_the_player() {
         assert!((t - 0.1 * k as f64).abs() < 1e-9, "{:?}", p.time);
     }
     let s = common::summary(&d.join("mb"));
-    let bodies = s["model"]["bodies"].as_u64().unwrap() as usize;
+    // the model's section: `structure` (summary schema 3), `model` before
+    let structure = if s["structure"].is_object() {
+        &s["structure"]
+    } else {
+        &s["model"]
+    };
+    let bodies = structure["bodies"].as_u64().unwrap() as usize;
     assert_eq!(p.header.bodies.len(), bodies);
     let count = |k: &str| p.header.bodies.iter().filter(|b| b.kind == k).count();
     let shoes = 2 * 98;

@@ -121,12 +121,13 @@ pub fn load(
             sp.display()
         ))
     };
-    // A multibody run's summary.json writes the key `model` twice: the model kind, then the
-    // section `model` (bodies, DOF, …); a JSON parser keeps the last. The section is kept as
-    // `multibody_model` and the kind restored (as Python's read_summary does).
+    // A multibody run's summary.json of schema 2 writes the key `model` twice: the model
+    // kind, then the section (bodies, DOF, …) that schema 3 calls `structure`; a JSON parser
+    // keeps the last. The section is kept as `structure` and the kind restored (as Python's
+    // read_summary does).
     let mut v: Value = serde_json::from_str(&text).map_err(bad)?;
     if let Some(section) = v.get("model").filter(|m| m.is_object()).cloned() {
-        v["multibody_model"] = section;
+        v["structure"] = section;
         v["model"] = json!("multibody");
     }
     let summary: Summary = serde_json::from_value(v).map_err(bad)?;
@@ -471,7 +472,7 @@ pub fn tables(r: &Run, id: &str) -> String {
     // the multibody model and solver
     if s.model == "multibody" {
         let mut rows = json!({});
-        for k in ["multibody_model", "drive", "settle", "run"] {
+        for k in ["structure", "drive", "settle", "run"] {
             rows[k] = r.section(k).clone();
         }
         if let Some(t) = kv_table(&rows) {
