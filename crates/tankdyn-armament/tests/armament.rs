@@ -745,18 +745,22 @@ fn hydraulic_valve_flow_limits_the_slew_rate() {
 /// S0.6: K_ax = m_T·y_TCG and T_NW = z_TCG/g of turret with gun, by hand from the T-72 files,
 /// and the turret non-balance moment the dynamics apply. Turret 9100 kg at (0.20, 0, 1.55),
 /// gun 2400 kg at (1.40, 0, 1.72), ring axis at x 0.40 and z 1.22: the combined CG is
-/// 580/11 500 = 0.050435 m ahead of the ring axis, K_ax = 580 kg·m. The sprung body (hull
-/// 22 832 kg at (−0.15, 0, 0.45) with turret and gun) has its CG at x 0.051124, z 0.830345 —
-/// the centre the ride model's pitch and roll turn about — and the turret-with-gun CG at z
-/// 1.585478 is h = 0.755133 m above it: T_NW = h/g = 0.077002 s² (the CG's lateral
-/// acceleration is h·γ̈ per hull roll acceleration γ̈).
+/// 580/11 500 = 0.050435 m ahead of the ring axis, K_ax = 580 kg·m. The ride body — the
+/// centre the ride model's pitch and roll turn about, whose motion the armament takes — is the
+/// sprung body (hull 22 832 kg at (−0.15, 0, 0.45) with turret and gun; CG x 0.051124,
+/// z 0.830345) with the running gear's and track's 3 762 kg of equivalents
+/// (`VehicleSpec::ride_body`, docs/MODEL.md §2.3): CG x 0.043320, z 0.783318 (printed by the
+/// `ride_body` example of tankdyn-spec). The turret-with-gun CG at z 18 233/11 500 =
+/// 1.585478 is h = 0.802160 m above it: T_NW = h/g = 0.081797 s² (the CG's lateral
+/// acceleration is h·γ̈ per hull roll acceleration γ̈). (With the sprung body as the centre,
+/// before the ride body: h = 0.755133 m, T_NW = 0.077002 s², the ring 0.348876 m ahead.)
 #[test]
 fn turret_non_balance_coefficients_k_ax_and_t_nw_match_the_hand_computation() {
     let m = model(|v| {
         set(v, "sensors", serde_json::json!({}));
     });
     let g = 9.80665;
-    let (k_ax, h, ring_x) = (580.0, 0.755_133_4, 0.40 - 0.051_124_3);
+    let (k_ax, h, ring_x) = (580.0, 0.802_160_4, 0.40 - 0.043_319_9);
     assert!((m.k_ax - k_ax).abs() < 1e-9, "K_ax {}", m.k_ax);
     assert!(
         (m.t_nw - h / g).abs() < 1e-7,
@@ -792,8 +796,8 @@ fn turret_non_balance_coefficients_k_ax_and_t_nw_match_the_hand_computation() {
             "γ {gam} γ̈ {gdd}: {got} vs {hand}"
         );
     }
-    // hull yaw acceleration ψ̈: the ring point 0.348876 m ahead of the sprung CG accelerates
-    // sideways by a_x = ψ̈·0.348876: M_ax = −K_ax·a_x (seed 000: K_ax·a_x, its a_x to the right)
+    // hull yaw acceleration ψ̈: the ring point 0.356680 m ahead of the ride body's CG accelerates
+    // sideways by a_x = ψ̈·0.356680: M_ax = −K_ax·a_x (seed 000: K_ax·a_x, its a_x to the right)
     let got = moment(HullSample {
         yaw_acc: 2.0,
         ..Default::default()
@@ -844,7 +848,8 @@ fn balanced_gun_omits_the_non_balance_moments_that_the_unbalanced_gun_feels() {
     assert!((unbalanced.gun_static_moment(0.0) + 240.0 * g).abs() < 1e-9);
     // turret: the acceleration terms (K_NW·T_NW·γ̈, K_ax·a_x) go, the hull is level: nothing
     // is left with the balanced switch
-    let hand = 580.0 * (0.755_133_4 * 1.0 - 0.5 * 0.348_875_7);
+    // (h and the ring's x from the ride body's CG: see the test above)
+    let hand = 580.0 * (0.802_160_4 * 1.0 - 0.5 * 0.356_680_1);
     assert!(
         (tur_u - hand).abs() < 1e-3,
         "unbalanced turret {tur_u} vs {hand}"

@@ -661,3 +661,85 @@ fn bad_input_gives_located_errors_and_exit_code_2() {
     assert_input_error(&run(&["plot", missing]), &["no such file"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `compare --table`: the shipped table of seed 001's Table 3 against a synthetic record
+/// whose figures are known by hand (a 1.5 Hz sine of amplitude 2 m/s²: peak 2, RMS 2/√2, PSD
+/// peak at 1.5 Hz), the errors computed from the
+/// table's values, the seed's own model's errors beside them (5.07 %, 8.82 %, 1.99 %: not the
+/// table's printed 5 %, 1 %, 1.3 %), and a table without provenance refused (exit 2).
+#[test]
+fn compare_against_the_seed_001_table_3_figures() {
+    let dir = tmpdir("table3");
+    let fs = 100.0;
+    let n = 4000; // 40 s
+    let a = 2.0;
+    let f0 = 1.5;
+    let x: Vec<f64> = (0..n)
+        .map(|k| a * (2.0 * std::f64::consts::PI * f0 * k as f64 / fs).sin())
+        .collect();
+    let results = dir.join("run");
+    std::fs::create_dir_all(&results).unwrap();
+    write_csv(
+        &results.join("timeseries.csv"),
+        "time [s],above_wheel_1.az [m/s^2]",
+        &[&x],
+        fs,
+    );
+    let table =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/measured/seed001_table3.toml");
+    let out = dir.join("cmp");
+    let o = run(&[
+        "compare",
+        "--table",
+        table.to_str().unwrap(),
+        "--sim",
+        results.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--band",
+        "0.5:5",
+        "--segment",
+        "10",
+    ]);
+    assert!(o.status.success(), "compare --table failed: {}", stderr(&o));
+    let md = String::from_utf8_lossy(&o.stdout);
+    assert!(md.contains("RecurDyn") && md.contains("| Peak |"), "{md}");
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let sim = &j["simulation"];
+    let (peak, rms, nf) = (
+        sim["peak"].as_f64().unwrap(),
+        sim["rms"].as_f64().unwrap(),
+        sim["natural_frequency"].as_f64().unwrap(),
+    );
+    assert!((peak - a).abs() < 1e-3 * a, "peak {peak}");
+    assert!((rms - a / 2f64.sqrt()).abs() < 1e-3 * a, "rms {rms}");
+    assert!((nf - f0).abs() < 0.02, "natural frequency {nf}");
+    let e = &j["error_percent"];
+    let pct = |t: f64, s: f64| 100.0 * (s - t) / t;
+    assert!((e["peak"].as_f64().unwrap() - pct(3.7042, peak)).abs() < 1e-9);
+    assert!((e["rms"].as_f64().unwrap() - pct(0.6395, rms)).abs() < 1e-9);
+    assert!((e["natural_frequency"].as_f64().unwrap() - pct(1.51, nf)).abs() < 1e-9);
+    let r = &j["reference_model_error_percent"];
+    assert!((r["peak"].as_f64().unwrap() - 5.0699).abs() < 1e-3);
+    assert!((r["rms"].as_f64().unwrap() - 8.8194).abs() < 1e-3);
+    assert!((r["natural_frequency"].as_f64().unwrap() - 1.9868).abs() < 1e-3);
+    assert_eq!(j["provenance"]["test.peak"]["status"], "FIRM");
+    // a test figure without its provenance is refused, located
+    let bare = dir.join("bare.toml");
+    std::fs::write(
+        &bare,
+        "name = \"x\"\nchannel = \"above_wheel_1.az\"\nunit = \"m/s^2\"\n[test]\npeak = 3.7\nrms = { value = 0.64, status = \"FIRM\", source = \"s\" }\nnatural_frequency = { value = 1.51, status = \"FIRM\", source = \"s\" }\n",
+    )
+    .unwrap();
+    let o = run(&[
+        "compare",
+        "--table",
+        bare.to_str().unwrap(),
+        "--sim",
+        results.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_input_error(&o, &["test.peak", "provenance"]);
+}

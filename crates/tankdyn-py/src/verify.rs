@@ -54,6 +54,8 @@ pub fn verify<'py>(
         skip_runs,
         jobs,
         sets,
+        // the moving-state eigen-analyses (the third mode) with the eigen-analysis
+        ..Settings::default()
     };
     let r = stoppable(py, |stop| {
         lib::run(

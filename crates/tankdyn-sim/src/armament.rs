@@ -15,6 +15,17 @@ pub struct ArmamentSetup {
 /// Reads, validates and compiles the armament of a loaded scenario; `None` when the vehicle has
 /// none or the scenario disables it. Problems are located by file, line and key (exit code 2).
 pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<ArmamentSetup>> {
+    // the ride model's hull motion is that of its body's CG (hull, turret, gun and the running
+    // gear's equivalents, `VehicleSpec::ride_body`)
+    armament_setup_at(sc, sc.vehicle.spec.ride_body().1)
+}
+
+/// As [`armament_setup`], for a hull whose motion (bounce, pitch, roll) is given at
+/// `reference_cg` (vehicle frame) [m]: the multibody hull's at the hull, turret and gun's CG.
+pub fn armament_setup_at(
+    sc: &tankdyn_spec::LoadedScenario,
+    reference_cg: [f64; 3],
+) -> Result<Option<ArmamentSetup>> {
     use tankdyn_armament::{ArmamentError, ArmamentModel, ArmamentRunSpec, ArmamentSpec, Geometry};
     let vehicle = &sc.vehicle.spec;
     let vdoc = &sc.vehicle.doc;
@@ -63,7 +74,7 @@ pub fn armament_setup(sc: &tankdyn_spec::LoadedScenario) -> Result<Option<Armame
             vdoc.origin("armament")
         )));
     };
-    let (_, cg, _) = vehicle.sprung_body();
+    let cg = reference_cg;
     let geometry = Geometry {
         turret_mass: t.mass,
         turret_cg: t.cg,

@@ -683,6 +683,316 @@ pub fn run(a: &Settings) -> Result<(Report, Vec<String>)> {
     Ok((report, tables))
 }
 
+/// Seed 001's Table 3 as a file (`tankdyn compare --table`): the test's figures of one
+/// channel — peak, RMS and natural frequency — with their provenance, and optionally another
+/// model's figures of the same test (the seed's RecurDyn model). `examples/measured/seed001_table3.toml`.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TestTable {
+    pub name: String,
+    /// The simulation channel the figures are of.
+    pub channel: String,
+    pub unit: String,
+    pub test: TableFigures,
+    #[serde(default)]
+    pub reference_model: Option<TableFigures>,
+}
+
+/// Peak [unit], RMS [unit] and natural frequency [Hz] of one record.
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableFigures {
+    #[serde(default)]
+    pub name: Option<String>,
+    pub peak: f64,
+    pub rms: f64,
+    pub natural_frequency: f64,
+}
+
+/// What `tankdyn compare --table` compares: the table, the simulation (results folder or CSV)
+/// and its column (default: the table's channel), the analysis settings of [`Settings`].
+#[derive(Debug, Clone)]
+pub struct TableSettings {
+    pub table: PathBuf,
+    pub sim: PathBuf,
+    pub sim_column: Option<String>,
+    pub out: PathBuf,
+    pub band: (f64, f64),
+    /// Welch segment [s]; default a quarter of the analysed record.
+    pub segment: Option<f64>,
+    pub from: Option<f64>,
+    pub to: Option<f64>,
+}
+
+/// The simulation's figures against the table's, as written to compare.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct TableReport {
+    pub table_file: String,
+    pub sim_file: String,
+    pub table: TestTable,
+    /// Provenance of each test figure, as the table states it (`test.peak` → status, source).
+    pub provenance: std::collections::BTreeMap<String, tankdyn_core::Provenance>,
+    pub simulation: RecordStats,
+    /// (simulation − test)/test · 100 [%].
+    pub error_percent: Errors,
+    /// The table's other model against the test, computed the same way.
+    pub reference_model_error_percent: Option<Errors>,
+    pub band: [f64; 2],
+    pub segment: f64,
+    pub interval: [f64; 2],
+    pub error_definition: &'static str,
+}
+
+/// Reads a test table: every figure finite and positive, every test figure with a status and
+/// a source (value/status/source form).
+pub fn read_test_table(
+    path: &Path,
+) -> Result<(
+    TestTable,
+    std::collections::BTreeMap<String, tankdyn_core::Provenance>,
+)> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SimError::io(format!("cannot read {}", path.display()), e))?;
+    let doc = tankdyn_spec::Document::load(
+        &path.display().to_string(),
+        &text,
+        &tankdyn_spec::FsResolver,
+    )
+    .map_err(|e| input(e.to_string()))?;
+    let table: TestTable = doc.parse().map_err(|e| input(e.to_string()))?;
+    let mut problems = Vec::new();
+    for (set, f) in std::iter::once(("test", &table.test))
+        .chain(table.reference_model.iter().map(|r| ("reference_model", r)))
+    {
+        for (k, v) in [
+            ("peak", f.peak),
+            ("rms", f.rms),
+            ("natural_frequency", f.natural_frequency),
+        ] {
+            let key = format!("{set}.{k}");
+            if !(v.is_finite() && v > 0.0) {
+                problems.push(format!(
+                    "{}: key `{key}` must be a positive number (got {v})",
+                    doc.origin(&key)
+                ));
+            }
+            if set == "test" && !doc.provenance.contains_key(&key) {
+                problems.push(format!(
+                    "{}: key `{key}` needs its provenance: {{ value = …, status = \"FIRM\", source = \"…\" }}",
+                    doc.origin(&key)
+                ));
+            }
+        }
+    }
+    if !problems.is_empty() {
+        return Err(input(problems.join("\n")));
+    }
+    let prov = doc
+        .provenance
+        .iter()
+        .filter(|(k, _)| k.starts_with("test.") || k.starts_with("reference_model."))
+        .map(|(k, p)| (k.clone(), p.clone()))
+        .collect();
+    Ok((table, prov))
+}
+
+/// The Markdown table of a table comparison (seed 001, Table 3 layout, with the other model).
+pub fn table_markdown(r: &TableReport) -> String {
+    let u = format!(" {}", r.table.unit);
+    let t = &r.table.test;
+    let s = &r.simulation;
+    let mut m = String::new();
+    let _ = writeln!(m, "### {} — `{}`\n", r.table.name, s.column);
+    let other = r.table.reference_model.as_ref();
+    let oname = other
+        .and_then(|o| o.name.clone())
+        .unwrap_or_else(|| "reference model".into());
+    if let (Some(o), Some(oe)) = (other, &r.reference_model_error_percent) {
+        let _ = writeln!(m, "| Quantity | Test | tankdyn | Error | {oname} | Error |");
+        let _ = writeln!(m, "|---|---:|---:|---:|---:|---:|");
+        for (q, tv, sv, e, ov, oe, unit) in [
+            (
+                "Peak",
+                t.peak,
+                s.peak,
+                r.error_percent.peak,
+                o.peak,
+                oe.peak,
+                u.as_str(),
+            ),
+            (
+                "RMS",
+                t.rms,
+                s.rms,
+                r.error_percent.rms,
+                o.rms,
+                oe.rms,
+                u.as_str(),
+            ),
+            (
+                "Natural frequency",
+                t.natural_frequency,
+                s.natural_frequency,
+                r.error_percent.natural_frequency,
+                o.natural_frequency,
+                oe.natural_frequency,
+                " Hz",
+            ),
+        ] {
+            let _ = writeln!(
+                m,
+                "| {q} | {tv:.4}{unit} | {sv:.4}{unit} | {} | {ov:.4}{unit} | {} |",
+                fmt_err(e),
+                fmt_err(oe)
+            );
+        }
+    } else {
+        let _ = writeln!(m, "| Quantity | Test | tankdyn | Error |");
+        let _ = writeln!(m, "|---|---:|---:|---:|");
+        for (q, tv, sv, e, unit) in [
+            ("Peak", t.peak, s.peak, r.error_percent.peak, u.as_str()),
+            ("RMS", t.rms, s.rms, r.error_percent.rms, u.as_str()),
+            (
+                "Natural frequency",
+                t.natural_frequency,
+                s.natural_frequency,
+                r.error_percent.natural_frequency,
+                " Hz",
+            ),
+        ] {
+            let _ = writeln!(
+                m,
+                "| {q} | {tv:.4}{unit} | {sv:.4}{unit} | {} |",
+                fmt_err(e)
+            );
+        }
+    }
+    let _ = writeln!(
+        m,
+        "\nError = (model − test)/test · 100 %, computed (the table's own error column is not read). Simulation interval {:.3} .. {:.3} s, Welch segment {:.3} s (Hann, 50 % overlap), resolution {:.4} Hz, natural frequency = PSD peak in {}–{} Hz.",
+        r.interval[0], r.interval[1], r.segment, s.resolution, r.band[0], r.band[1]
+    );
+    m
+}
+
+/// Compares a simulation with a test table; writes compare.md, compare.csv and compare.json
+/// into `a.out` and returns the report and its Markdown table.
+pub fn run_table(a: &TableSettings) -> Result<(TableReport, String)> {
+    if let Some(s) = a.segment
+        && !(s.is_finite() && s > 0.0)
+    {
+        return Err(input(format!(
+            "--segment must be a positive duration in s (got {s})"
+        )));
+    }
+    let (table, provenance) = read_test_table(&a.table)?;
+    let column = a
+        .sim_column
+        .clone()
+        .unwrap_or_else(|| table.channel.clone());
+    let sim_path = sim_csv(&a.sim)?;
+    let sim = read_table(
+        &sim_path,
+        std::slice::from_ref(&column),
+        &TimeSource::Column(None),
+    )?;
+    let lo = a.from.unwrap_or(f64::NEG_INFINITY);
+    let hi = a.to.unwrap_or(f64::INFINITY);
+    if lo.is_nan() || hi.is_nan() || lo >= hi {
+        return Err(input(format!(
+            "--from must be before --to (got {lo} .. {hi})"
+        )));
+    }
+    let sc = &sim.columns[0];
+    if !sc.unit.is_empty() && sc.unit != table.unit {
+        return Err(input(format!(
+            "{}: column `{}` is in {}, the table's figures in {}",
+            sim_path.display(),
+            sc.name,
+            sc.unit,
+            table.unit
+        )));
+    }
+    let ws = Rec::window(&sim, sc, lo, hi, 0.0)?;
+    let segment = a.segment.unwrap_or(ws.duration() / 4.0);
+    let ss = spectrum(&ws, segment)?;
+    let rs = record_stats(&ws, &ss, a.band)?;
+    let errors = |f: &TableFigures, m: (f64, f64, f64)| Errors {
+        peak: error_percent(f.peak, m.0),
+        rms: error_percent(f.rms, m.1),
+        natural_frequency: error_percent(f.natural_frequency, m.2),
+    };
+    let t = &table.test;
+    let report = TableReport {
+        table_file: a.table.display().to_string(),
+        sim_file: sim_path.display().to_string(),
+        error_percent: errors(t, (rs.peak, rs.rms, rs.natural_frequency)),
+        reference_model_error_percent: table
+            .reference_model
+            .as_ref()
+            .map(|o| errors(t, (o.peak, o.rms, o.natural_frequency))),
+        interval: [ws.time[0], ws.time[ws.time.len() - 1]],
+        simulation: rs,
+        provenance,
+        band: [a.band.0, a.band.1],
+        segment,
+        error_definition: "(model - test) / test * 100, signed, percent",
+        table: table.clone(),
+    };
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| SimError::io(format!("cannot create {}", a.out.display()), e))?;
+    let md = table_markdown(&report);
+    let mut csv = String::from("model,quantity,unit,test,value,error_percent\n");
+    let mut row = |model: &str, q: &str, u: &str, tv: f64, v: f64, e: Option<f64>| {
+        let _ = writeln!(
+            csv,
+            "{model},{q},{u},{tv:e},{v:e},{}",
+            e.map_or(String::new(), |x| format!("{x:e}"))
+        );
+    };
+    let s = &report.simulation;
+    let e = &report.error_percent;
+    row("tankdyn", "peak", &table.unit, t.peak, s.peak, e.peak);
+    row("tankdyn", "rms", &table.unit, t.rms, s.rms, e.rms);
+    row(
+        "tankdyn",
+        "natural_frequency",
+        "Hz",
+        t.natural_frequency,
+        s.natural_frequency,
+        e.natural_frequency,
+    );
+    if let (Some(o), Some(oe)) = (
+        &table.reference_model,
+        &report.reference_model_error_percent,
+    ) {
+        let n = o
+            .name
+            .clone()
+            .unwrap_or_else(|| "reference_model".into())
+            .replace(',', ";");
+        row(&n, "peak", &table.unit, t.peak, o.peak, oe.peak);
+        row(&n, "rms", &table.unit, t.rms, o.rms, oe.rms);
+        row(
+            &n,
+            "natural_frequency",
+            "Hz",
+            t.natural_frequency,
+            o.natural_frequency,
+            oe.natural_frequency,
+        );
+    }
+    let w = |name: &str, text: &str| -> Result<()> {
+        let p = a.out.join(name);
+        std::fs::write(&p, text)
+            .map_err(|e| SimError::io(format!("cannot write {}", p.display()), e))
+    };
+    w("compare.md", &md)?;
+    w("compare.csv", &csv)?;
+    crate::results::write_json(&a.out.join("compare.json"), &report)?;
+    Ok((report, md))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

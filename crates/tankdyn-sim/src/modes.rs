@@ -31,7 +31,7 @@ pub struct FrequencyResponse<'a> {
 
 impl<'a> FrequencyResponse<'a> {
     pub fn new(model: &'a RideModel, vehicle: &'a tankdyn_spec::VehicleSpec) -> Self {
-        let (_, cg, _) = vehicle.sprung_body();
+        let (_, cg, _) = vehicle.ride_body();
         Self { model, vehicle, cg }
     }
 

@@ -519,7 +519,9 @@ pub fn armament_setup(sc: &LoadedScenario) -> Result<Option<crate::armament::Arm
     if sc.spec.armament.is_none() {
         return Ok(None);
     }
-    crate::armament::armament_setup(sc)
+    // the multibody hull's motion is given at the hull, turret and gun's CG
+    // (`TrackedModel::sprung_cg`)
+    crate::armament::armament_setup_at(sc, sc.vehicle.spec.sprung_body().1)
 }
 
 /// What one multibody run gave.

@@ -43,7 +43,7 @@ pub fn ride_setup(sc: &LoadedScenario) -> Result<RideSetup> {
     let spec = &sc.spec;
     let vehicle = &sc.vehicle.spec;
     let (ride, _) = vehicle.ride3();
-    let (_, cg, _) = vehicle.sprung_body();
+    let (_, cg, _) = vehicle.ride_body();
     let model = RideModel::new(ride.clone()).map_err(|e| SimError::input(e.to_string()))?;
     let files = ScenarioFiles {
         scenario_file: sc.doc.file.clone(),

@@ -49,6 +49,10 @@ pub struct Settings {
     /// Largest relative difference to the 3-DOF ride model's frequencies for check (c) [-].
     pub ride_tolerance: f64,
     pub skip_modes: bool,
+    /// No eigen-analyses about the moving state (the third mode, issue 12 item 4).
+    pub skip_moving: bool,
+    /// Driving after the smooth start before the moving-state linearisation [s].
+    pub moving_time: f64,
     pub skip_runs: bool,
     /// Parallel jobs; `None`: the cores.
     pub jobs: Option<usize>,
@@ -69,6 +73,8 @@ impl Default for Settings {
             modes_settle: 2.5,
             ride_tolerance: 0.15,
             skip_modes: false,
+            skip_moving: false,
+            moving_time: 1.0,
             skip_runs: false,
             jobs: None,
             sets: Vec::new(),
@@ -140,6 +146,40 @@ impl From<&SpectralPeak> for PeakFigure {
     }
 }
 
+/// An eigen-analysis about the moving state: the vehicle driven on flat ground by a
+/// prescribed sprocket speed (smooth start over the settings' ramp), linearised after
+/// `drive_time` s while it drives at `speed_kmh`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+pub struct MovingEigenFigures {
+    pub speed_kmh: f64,
+    /// Drive time before the linearisation [s] and the hull's speed then [m/s].
+    pub drive_time: f64,
+    pub speed: f64,
+    pub figures: EigenFigures,
+}
+
+impl EigenFigures {
+    /// The oscillatory hull modes of the vertical plane (led by surge, bounce or pitch; the
+    /// surge+pitch kind included), lowest first.
+    pub fn vertical_plane(&self) -> Vec<&ModeFigure> {
+        self.hull_modes
+            .iter()
+            .filter(|m| {
+                m.damping_ratio < 1.0
+                    && matches!(
+                        m.kind.as_str(),
+                        "bounce" | "pitch" | "surge" | "surge+pitch"
+                    )
+            })
+            .collect()
+    }
+    /// The third mode of the vertical plane (seed 001: "the third-order vibration … changes
+    /// with the vehicle speed"; the first two are pitch and bounce).
+    pub fn third(&self) -> Option<&ModeFigure> {
+        self.vertical_plane().get(2).copied()
+    }
+}
+
 /// Figures of one class D run.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 pub struct RunFigures {
@@ -181,6 +221,14 @@ pub struct Figures {
     #[serde(default)]
     pub eigen_driven: Option<EigenFigures>,
     pub ride: RideFigures,
+    /// Eigen-analyses about the moving state, one per class D speed (issue 12, item 4: the
+    /// third mode).
+    #[serde(default)]
+    pub eigen_moving: Vec<MovingEigenFigures>,
+    /// The vertical natural frequency the vehicle file gives as measured
+    /// (`reference.bounce_hz`; the T-72's: seed 001 Table 3, 1.51 Hz) [Hz].
+    #[serde(default)]
+    pub measured_bounce: Option<f64>,
     #[serde(default)]
     pub runs: Vec<RunFigures>,
 }
@@ -218,6 +266,9 @@ pub struct Check {
     /// What was measured, in words and numbers.
     pub measured: String,
 }
+
+/// Largest relative difference of the multibody bounce to the measured one (issue 12: 3 %) [-].
+pub const MEASURED_BOUNCE_TOLERANCE: f64 = 0.03;
 
 fn in_band(f: f64) -> bool {
     (1.0..=2.0).contains(&f)
@@ -323,6 +374,125 @@ fn eigen_checks(c: &mut Vec<Check>, id: &str, what: &str, e: Option<&EigenFigure
     }
 }
 
+/// Smallest relative spread of the third mode's frequency over the speeds for "it changes
+/// with the vehicle speed" (a chosen criterion: the eigen-analysis is deterministic, but its
+/// operating point — the drive's surge, the track's tension under traction — is a transient
+/// state after a smooth start, reproducible to a few tenths of a per cent) [-].
+pub const THIRD_MODE_CHANGE: f64 = 0.05;
+
+fn third_mode_checks(c: &mut Vec<Check>, f: &Figures) {
+    let rule_changes = format!(
+        "the third vertical-plane mode changes with the speed: its frequency spread over the speeds is more than {:.0} %",
+        100.0 * THIRD_MODE_CHANGE
+    );
+    if f.eigen_moving.is_empty() {
+        c.push(skipped(
+            "a.moving.third",
+            "third vertical-plane mode of the eigen-analysis about the moving state",
+            "moving-state eigen-analyses not run",
+        ));
+        c.push(skipped(
+            "a.moving.third_changes",
+            &rule_changes,
+            "moving-state eigen-analyses not run",
+        ));
+        return;
+    }
+    let mut found = Vec::new();
+    for m in &f.eigen_moving {
+        let v = m.speed_kmh;
+        let id = format!("a.moving.third@{v}kmh");
+        let rule = format!(
+            "third vertical-plane mode (after pitch and bounce) of the eigen-analysis driving at {v} km/h, in 0.3–4 Hz"
+        );
+        let planar = m.figures.vertical_plane();
+        let first_two: Vec<String> = planar
+            .iter()
+            .take(2)
+            .map(|x| format!("{} {:.3} Hz", x.kind, x.frequency))
+            .collect();
+        c.push(match m.figures.third() {
+            Some(t) => {
+                found.push(t.frequency);
+                Check {
+                    id,
+                    rule,
+                    status: Status::Pass,
+                    measured: format!(
+                        "{:.3} Hz, ζ {:.3} ({}: surge {:.2}, bounce {:.2}, pitch {:.2}{}); below it {}; hull speed {:.2} m/s after {:.1} s",
+                        t.frequency,
+                        t.damping_ratio,
+                        t.kind,
+                        t.surge,
+                        t.bounce,
+                        t.pitch,
+                        t.pitch_centre_height
+                            .map(|h| format!(
+                                ", rotation centre {:.2} m {} the hull CG",
+                                h.abs(),
+                                if h < 0.0 { "below" } else { "above" }
+                            ))
+                            .unwrap_or_default(),
+                        first_two.join(", "),
+                        m.speed,
+                        m.drive_time
+                    ),
+                }
+            }
+            None => Check {
+                id,
+                rule,
+                status: Status::Inconclusive,
+                measured: format!("no third vertical-plane hull mode in 0.3–4 Hz (found: {})", first_two.join(", ")),
+            },
+        });
+    }
+    c.push(if found.len() < 2 || found.len() < f.eigen_moving.len() {
+        Check {
+            id: "a.moving.third_changes".into(),
+            rule: rule_changes,
+            status: Status::Inconclusive,
+            measured: format!(
+                "third mode found at {} of {} speeds",
+                found.len(),
+                f.eigen_moving.len()
+            ),
+        }
+    } else {
+        let lo = found.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = found.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let spread = (hi - lo) / lo;
+        Check {
+            id: "a.moving.third_changes".into(),
+            rule: rule_changes,
+            status: if spread > THIRD_MODE_CHANGE {
+                Status::Pass
+            } else {
+                Status::Fail
+            },
+            measured: format!(
+                "{} Hz at {} km/h: spread {:.1} %{}",
+                found
+                    .iter()
+                    .map(|x| format!("{x:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                f.eigen_moving
+                    .iter()
+                    .map(|m| format!("{}", m.speed_kmh))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                100.0 * spread,
+                f.eigen
+                    .as_ref()
+                    .and_then(|e| e.third())
+                    .map(|t| format!("; at rest (sprocket held) {:.3} Hz", t.frequency))
+                    .unwrap_or_default()
+            ),
+        }
+    });
+}
+
 pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Check> {
     let mut c = Vec::new();
     // (a) eigen-analysis: sprocket held (as a prescribed sprocket speed), and driven by the
@@ -334,6 +504,55 @@ pub fn evaluate(f: &Figures, ride_tolerance: f64, max_resolution: f64) -> Vec<Ch
         "eigen-analysis, engine-driven",
         f.eigen_driven.as_ref(),
     );
+    // (a) the third mode of the vertical plane about the moving state (issue 12, item 4)
+    third_mode_checks(&mut c, f);
+    // (a) the bounce of each eigen-analysis against the measured figure (issue 12, item 2)
+    for (id, what, e) in [
+        (
+            "a.modes.bounce_measured",
+            "eigen-analysis",
+            f.eigen.as_ref(),
+        ),
+        (
+            "a.driven.bounce_measured",
+            "eigen-analysis, engine-driven",
+            f.eigen_driven.as_ref(),
+        ),
+    ] {
+        let rule = format!(
+            "bounce ({what}) within {:.0} % of the measured vertical natural frequency",
+            100.0 * MEASURED_BOUNCE_TOLERANCE
+        );
+        c.push(match (e, f.measured_bounce) {
+            (None, _) => skipped(id, &rule, "eigen-analysis not run"),
+            (Some(_), None) => skipped(id, &rule, "the vehicle file gives no reference.bounce_hz"),
+            (Some(e), Some(fm)) => match e.bounce() {
+                None => Check {
+                    id: id.into(),
+                    rule,
+                    status: Status::Inconclusive,
+                    measured: "bounce mode not found".into(),
+                },
+                Some(b) => {
+                    let rel = b.frequency / fm - 1.0;
+                    Check {
+                        id: id.into(),
+                        rule,
+                        status: if rel.abs() <= MEASURED_BOUNCE_TOLERANCE {
+                            Status::Pass
+                        } else {
+                            Status::Fail
+                        },
+                        measured: format!(
+                            "{:.3} Hz against {fm:.3} Hz measured ({:+.1} %)",
+                            b.frequency,
+                            100.0 * rel
+                        ),
+                    }
+                }
+            },
+        });
+    }
     // (a) spectra of the runs
     if f.runs.is_empty() {
         for (id, rule) in [
@@ -545,28 +764,68 @@ pub fn eigen_figures(
     settle: f64,
     engine_driven: bool,
 ) -> Result<EigenFigures> {
+    eigen_figures_driving(vehicle, settle, engine_driven, None).map(|(e, _)| e)
+}
+
+/// The eigen-analysis about the moving state: after settling, the sprocket speed for
+/// `speed` [m/s] with a smooth start over `ramp` [s], linearised after `time` [s] of driving on
+/// flat ground (issue 12, item 4). Returns the figures and the hull's speed then [m/s].
+pub fn moving_eigen_figures(
+    vehicle: &tankdyn_spec::VehicleSpec,
+    settle: f64,
+    speed: f64,
+    ramp: f64,
+    time: f64,
+) -> Result<(EigenFigures, f64)> {
+    eigen_figures_driving(vehicle, settle, false, Some((speed, ramp, time)))
+}
+
+fn eigen_figures_driving(
+    vehicle: &tankdyn_spec::VehicleSpec,
+    settle: f64,
+    engine_driven: bool,
+    driving: Option<(f64, f64, f64)>,
+) -> Result<(EigenFigures, f64)> {
     use tankdyn_tracked::HullDof;
     let t0 = Instant::now();
-    let course = tankdyn_terrain::Course::flat(60.0).map_err(|e| SimError::run(e.to_string()))?;
+    let params =
+        TrackedParams::from_vehicle(vehicle).map_err(|e| SimError::input(e.to_string()))?;
+    // flat ground for the distance driven, the vehicle and a margin
+    let length = 60.0 + driving.map_or(0.0, |(v, _, t)| v * t);
+    let course = tankdyn_terrain::Course::flat(length).map_err(|e| SimError::run(e.to_string()))?;
+    let drive = match driving {
+        Some((v, ramp, _)) => {
+            tankdyn_tracked::Drive::SprocketSpeed(tankdyn_tracked::TimeTable::smooth_ramp(
+                v / params.pitch_radius(vehicle.track.pitch),
+                ramp,
+            ))
+        }
+        None if engine_driven => {
+            tankdyn_tracked::Drive::SprocketTorque(tankdyn_tracked::TimeTable::constant(0.0))
+        }
+        None => tankdyn_tracked::Drive::Locked,
+    };
     let mut tm = tankdyn_tracked::build(
         vehicle,
         &course,
         BuildOptions {
-            params: TrackedParams::from_vehicle(vehicle)
-                .map_err(|e| SimError::input(e.to_string()))?,
+            params,
             start_x: 20.0,
             settle_time: settle,
-            drive: if engine_driven {
-                tankdyn_tracked::Drive::SprocketTorque(tankdyn_tracked::TimeTable::constant(0.0))
-            } else {
-                tankdyn_tracked::Drive::Locked
-            },
+            drive,
             ..Default::default()
         },
     )
     .map_err(|e| SimError::run(format!("building the multibody model: {e}")))?;
     tm.settle(false)
         .map_err(|e| SimError::run(format!("settling for the eigen-analysis: {e}")))?;
+    let mut speed = 0.0;
+    if let Some((_, _, t)) = driving {
+        let mut rec = tankdyn_core::MemoryRecorder::default();
+        tm.run(t, &mut rec, tankdyn_tracked::run::RunOptions::default())
+            .map_err(|e| SimError::run(format!("driving before the eigen-analysis: {e}")))?;
+        speed = tm.outputs().speed;
+    }
     let report = tankdyn_tracked::hull_modes(&mut tm, 0.3, 4.0, 0.5)
         .map_err(|e| SimError::run(format!("eigen-analysis: {e}")))?;
     let hull_modes = report
@@ -590,12 +849,15 @@ pub fn eigen_figures(
             }
         })
         .collect();
-    Ok(EigenFigures {
-        settle_time: settle,
-        coordinates: report.coordinates,
-        hull_modes,
-        wall_seconds: t0.elapsed().as_secs_f64(),
-    })
+    Ok((
+        EigenFigures {
+            settle_time: settle,
+            coordinates: report.coordinates,
+            hull_modes,
+            wall_seconds: t0.elapsed().as_secs_f64(),
+        },
+        speed,
+    ))
 }
 
 fn class_d_run(
@@ -682,6 +944,12 @@ pub fn validate(a: &Settings) -> Result<()> {
         if !(s.is_finite() && s > 0.0) {
             p.push(format!("--psd-segment: must be > 0 s (got {s})"));
         }
+    }
+    if !(a.moving_time.is_finite() && a.moving_time >= 0.0 && a.moving_time <= 60.0) {
+        p.push(format!(
+            "--moving-time: must lie in [0, 60] s (got {})",
+            a.moving_time
+        ));
     }
     if !(a.ride_tolerance.is_finite() && a.ride_tolerance > 0.0) {
         p.push(format!(
@@ -841,12 +1109,16 @@ fn compute(
         .map_err(|e| SimError::io(format!("cannot create {}", out.display()), e))?;
     enum Job {
         Modes(bool),
+        Moving(usize, f64),
         Run(usize, f64),
     }
     let mut jobs: Vec<Job> = Vec::new();
     if !a.skip_modes {
         jobs.push(Job::Modes(false));
         jobs.push(Job::Modes(true));
+        if !a.skip_moving {
+            jobs.extend(a.speeds.iter().enumerate().map(|(i, &v)| Job::Moving(i, v)));
+        }
     }
     if !a.skip_runs {
         jobs.extend(a.speeds.iter().enumerate().map(|(i, &v)| Job::Run(i, v)));
@@ -863,6 +1135,8 @@ fn compute(
     let eigen: Mutex<Option<Result<EigenFigures>>> = Mutex::new(None);
     let eigen_driven: Mutex<Option<Result<EigenFigures>>> = Mutex::new(None);
     let runs: Mutex<Vec<Option<Result<RunFigures>>>> =
+        Mutex::new((0..a.speeds.len()).map(|_| None).collect());
+    let moving: Mutex<Vec<Option<Result<MovingEigenFigures>>>> =
         Mutex::new((0..a.speeds.len()).map(|_| None).collect());
     std::thread::scope(|scope| {
         for _ in 0..threads {
@@ -884,6 +1158,29 @@ fn compute(
                             p.finish();
                             let slot = if driven { &eigen_driven } else { &eigen };
                             *slot.lock().unwrap() = Some(r);
+                        }
+                        Job::Moving(i, v) => {
+                            let mut p = progress.job(
+                                &format!(
+                                    "eigen-analysis driving at {v} km/h: settling, driving, linearising, modes"
+                                ),
+                                0.0,
+                            );
+                            let r = moving_eigen_figures(
+                                &vehicle.spec,
+                                a.settle,
+                                v / 3.6,
+                                a.ramp,
+                                a.ramp + a.moving_time,
+                            )
+                            .map(|(figures, speed)| MovingEigenFigures {
+                                speed_kmh: v,
+                                drive_time: a.ramp + a.moving_time,
+                                speed,
+                                figures,
+                            });
+                            p.finish();
+                            moving.lock().unwrap()[i] = Some(r);
                         }
                         Job::Run(i, v) => {
                             let mut p = progress.job(&format!("{v} km/h"), a.duration);
@@ -909,11 +1206,17 @@ fn compute(
     for r in runs.into_inner().unwrap().into_iter().flatten() {
         rfs.push(r?);
     }
+    let mut eigen_moving = Vec::new();
+    for r in moving.into_inner().unwrap().into_iter().flatten() {
+        eigen_moving.push(r.map_err(|e| e.context("S1.13 eigen-analysis about the moving state"))?);
+    }
     Ok(Figures {
         vehicle: vehicle.spec.name.clone(),
         eigen,
         eigen_driven,
         ride: rf,
+        eigen_moving,
+        measured_bounce: vehicle.spec.reference.bounce_hz,
         runs: rfs,
     })
 }

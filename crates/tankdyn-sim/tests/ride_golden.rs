@@ -19,45 +19,56 @@ use tankdyn_core::MemoryRecorder;
 use tankdyn_sim::ride::simulate;
 
 /// (scenario, fingerprint of the samples, RMS gun elevation error [mrad] of the summary).
+///
+/// Re-pinned for issue 12, item 2 (the ride model's body carries the running gear and track
+/// that move with the hull, `VehicleSpec::ride_body`, and the road arm is calibrated again
+/// on it, 0.335 → 0.3169 m; the armament takes the hull motion at the ride body's CG): every
+/// ride output changes. The pinned values are the new code's, and the simulate/stepper
+/// agreement bit for bit (the other half of this test) held through the change. RMS gun
+/// elevation errors before → after [mrad]: class D 20 km/h 0.5533 → 0.5528, platform 0.1107 →
+/// 0.1103, half-round 0.6476 → 0.6464, sine roll 0.02454 → 0.02501 (+1.9 %: the roll mode
+/// 1.866 → 1.803 Hz), stabiliser on/off/ff 0.5567/7.923/0.1173 → 0.5562/7.929/0.1173, stab
+/// platform 0.1107 → 0.1104, slew 0.5208 → 0.5200, ratio 0.4634 → 0.4629.
 const BEFORE: [(&str, u64, f64); 10] = [
     (
         "t72_class_d_20kmh",
-        0xa183b5e8da09a1ee,
-        5.533053373799546e-1,
+        0x5154d1058314434f,
+        5.527892845465936e-1,
     ),
-    ("t72_platform", 0x129c1c9512df1941, 1.1066221327127451e-1),
-    ("t72_half_round", 0x7e00815b5552bb48, 6.475952832579787e-1),
-    ("t72_sine_roll", 0x70c7630121d86bc4, 2.4540397444663332e-2),
+    ("t72_platform", 0xbb31bd8ce84cf7da, 1.1034586684489117e-1),
+    ("t72_half_round", 0x17aab9f0d086cd8a, 6.464253129512694e-1),
+    ("t72_sine_roll", 0x074d6b6a2b0a883a, 2.501356967094677e-2),
     (
         "t72_stab_class_d_on",
-        0x3a570d5f74a0294b,
-        5.566862378679529e-1,
+        0xbf39b49ac40c0d9a,
+        5.561640526989912e-1,
     ),
     (
         "t72_stab_class_d_off",
-        0xf75c2997daedd4a2,
-        7.923005275228458e0,
+        0xf95793ea5a6be893,
+        7.928771829871625e0,
     ),
     (
         "t72_stab_class_d_ff",
-        0xc2e50b3c416c52f3,
-        1.1733228378840295e-1,
+        0xef533f73092a75ec,
+        1.1728791389620134e-1,
     ),
     (
         "t72_stab_platform",
-        0xb1120e2a00410a53,
-        1.1070831138779301e-1,
+        0x46f87284f67b242f,
+        1.1039192157716848e-1,
     ),
-    ("t72_stab_slew", 0x26242027bda36020, 5.208476812652318e-1),
-    ("t72_stab_ratio", 0x78e2e49c8b7e4939, 4.634343544504364e-1),
+    ("t72_stab_slew", 0xc1bac6ed82903268, 5.200441567685096e-1),
+    ("t72_stab_ratio", 0x06f9fd9515a59a0f, 4.62871215512546e-1),
 ];
 
 /// Fingerprint of the stabilisation-ratio points of `t72_stab_ratio` before the change.
-const RATIO_BEFORE: u64 = 0x8cb6daebc4871ef7;
+const RATIO_BEFORE: u64 = 0x8d223a74222b7c8c;
 
 #[test]
 fn shipped_scenarios_give_the_samples_of_before() {
     assert_eq!(BEFORE.map(|b| b.0), RIDE_SCENARIOS);
+    let mut mismatches = Vec::new();
     for (name, before, rms_before) in BEFORE {
         let sc = Ride::load(name, &[]);
 
@@ -103,11 +114,15 @@ fn shipped_scenarios_give_the_samples_of_before() {
             stepper_summary.gun_elev_error_mrad.rms.to_bits(),
             rms.to_bits()
         );
-        assert_eq!(
-            f.0, before,
-            "{name}: the samples differ from those before the change"
+        // every scenario's figures are printed, so that a changed model's new figures can be
+        // read off one run (and re-derived, not copied blindly)
+        eprintln!(
+            "(\"{name}\", {:#018x}, {rms:e}), // before {before:#018x}, {rms_before:e}",
+            f.0
         );
-        assert_eq!(rms, rms_before, "{name}: RMS gun elevation error");
+        if f.0 != before || rms != rms_before {
+            mismatches.push(name);
+        }
 
         let (m, run) = (&sc.arm().model, &sc.arm().run);
         if let Some(r) = &run.ratio {
@@ -124,9 +139,19 @@ fn shipped_scenarios_give_the_samples_of_before() {
                     f.push(v);
                 }
             }
-            assert_eq!(f.0, RATIO_BEFORE, "{name}: stabilisation ratio");
+            eprintln!(
+                "{name}: ratio fingerprint {:#018x} (before {RATIO_BEFORE:#018x})",
+                f.0
+            );
+            if f.0 != RATIO_BEFORE {
+                mismatches.push("stabilisation ratio");
+            }
         }
     }
+    assert!(
+        mismatches.is_empty(),
+        "the samples differ from those pinned for {mismatches:?} (new figures above)"
+    );
 }
 
 /// The armament is driven one-way by the hull: the ride channels of the T-72 on the class D

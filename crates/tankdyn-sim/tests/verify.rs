@@ -115,3 +115,88 @@ fn the_engine_driven_analysis_is_judged_on_its_own_ids() {
         "the held case is judged apart"
     );
 }
+
+#[test]
+fn the_bounce_is_judged_against_the_measured_figure_within_3_percent() {
+    // figures without the measured value (an older verify.json): skipped, not a pass
+    let mut f = figures(1.10, "pitch", [0.3, 0.9, 1.4], 0.1);
+    assert_eq!(status(&f, "a.modes.bounce_measured"), Status::Skipped);
+    f.measured_bounce = Some(1.51);
+    // 1.378 against 1.51 Hz: −8.7 % (the bounce before the ride body carried the running gear)
+    assert_eq!(status(&f, "a.modes.bounce_measured"), Status::Fail);
+    // 1.506 Hz (after): −0.3 %; 1.466 and 1.555 Hz: −2.9 % and +3.0 %, still inside; 1.46 and
+    // 1.56 Hz: −3.3 % and +3.3 %, outside
+    for (hz, want) in [
+        (1.506, Status::Pass),
+        (1.466, Status::Pass),
+        (1.46, Status::Fail),
+        (1.555, Status::Pass),
+        (1.56, Status::Fail),
+    ] {
+        f.eigen.as_mut().unwrap().hull_modes[1].frequency = hz;
+        assert_eq!(status(&f, "a.modes.bounce_measured"), want, "{hz} Hz");
+    }
+    // the engine-driven analysis is judged on its own id
+    assert_eq!(status(&f, "a.driven.bounce_measured"), Status::Skipped);
+    let mut driven = f.eigen.clone().unwrap();
+    driven.hull_modes[1].frequency = 1.524;
+    f.eigen_driven = Some(driven);
+    assert_eq!(status(&f, "a.driven.bounce_measured"), Status::Pass);
+}
+
+#[test]
+fn the_third_vertical_plane_mode_is_reported_per_speed_and_must_change_with_it() {
+    use tankdyn_sim::verify::MovingEigenFigures;
+    let mut f = figures(1.10, "pitch", [0.3, 0.9, 1.4], 0.1);
+    // not computed (an older verify.json, or --skip-moving): skipped, not a pass
+    assert_eq!(status(&f, "a.moving.third_changes"), Status::Skipped);
+    // the modes of a moving state: pitch, a yaw mode (not in the vertical plane), bounce, an
+    // over-damped pitch+surge pair member (ζ = 1: not oscillatory) and the third
+    let base = f.eigen.clone().unwrap();
+    let moving = |v: f64, third: f64| {
+        let mut e = base.clone();
+        let mut yaw = e.hull_modes[0].clone();
+        yaw.kind = "yaw".into();
+        yaw.frequency = 1.2;
+        let mut overdamped = e.hull_modes[0].clone();
+        overdamped.frequency = 1.6;
+        overdamped.damping_ratio = 1.0;
+        let mut t = e.hull_modes[0].clone();
+        t.kind = "pitch".into();
+        t.frequency = third;
+        t.damping_ratio = 0.14;
+        e.hull_modes.insert(1, yaw);
+        e.hull_modes.push(overdamped);
+        e.hull_modes.push(t);
+        MovingEigenFigures {
+            speed_kmh: v,
+            drive_time: 3.0,
+            speed: v / 3.6,
+            figures: e,
+        }
+    };
+    // the shipped model's figures (docs/tracked.md): 2.148, 2.021, 1.836 Hz — a 17 % spread
+    f.eigen_moving = vec![
+        moving(10.0, 2.148),
+        moving(20.0, 2.021),
+        moving(30.0, 1.836),
+    ];
+    for v in [10, 20, 30] {
+        let id = format!("a.moving.third@{v}kmh");
+        assert_eq!(status(&f, &id), Status::Pass, "{id}");
+    }
+    let checks = evaluate(&f, 0.15, 0.25);
+    let c = checks
+        .iter()
+        .find(|c| c.id == "a.moving.third@20kmh")
+        .unwrap();
+    assert!(c.measured.starts_with("2.021 Hz"), "{}", c.measured);
+    assert_eq!(status(&f, "a.moving.third_changes"), Status::Pass);
+    // 2.00, 2.05, 2.09 Hz: a 4.5 % spread does not count as a change
+    f.eigen_moving = vec![moving(10.0, 2.0), moving(20.0, 2.05), moving(30.0, 2.09)];
+    assert_eq!(status(&f, "a.moving.third_changes"), Status::Fail);
+    // a speed without a third mode: that row and the change are inconclusive
+    f.eigen_moving[1].figures.hull_modes.pop();
+    assert_eq!(status(&f, "a.moving.third@20kmh"), Status::Inconclusive);
+    assert_eq!(status(&f, "a.moving.third_changes"), Status::Inconclusive);
+}

@@ -650,22 +650,199 @@ impl VehicleSpec {
         if let Some(g) = &self.gun {
             bodies.push(g.body());
         }
-        let m: f64 = bodies.iter().map(|b| b.mass).sum();
-        let mut cg = [0.0; 3];
-        for b in &bodies {
-            for k in 0..3 {
-                cg[k] += b.mass * b.cg[k] / m;
+        combine(
+            &bodies
+                .iter()
+                .map(|b| (b.mass, b.cg, b.inertia.matrix()))
+                .collect::<Vec<_>>(),
+        )
+    }
+
+    /// The parts of the running gear and track that move with the hull in its ride motions,
+    /// each as an equivalent mass (DERIVED from the file, `docs/MODEL.md` §2.3): the part's
+    /// kinetic energy when the hull moves and the ground stays is that of `mass` moving rigidly
+    /// with the hull at `at` (hull frame), `length` [m] the extent along x of a track part (a
+    /// uniform line, for its pitch and yaw inertia; 0 for a point). The rule, per side:
+    ///
+    /// * sprocket, idler with its crank, support rollers: on axles in the hull, the whole mass
+    ///   at the centre;
+    /// * road arm (length R, static angle β below the horizontal, trailing) and road wheel:
+    ///   the wheel's contact stays on the track on the ground and the hull does not surge (the
+    ///   ride model has no surge; the held track restrains it), so a vertical hull velocity v
+    ///   at the pivot turns the arm at v/(R cos β) and moves the wheel centre fore-aft at
+    ///   v·tan β, the wheel rolling on the track. A uniform bar (centre velocity (v tan β, v)/2,
+    ///   inertia m R²/12) has the kinetic energy of 1/(3 cos² β) of its mass moving at v, at
+    ///   the pivot; a disc wheel (J = m r²/2) rolling at v tan β that of 1.5 tan² β of its
+    ///   mass, at the wheel centre;
+    /// * track: the bottom run between the first and last road wheel (and its wraps round
+    ///   those two wheels) lies on the ground, none; each span between an end road wheel and
+    ///   the sprocket or idler moves linearly from the ground to the hull — a third of its
+    ///   mass at its upper end; the rest (the top run and the wraps round the sprocket and the
+    ///   idler) moves with the hull, the whole mass, as a line from the sprocket to the idler
+    ///   at the top run's height.
+    ///
+    /// Lengths on the pin path (pitch radius p/(2 sin(π/n)) at the sprocket, tyre radius plus
+    /// the shoe's guide offset elsewhere); the track's mass per length is shoe mass / pitch.
+    /// Empty without the running gear's geometry (`[multibody]`): the ride body is then the
+    /// hull, turret and gun.
+    pub fn ride_shares(&self) -> Vec<RideShare> {
+        let Some(mb) = &self.multibody else {
+            return Vec::new();
+        };
+        let rg = &self.running_gear;
+        let p = self.track.pitch;
+        let g_ofs = mb.shoe.guide_offset;
+        let r_sprocket = p / (2.0 * (std::f64::consts::PI / mb.sprocket.teeth.max(3) as f64).sin());
+        let r_wheel = self.suspension.road_wheel.radius + g_ofs;
+        let r_idler = mb.idler.radius + g_ofs;
+        let wheels = self.wheels();
+        let mut out = Vec::new();
+        for (left, shoes) in [
+            (true, self.track.shoes),
+            (false, self.track.shoes_right.unwrap_or(self.track.shoes)),
+        ] {
+            let side: Vec<&Wheel> = wheels
+                .iter()
+                .filter(|w| (w.centre[1] >= 0.0) == left)
+                .collect();
+            if side.is_empty() {
+                continue;
             }
+            let y = side[0].centre[1];
+            let name = if left { "L" } else { "R" };
+            let sc = mb.sprocket.centre;
+            let ic = mb.idler.centre;
+            for (part, m, x, z) in [
+                ("sprocket", rg.sprocket_mass, sc[0], sc[1]),
+                ("idler", rg.idler_mass, ic[0], ic[1]),
+            ] {
+                out.push(RideShare {
+                    part: format!("{name} {part}"),
+                    mass: m,
+                    fraction: 1.0,
+                    at: [x, y, z],
+                    length: 0.0,
+                });
+            }
+            let mut r_roller_top = f64::NEG_INFINITY;
+            if let Some(r) = &mb.rollers {
+                let xs = if left {
+                    &r.x
+                } else {
+                    r.x_right.as_ref().unwrap_or(&r.x)
+                };
+                for (k, &x) in xs.iter().take(rg.rollers as usize).enumerate() {
+                    out.push(RideShare {
+                        part: format!("{name} roller {}", k + 1),
+                        mass: rg.roller_mass,
+                        fraction: 1.0,
+                        at: [x, y, r.z],
+                        length: 0.0,
+                    });
+                }
+                if rg.rollers > 0 {
+                    r_roller_top = r.z + r.radius + g_ofs;
+                }
+            }
+            for w in &side {
+                if let Some(a) = self.suspension.stations[w.station].arm {
+                    let (fa, fw) = arm_and_wheel_fractions(&a);
+                    out.push(RideShare {
+                        part: format!("{name} arm {}", w.label),
+                        mass: a.mass,
+                        fraction: fa,
+                        at: [
+                            w.centre[0] + a.length * a.angle.cos(),
+                            y,
+                            w.centre[2] + a.length * a.angle.sin(),
+                        ],
+                        length: 0.0,
+                    });
+                    out.push(RideShare {
+                        part: format!("{name} road wheel {}", w.label),
+                        mass: self.suspension.road_wheel.mass,
+                        fraction: fw,
+                        at: w.centre,
+                        length: 0.0,
+                    });
+                }
+            }
+            // track: the end road wheels, the spans to the sprocket and the idler
+            let front = side
+                .iter()
+                .max_by(|a, b| a.centre[0].total_cmp(&b.centre[0]))
+                .unwrap();
+            let rear = side
+                .iter()
+                .min_by(|a, b| a.centre[0].total_cmp(&b.centre[0]))
+                .unwrap();
+            let (x_f, z_f) = (front.centre[0], front.centre[2]);
+            let (x_r, z_r) = (rear.centre[0], rear.centre[2]);
+            let bottom = x_f - x_r;
+            // lower common tangent from an end wheel to the sprocket or idler: its length and
+            // the angle it turns the track off the ground (the wrap round the end wheel)
+            let span = |(xw, zw): (f64, f64), (xc, zc): (f64, f64), rc: f64| {
+                let d = ((xc - xw).powi(2) + (zc - zw).powi(2)).sqrt();
+                let len = (d * d - (rc - r_wheel).powi(2)).max(0.0).sqrt();
+                let rise = ((zc - zw).atan2((xc - xw).abs()) + ((rc - r_wheel) / d).asin())
+                    .clamp(0.0, std::f64::consts::PI);
+                (len, rise * r_wheel)
+            };
+            let sprocket_front = (sc[0] - x_f).abs() < (sc[0] - x_r).abs();
+            let (w_s, w_i) = if sprocket_front {
+                ((x_f, z_f), (x_r, z_r))
+            } else {
+                ((x_r, z_r), (x_f, z_f))
+            };
+            let (l_s, wrap_s) = span(w_s, (sc[0], sc[1]), r_sprocket);
+            let (l_i, wrap_i) = span(w_i, (ic[0], ic[1]), r_idler);
+            let mass_per_length = self.track.shoe_mass / p;
+            let total = shoes as f64 * p;
+            let rest = (total - bottom - wrap_s - wrap_i - l_s - l_i).max(0.0);
+            for (part, len, x, z) in [
+                ("track span at the sprocket", l_s, sc[0], sc[1]),
+                ("track span at the idler", l_i, ic[0], ic[1]),
+            ] {
+                out.push(RideShare {
+                    part: format!("{name} {part}"),
+                    mass: mass_per_length * len,
+                    fraction: 1.0 / 3.0,
+                    at: [x, y, z],
+                    length: 0.0,
+                });
+            }
+            let z_top = (sc[1] + r_sprocket).max(ic[1] + r_idler).max(r_roller_top);
+            out.push(RideShare {
+                part: format!("{name} track top run and wraps"),
+                mass: mass_per_length * rest,
+                fraction: 1.0,
+                at: [0.5 * (sc[0] + ic[0]), y, z_top],
+                length: (sc[0] - ic[0]).abs(),
+            });
         }
-        let mut j = [[0.0; 3]; 3];
-        for b in &bodies {
-            let i = b.inertia.matrix();
-            let d = [b.cg[0] - cg[0], b.cg[1] - cg[1], b.cg[2] - cg[2]];
-            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            for r in 0..3 {
-                for s in 0..3 {
-                    let delta = if r == s { 1.0 } else { 0.0 };
-                    j[r][s] += i[r][s] + b.mass * (d2 * delta - d[r] * d[s]);
+        out
+    }
+
+    /// The ride model's rigid body (DERIVED): hull, turret and gun ([`Self::sprung_body`])
+    /// with the running gear's and track's equivalent masses ([`Self::ride_shares`]); mass
+    /// [kg], CG [m] and inertia tensor about that CG [kg·m²].
+    pub fn ride_body(&self) -> (f64, [f64; 3], [[f64; 3]; 3]) {
+        let (m0, cg0, j0) = self.sprung_body();
+        let mut bodies = vec![(m0, cg0, j0)];
+        for s in self.ride_shares() {
+            let m = s.mass * s.fraction;
+            let jl = m * s.length * s.length / 12.0;
+            bodies.push((m, s.at, [[0.0, 0.0, 0.0], [0.0, jl, 0.0], [0.0, 0.0, jl]]));
+        }
+        let (m, cg, mut j) = combine(&bodies);
+        // the two sides' shares mirror each other: a product of inertia or a lateral CG
+        // offset they leave at round-off level is zero (the ride model refuses products
+        // between 0 and 1e-6 kg·m²)
+        let scale = j[0][0] + j[1][1] + j[2][2];
+        for r in 0..3 {
+            for c in 0..3 {
+                if r != c && (j[r][c] - j0[r][c]).abs() < 1e-12 * scale {
+                    j[r][c] = j0[r][c];
                 }
             }
         }
@@ -675,7 +852,7 @@ impl VehicleSpec {
     /// The turret and gun bodies as the armament model takes them; `None` without both.
     pub fn armament_geometry(&self) -> Option<tankdyn_armament::Geometry> {
         let (t, g) = (self.turret.as_ref()?, self.gun.as_ref()?);
-        let (_, cg, _) = self.sprung_body();
+        let (_, cg, _) = self.ride_body();
         Some(tankdyn_armament::Geometry {
             turret_mass: t.mass,
             turret_cg: t.cg,
@@ -716,11 +893,34 @@ impl VehicleSpec {
             + 2.0 * (rg.sprocket_mass + rg.idler_mass + rg.rollers as f64 * rg.roller_mass)
     }
 
+    /// Per wheel (in [`Self::wheels`] order), the static load its spring carries at the arm's
+    /// pivot [N]: the ride model's static load ([`Self::ride3`]) less the weight of that
+    /// station's arm and wheel equivalents in the ride body ([`Self::ride_shares`]: kinetic
+    /// equivalents, which the spring does not carry statically; the arm's own weight is
+    /// added by the multibody model, half of it at the pivot). The track spans' third in the
+    /// ride body against the half of their weight the hull carries statically is not
+    /// corrected (0.2 % of a T-72 wheel load).
+    pub fn pivot_static_loads(&self) -> Vec<f64> {
+        let (_, loads) = self.ride3();
+        let has_shares = self.multibody.is_some();
+        self.wheels()
+            .iter()
+            .zip(loads)
+            .map(|(w, f)| match self.suspension.stations[w.station].arm {
+                Some(a) if has_shares => {
+                    let (fa, fw) = arm_and_wheel_fractions(&a);
+                    f - STANDARD_GRAVITY * (fa * a.mass + fw * self.suspension.road_wheel.mass)
+                }
+                _ => f,
+            })
+            .collect()
+    }
+
     /// The seed-000 ride model this vehicle reduces to: the sprung body on vertical wheel
     /// springs and dampers linearised about static equilibrium (see `docs/MODEL.md` §2.3).
     /// Returns the parameters and, per wheel, its static load [N].
     pub fn ride3(&self) -> (RideParams, Vec<f64>) {
-        let (m, cg, j) = self.sprung_body();
+        let (m, cg, j) = self.ride_body();
         let wheels = self.wheels();
         let n = wheels.len();
         let g = STANDARD_GRAVITY;
@@ -767,6 +967,50 @@ impl VehicleSpec {
         }
         (params, loads)
     }
+}
+
+/// Mass [kg], CG [m] and inertia tensor about that CG [kg·m²] of rigid bodies given as (mass,
+/// CG, inertia tensor about their own CG), by the parallel-axis theorem.
+fn combine(bodies: &[(f64, [f64; 3], [[f64; 3]; 3])]) -> (f64, [f64; 3], [[f64; 3]; 3]) {
+    let m: f64 = bodies.iter().map(|b| b.0).sum();
+    let mut cg = [0.0; 3];
+    for b in bodies {
+        for k in 0..3 {
+            cg[k] += b.0 * b.1[k] / m;
+        }
+    }
+    let mut j = [[0.0; 3]; 3];
+    for (mb, c, i) in bodies {
+        let d = [c[0] - cg[0], c[1] - cg[1], c[2] - cg[2]];
+        let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        for r in 0..3 {
+            for s in 0..3 {
+                let delta = if r == s { 1.0 } else { 0.0 };
+                j[r][s] += i[r][s] + mb * (d2 * delta - d[r] * d[s]);
+            }
+        }
+    }
+    (m, cg, j)
+}
+
+/// The fractions of a road arm's and of its road wheel's mass the ride body carries
+/// ([`VehicleSpec::ride_shares`]): 1/(3 cos² β) and 1.5 tan² β for a uniform bar and a disc.
+fn arm_and_wheel_fractions(a: &ArmSpec) -> (f64, f64) {
+    let (c, t) = (a.angle.cos(), a.angle.tan());
+    (1.0 / (3.0 * c * c), 1.5 * t * t)
+}
+
+/// A part of the running gear or track that moves with the hull in the ride model
+/// ([`VehicleSpec::ride_shares`]): its mass [kg], the fraction of it the ride body carries
+/// (the part's kinetic energy over that of its mass moving rigidly with the hull) [-], where
+/// (hull frame) [m], and its extent along x [m] (0: a point).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RideShare {
+    pub part: String,
+    pub mass: f64,
+    pub fraction: f64,
+    pub at: [f64; 3],
+    pub length: f64,
 }
 
 /// Vertical wheel rate [N/m] and damping [N·s/m] of a station carrying static load `f` [N].

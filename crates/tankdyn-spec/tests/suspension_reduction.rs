@@ -61,13 +61,15 @@ fn arm_spring_reduces_to_the_vertical_wheel_rate_of_its_geometry() {
     let st = v.spec.suspension.stations[0].clone();
     let arm = st.arm.unwrap();
     let kt = st.spring.torsion_bar.unwrap().rate();
-    // Hand values (R = 0.335 m, β = 0.35 rad, k_t = 28 673.07 N·m/rad): R cos β = 0.314690 m,
-    // k_t/(R cos β)² = 289 540 N/m; at F = 30 kN the lever's change under load takes
-    // F tan β/(R cos β) = 30 000·0.365028/0.314690 = 34 799 N/m off: k = 254 741 N/m.
+    // Hand values (R = 0.3169 m CALIBRATED, β = 0.35 rad, k_t = 28 673.07 N·m/rad):
+    // R cos β = 0.3169·0.939373 = 0.297687 m, k_t/(R cos β)² = 28 673.07/0.0886177 =
+    // 323 559 N/m; at F = 30 kN the lever's change under load takes
+    // F tan β/(R cos β) = 30 000·0.365028/0.297687 = 36 786 N/m off: k = 286 773 N/m.
+    // (R = 0.335 m before the ride body: 289 540 and 254 741 N/m.)
     let (k0, _) = station_rates(&st, 0.0);
     let (k30, _) = station_rates(&st, 30_000.0);
-    assert!((k0 - 289_540.1).abs() < 1.0, "unloaded wheel rate {k0}");
-    assert!((k30 - 254_741.2).abs() < 1.0, "wheel rate at 30 kN {k30}");
+    assert!((k0 - 323_559.3).abs() < 1.0, "unloaded wheel rate {k0}");
+    assert!((k30 - 286_772.8).abs() < 1.0, "wheel rate at 30 kN {k30}");
     // The same from the geometry: a central difference of F(u), for several loads and angles
     // (β < 0: the wheel above the pivot's horizontal — the geometric term changes sign).
     for beta in [0.35, 0.6, -0.2] {
@@ -90,7 +92,7 @@ fn arm_spring_reduces_to_the_vertical_wheel_rate_of_its_geometry() {
     let (ride, loads) = v.spec.ride3();
     for (w, f) in ride.wheels.iter().zip(&loads) {
         let k_hand =
-            kt / (0.335f64 * 0.35f64.cos()).powi(2) - f * 0.35f64.tan() / (0.335 * 0.35f64.cos());
+            kt / (0.3169f64 * 0.35f64.cos()).powi(2) - f * 0.35f64.tan() / (0.3169 * 0.35f64.cos());
         assert!((w.k - k_hand).abs() < 1e-6 * k_hand, "{} vs {k_hand}", w.k);
     }
 }
@@ -100,15 +102,15 @@ fn dampers_reduce_to_the_wheel_by_the_lever_squared() {
     let v = t72();
     let st = v.spec.suspension.stations[0].clone();
     // The T-72's rotary vane damper 3000 N·m·s/rad: F = T/(R cos β), α̇ = u̇/(R cos β), so
-    // c = 3000/0.314690² = 30 293.9 N·s/m.
+    // c = 3000/0.297687² = 33 853.3 N·s/m (30 293.9 N·s/m with the former R = 0.335 m).
     let (_, c) = station_rates(&st, 25_000.0);
     assert!(
-        (c - 30_293.94).abs() < 0.01,
+        (c - 33_853.29).abs() < 0.01,
         "rotary damper at the wheel {c}"
     );
     // S1.4's T_c = i² c' α̇ with c' = 1.2·10⁵ N·s/m, i = 0.25 m/rad: c_r = 7500 N·m·s/rad,
-    // at the wheel 7500/0.314690² = 75 734.8 N·s/m; plus a rotary damping of the spring
-    // element of 500 N·m·s/rad: 500/0.099030 = 5 049.0 N·s/m.
+    // at the wheel 7500/0.297687² = 84 633.2 N·s/m; plus a rotary damping of the spring
+    // element of 500 N·m·s/rad: 500/0.0886177 = 5 642.2 N·s/m.
     let s = StationSpec {
         damper: Some(DamperSpec {
             c_prime: Some(1.2e5),
@@ -123,7 +125,7 @@ fn dampers_reduce_to_the_wheel_by_the_lever_squared() {
     };
     let (_, c) = station_rates(&s, 25_000.0);
     assert!(
-        (c - (75_734.85 + 5_048.99)).abs() < 0.05,
+        (c - (84_633.23 + 5_642.22)).abs() < 0.05,
         "S1.4 damper + spring damping at the wheel {c}"
     );
     // A damper given at the wheel is taken as is; a station without one has none.

@@ -283,12 +283,20 @@ fn main() {
             .find(|x| x.frequency == m.frequency && x.damping_ratio == m.damping_ratio)
             .and_then(|x| energy_by_group(&tm, &lin, x))
         {
-            let total: f64 = e.iter().map(|(_, x)| x).sum();
+            let total: f64 = e.iter().map(|(_, x, _, _)| x).sum();
             let line: Vec<String> = e
                 .iter()
-                .map(|(n, x)| format!("{n} {:.3}", x / total))
+                .map(|(n, x, _, _)| format!("{n} {:.3}", x / total))
                 .collect();
             println!("  kinetic energy: {}", line.join(", "));
+            // each group's kinetic energy against what it would have moving rigidly with the
+            // hull (its velocity ratio², the fraction a ride model's sprung mass would carry),
+            // and the share of the group's energy in fore-aft motion (hull frame)
+            let line: Vec<String> = e
+                .iter()
+                .map(|(n, x, r, fx)| format!("{n} {:.3} (x {:.2})", x / r, fx / x))
+                .collect();
+            println!("  against rigid with the hull: {}", line.join(", "));
         }
         let sh: Vec<String> = HullDof::ALL
             .iter()
@@ -323,50 +331,75 @@ fn main() {
 /// Kinetic energy (up to ω²/2) of a mode's complex shape by body group: sprung bodies, arms,
 /// road wheels, sprockets, cranks and idlers, rollers, and the shoes of the bottom run (below
 /// the road-wheel centres), of the top run (above the highest of sprocket, idler and roller
-/// centres less a pitch) and in between (spans and wraps). Heights in the hull frame.
+/// centres less a pitch) and in between (spans and wraps). Heights in the hull frame. Per
+/// group: (name, energy, the energy the group would have moving rigidly with the hull, the
+/// part of the energy in fore-aft translation in the hull frame).
 fn energy_by_group(
     tm: &TrackedModel,
     lin: &tankdyn_mbd::Linearization,
     m: &tankdyn_mbd::Mode,
-) -> Option<Vec<(&'static str, f64)>> {
+) -> Option<Vec<(&'static str, f64, f64, f64)>> {
     use tankdyn_mbd::math::V3;
     let z = tankdyn_tracked::modes::complex_shape(lin, nalgebra::Complex::new(m.re, m.im))?;
     let zr = nalgebra::DVector::from_fn(z.len(), |i, _| z[i].re);
     let zi = nalgebra::DVector::from_fn(z.len(), |i, _| z[i].im);
     let (qr, qi) = (&lin.basis * zr, &lin.basis * zi);
+    let rh = tm.data.rotation(tm.hull);
+    let xh = tm.data.position(tm.hull);
+    let h = tm.hull.idx();
+    // (energy, rigid-with-hull energy, fore-aft energy)
     let e = |b: tankdyn_mbd::BodyId| {
         let body = &tm.model.bodies[b.idx()];
-        let mut e = 0.0;
+        let rb = tm.data.rotation(b);
+        let r = tm.data.position(b) - xh;
+        let (mut e, mut er, mut ex) = (0.0, 0.0, 0.0);
         for q in [&qr, &qi] {
             let dx = V3::new(q[6 * b.idx()], q[6 * b.idx() + 1], q[6 * b.idx() + 2]);
             let dt = V3::new(q[6 * b.idx() + 3], q[6 * b.idx() + 4], q[6 * b.idx() + 5]);
             e += body.mass * dx.norm_squared() + dt.dot(&(body.inertia * dt));
+            ex += body.mass * (rh.transpose() * dx).x.powi(2);
+            let dxh = V3::new(q[6 * h], q[6 * h + 1], q[6 * h + 2]);
+            let dth = rh * V3::new(q[6 * h + 3], q[6 * h + 4], q[6 * h + 5]);
+            let dxr = dxh + dth.cross(&r);
+            let dtr = rb.transpose() * dth;
+            er += body.mass * dxr.norm_squared() + dtr.dot(&(body.inertia * dtr));
         }
-        e
+        (e, er, ex)
     };
-    let rh = tm.data.rotation(tm.hull);
-    let xh = tm.data.position(tm.hull);
     let height = |b: tankdyn_mbd::BodyId| (rh.transpose() * (tm.data.position(b) - xh)).z;
     let mut out = vec![
-        ("sprung", 0.0),
-        ("arms", 0.0),
-        ("wheels", 0.0),
-        ("sprockets", 0.0),
-        ("cranks+idlers", 0.0),
-        ("rollers", 0.0),
-        ("shoes bottom", 0.0),
-        ("shoes top", 0.0),
-        ("shoes spans", 0.0),
+        ("sprung", 0.0, 0.0, 0.0),
+        ("arms", 0.0, 0.0, 0.0),
+        ("wheels", 0.0, 0.0, 0.0),
+        ("sprockets", 0.0, 0.0, 0.0),
+        ("cranks+idlers", 0.0, 0.0, 0.0),
+        ("rollers", 0.0, 0.0, 0.0),
+        ("shoes bottom", 0.0, 0.0, 0.0),
+        ("shoes top", 0.0, 0.0, 0.0),
+        ("shoes spans", 0.0, 0.0, 0.0),
     ];
+    let mut add = |k: usize, b: tankdyn_mbd::BodyId| {
+        let (a, r, x) = e(b);
+        out[k].1 += a;
+        out[k].2 += r;
+        out[k].3 += x;
+    };
     for b in tankdyn_tracked::modes::sprung_bodies(tm) {
-        out[0].1 += e(b);
+        add(0, b);
     }
     for s in &tm.sides {
-        out[1].1 += s.arms.iter().map(|&b| e(b)).sum::<f64>();
-        out[2].1 += s.wheels.iter().map(|&b| e(b)).sum::<f64>();
-        out[3].1 += e(s.sprocket);
-        out[4].1 += e(s.crank) + e(s.idler);
-        out[5].1 += s.rollers.iter().map(|&b| e(b)).sum::<f64>();
+        for &b in &s.arms {
+            add(1, b);
+        }
+        for &b in &s.wheels {
+            add(2, b);
+        }
+        add(3, s.sprocket);
+        add(4, s.crank);
+        add(4, s.idler);
+        for &b in &s.rollers {
+            add(5, b);
+        }
         let z_wheel = s
             .wheels
             .iter()
@@ -379,15 +412,15 @@ fn energy_by_group(
             .fold(f64::NEG_INFINITY, f64::max)
             - tm.params.pin_radius.max(0.1);
         for &b in &s.shoes {
-            let h = height(b);
-            let k = if h < z_wheel {
+            let hb = height(b);
+            let k = if hb < z_wheel {
                 6
-            } else if h > z_top {
+            } else if hb > z_top {
                 7
             } else {
                 8
             };
-            out[k].1 += e(b);
+            add(k, b);
         }
     }
     Some(out)

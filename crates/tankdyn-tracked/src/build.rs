@@ -297,7 +297,9 @@ pub fn build(
     let gofs = prm.guide_offset;
     let r_wheel_path = pin_path_radius(rw, gofs, pitch);
     let wheels = vehicle.wheels();
-    let (_, loads) = vehicle.ride3();
+    // the static load each torsion bar holds at its pivot (the ride model's, less the arm's
+    // and wheel's kinetic equivalents in its body)
+    let loads = vehicle.pivot_static_loads();
     let rg = &vehicle.running_gear;
     let n_rollers = rg.rollers as usize;
     // the vehicle file gives every mass: a massless sprocket, idler or roller is not a body

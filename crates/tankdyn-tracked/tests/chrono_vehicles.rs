@@ -171,8 +171,11 @@ struct Bounce {
     /// Ride model (`tankdyn-ride`, the same file): bounce-dominant mode [Hz] and Σk [N/m].
     ride: f64,
     ride_k: f64,
-    /// Sprung mass [kg] and the multibody hull's condensed vertical stiffness k_zz [N/m].
+    /// Sprung mass (hull, turret, gun) [kg], the ride model's body mass (with the running
+    /// gear's and track's equivalents, `VehicleSpec::ride_body`) [kg] and the multibody hull's
+    /// condensed vertical stiffness k_zz [N/m].
     mass: f64,
+    ride_mass: f64,
     k_zz: f64,
     /// The planar (surge, bounce, pitch) 3-DOF of the hull's condensed stiffness with the
     /// sprung mass and pitch inertia: its bounce-dominant frequency [Hz], and the same with
@@ -205,7 +208,20 @@ fn planar_bounce(k: &[[f64; 6]; 6], m: f64, j: f64) -> f64 {
     e.eigenvalues[i].max(0.0).sqrt() / std::f64::consts::TAU
 }
 
-fn bounce_figures(name: &str) -> Bounce {
+/// The figures of one vehicle, computed once per test process (the gap test and the agreement
+/// test of a vehicle share the settling and the eigen-analysis, ~30 s of CPU each).
+fn bounce_figures(name: &str) -> &'static Bounce {
+    use std::sync::OnceLock;
+    static MARDER: OnceLock<Bounce> = OnceLock::new();
+    static M113: OnceLock<Bounce> = OnceLock::new();
+    match name {
+        "marder" => MARDER.get_or_init(|| compute_bounce_figures(name)),
+        "m113" => M113.get_or_init(|| compute_bounce_figures(name)),
+        _ => panic!("no cached figures for {name}"),
+    }
+}
+
+fn compute_bounce_figures(name: &str) -> Bounce {
     let (v, mut tm) = at_rest(name, 2.5);
     let lin = tankdyn_mbd::linearize(&tm.model, &mut tm.data).unwrap();
     let modes = tankdyn_mbd::modes(&lin).unwrap();
@@ -238,14 +254,23 @@ fn bounce_figures(name: &str) -> Bounce {
         ride: rm,
         ride_k,
         mass: ms,
+        ride_mass: v.ride_body().0,
         k_zz: kh[2][2],
         planar: planar_bounce(&kh, ms, js[(1, 1)]),
         planar_shared: planar_bounce(&kh, ms / s, js[(1, 1)] / s),
     };
     let pct = |a: f64, b: f64| 100.0 * (a / b - 1.0);
-    let uncoupled = (b.k_zz / b.mass).sqrt() / std::f64::consts::TAU;
+    let uncoupled = (b.k_zz / b.ride_mass).sqrt() / std::f64::consts::TAU;
     eprintln!(
-        "{name}: bounce multibody {:.3} Hz, ride model {:.3} Hz ({:+.1} %); k_zz {:.3e} N/m vs Σk {:.3e} N/m ({:+.1} %), √(k_zz/m)/2π {uncoupled:.3} Hz ({:+.1} % of the ride model); planar 3-DOF of K_h {:.3} Hz ({:+.1} % of √(k_zz/m)/2π), with the mass / sprung share {:.3} {:.3} Hz ({:+.1} % of the eigen-analysis); K_h x-z {:.3e} N/m, z-θ {:.3e} N/rad, x-θ {:.3e} N/rad, x-x {:.3e} N/m",
+        "{name}: ride body {:.0} kg = sprung {:.0} kg × {:.3}; the bounce mode's participating mass sprung / share = {:.0} kg (× {:.3})",
+        b.ride_mass,
+        b.mass,
+        b.ride_mass / b.mass,
+        b.mass / s,
+        1.0 / s
+    );
+    eprintln!(
+        "{name}: bounce multibody {:.3} Hz, ride model {:.3} Hz ({:+.1} %); k_zz {:.3e} N/m vs Σk {:.3e} N/m ({:+.1} %), √(k_zz/m_ride)/2π {uncoupled:.3} Hz ({:+.1} % of the ride model); planar 3-DOF of K_h {:.3} Hz ({:+.1} % of √(k_zz/m)/2π), with the mass / sprung share {:.3} {:.3} Hz ({:+.1} % of the eigen-analysis); K_h x-z {:.3e} N/m, z-θ {:.3e} N/rad, x-θ {:.3e} N/rad, x-x {:.3e} N/m",
         b.multibody,
         b.ride,
         pct(b.multibody, b.ride),
@@ -254,7 +279,7 @@ fn bounce_figures(name: &str) -> Bounce {
         pct(b.k_zz, b.ride_k),
         pct(uncoupled, b.ride),
         b.planar,
-        pct(b.planar, uncoupled),
+        pct(b.planar, (b.k_zz / b.mass).sqrt() / std::f64::consts::TAU),
         b.sprung_share,
         b.planar_shared,
         pct(b.planar_shared, b.multibody),
@@ -266,32 +291,37 @@ fn bounce_figures(name: &str) -> Bounce {
     b
 }
 
-/// Why the held-sprocket multibody bounce lies 13 % below the ride model's (the known failing
-/// check below), from the multibody model's own linearisation, each step a figure that could
-/// come out otherwise:
-/// 1. the suspension is the ride model's: the hull's condensed vertical stiffness k_zz gives
-///    √(k_zz/m)/2π within 10 % of the ride model's bounce (Marder +2.1 %, M113 +7.7 %: the
-///    held track adds vertical stiffness, k_zz/Σk = 1.04 and 1.16);
+/// What separates the held-sprocket multibody bounce from the ride model's, from the
+/// multibody model's own linearisation, each step a figure that could come out otherwise:
+/// 1. the suspension is the ride model's: the hull's condensed vertical stiffness k_zz with
+///    the ride model's body mass gives √(k_zz/m_ride)/2π within 10 % of the ride model's
+///    bounce (Marder +1.6 %, M113 +9.5 %: the held track adds vertical stiffness, k_zz/Σk =
+///    1.03 and 1.20);
 /// 2. the held sprocket ties the hull to the ground through the track: surge, bounce and pitch
 ///    couple (k_xz, k_zθ, k_xθ of the condensed stiffness, which the ride model, without surge
 ///    and without track forces, does not have), and the planar 3-DOF of the condensed
 ///    stiffness with the sprung mass puts the bounce more than 5 % below √(k_zz/m)/2π
-///    (Marder −11.4 %, M113 −12.0 %);
+///    (Marder −9.7 %, M113 −12.5 %);
 /// 3. the track's top run, the arms and the idlers move with the hull (sprung share of the
-///    mode 0.88 and 0.79): the planar 3-DOF with mass and inertia divided by that share is the
-///    eigen-analysis's bounce within 5 % (Marder −2.3 %, M113 −3.0 %; the division is uniform,
+///    mode 0.88 and 0.80): the planar 3-DOF with mass and inertia divided by that share is the
+///    eigen-analysis's bounce within 5 % (Marder −2.0 %, M113 −2.9 %; the division is uniform,
 ///    the track's share is not).
+///
+/// (Before the ride body carried the running gear and track, step 1 compared with the sprung
+/// mass alone: +2.1 % and +7.7 %; step 2 was −11.4 % and −12.0 %, step 3 −2.3 % and −3.0 %.)
 fn bounce_gap_is_the_held_track_and_its_top_run(name: &str) {
     let b = bounce_figures(name);
-    let uncoupled = (b.k_zz / b.mass).sqrt() / std::f64::consts::TAU;
+    let uncoupled = (b.k_zz / b.ride_mass).sqrt() / std::f64::consts::TAU;
     assert!(
         (uncoupled / b.ride - 1.0).abs() < 0.10,
-        "{name}: √(k_zz/m)/2π {uncoupled} Hz vs the ride model's {} Hz",
+        "{name}: √(k_zz/m_ride)/2π {uncoupled} Hz vs the ride model's {} Hz",
         b.ride
     );
+    // with the same (sprung) mass as the planar 3-DOF
+    let uncoupled_sprung = (b.k_zz / b.mass).sqrt() / std::f64::consts::TAU;
     assert!(
-        b.planar < 0.95 * uncoupled,
-        "{name}: the coupled planar bounce {} Hz is not below √(k_zz/m)/2π {uncoupled} Hz",
+        b.planar < 0.95 * uncoupled_sprung,
+        "{name}: the coupled planar bounce {} Hz is not below √(k_zz/m)/2π {uncoupled_sprung} Hz",
         b.planar
     );
     assert!(
@@ -322,19 +352,18 @@ fn bounce_agrees_with_the_ride_model(name: &str) {
     );
 }
 
-/// Known failing check (issue 12, item 8): measured −13.2 % (2.179 against 2.511 Hz); cause
-/// measured by `marder_bounce_gap_is_the_held_track_and_its_top_run`, docs/tracked.md, "The
-/// Marder and the M113".
+/// Issue 12, item 8: the held-sprocket multibody bounce within 10 % of the ride model's.
+/// Measured −8.4 % (2.204 against 2.406 Hz); −13.2 % (2.179 against 2.511 Hz) while the ride
+/// model's body was the hull alone, before it carried the running gear and track that move
+/// with the hull (`VehicleSpec::ride_body`; docs/tracked.md, "The Marder and the M113").
 #[test]
-#[ignore = "known failure: the held-sprocket multibody bounce is 13 % below the ride model's (docs/tracked.md)"]
 fn marder_multibody_bounce_agrees_with_its_ride_model() {
     bounce_agrees_with_the_ride_model("marder");
 }
 
-/// Known failing check (issue 12, item 8): measured −13.2 % (2.656 against 3.061 Hz); cause
-/// measured by `m113_bounce_gap_is_the_held_track_and_its_top_run`, docs/tracked.md.
+/// As for the Marder: measured −1.2 % (2.676 against 2.707 Hz); −13.2 % (2.656 against
+/// 3.061 Hz) with the hull alone as the ride body.
 #[test]
-#[ignore = "known failure: the held-sprocket multibody bounce is 13 % below the ride model's (docs/tracked.md)"]
 fn m113_multibody_bounce_agrees_with_its_ride_model() {
     bounce_agrees_with_the_ride_model("m113");
 }

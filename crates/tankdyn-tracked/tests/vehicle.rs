@@ -522,6 +522,43 @@ fn hull_modes_at_rest_first_below_its_rayleigh_bound_and_bounce_in_band() {
         .find(|m| m.kind == HullDof::Bounce)
         .expect("a bounce mode");
     assert!(bounce.frequency > 1.0 && bounce.frequency < 2.0 && bounce.frequency > first.frequency);
+    // issue 12, item 2: the multibody bounce (this eigen-analysis, sprocket held: the documented
+    // modelling choice of `tankdyn verify`) within 3 % of the measured vertical natural
+    // frequency, seed 001 Table 3 (the file's `reference.bounce_hz`, 1.51 Hz), and within 3 %
+    // of the ride model calibrated to it (the ride body carrying the running gear and track
+    // that move with the hull, `VehicleSpec::ride_body`). Measured 1.506 Hz (−0.3 %); before
+    // the ride body, with the arm calibrated on the hull, turret and gun alone, 1.412 Hz.
+    let measured = v_reference_bounce();
+    let (ride, _) = common::t72().ride3();
+    let ride_bounce = tankdyn_ride::RideModel::new(ride)
+        .unwrap()
+        .modes()
+        .iter()
+        .find(|m| m.dominant == tankdyn_ride::Motion::Bounce)
+        .unwrap()
+        .undamped_hz;
+    eprintln!(
+        "bounce: multibody {:.4} Hz, ride model {ride_bounce:.4} Hz, measured {measured} Hz",
+        bounce.frequency
+    );
+    assert!(
+        (bounce.frequency / measured - 1.0).abs() < 0.03,
+        "multibody bounce {} Hz vs the measured {measured} Hz",
+        bounce.frequency
+    );
+    assert!(
+        (bounce.frequency / ride_bounce - 1.0).abs() < 0.03,
+        "multibody bounce {} Hz vs the ride model's {ride_bounce} Hz",
+        bounce.frequency
+    );
+}
+
+/// The measured vertical natural frequency the T-72 file carries (seed 001 Table 3) [Hz].
+fn v_reference_bounce() -> f64 {
+    common::t72()
+        .reference
+        .bounce_hz
+        .expect("t72.toml gives reference.bounce_hz")
 }
 
 /// S1.13 as the seed states it: the first hull resonance is pitch, the second bounce, both in

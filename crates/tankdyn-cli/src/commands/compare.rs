@@ -11,13 +11,25 @@ use crate::error::input;
 #[derive(ClapArgs, Debug, Clone)]
 pub struct Args {
     /// Measured data: CSV with a header row and a time column (or --fs).
-    #[arg(long, value_name = "MEASURED.csv")]
-    pub test: PathBuf,
+    #[arg(
+        long,
+        value_name = "MEASURED.csv",
+        required_unless_present = "table",
+        conflicts_with = "table"
+    )]
+    pub test: Option<PathBuf>,
+    /// Instead of a measured record, the test's figures as a table (peak, RMS, natural
+    /// frequency of one channel with their provenance, e.g. examples/measured/seed001_table3.toml):
+    /// the simulation's figures are computed and the errors against the table's.
+    #[arg(long, value_name = "TABLE.toml")]
+    pub table: Option<PathBuf>,
     /// Simulation: a results folder (its timeseries.csv) or a CSV file with a `time` column.
     #[arg(long, value_name = "RESULTS_DIR|CSV")]
     pub sim: PathBuf,
     /// Channel pairs TESTCOL=SIMCOL (repeatable or several values).
-    #[arg(long = "map", value_name = "TESTCOL=SIMCOL", required = true, num_args = 1..)]
+    /// With --table: at most one pair, TABLE=SIMCOL, to compare another simulation column than
+    /// the table's channel.
+    #[arg(long = "map", value_name = "TESTCOL=SIMCOL", required_unless_present = "table", num_args = 1..)]
     pub map: Vec<String>,
     /// Output folder for compare.csv / .md / .json and the plots.
     #[arg(long, value_name = "DIR", default_value = "compare")]
@@ -82,8 +94,37 @@ pub fn parse_map(m: &[String]) -> anyhow::Result<Vec<(String, String)>> {
 }
 
 pub fn run(a: &Args) -> anyhow::Result<()> {
+    if let Some(table) = &a.table {
+        let map = parse_map(&a.map)?;
+        if map.len() > 1 {
+            return Err(input(format!(
+                "--table compares one channel: give at most one --map TABLE=SIMCOL (got {})",
+                map.len()
+            )));
+        }
+        let settings = tankdyn_sim::compare::TableSettings {
+            table: table.clone(),
+            sim: a.sim.clone(),
+            sim_column: map.first().map(|m| m.1.clone()),
+            out: a.out.clone(),
+            band: parse_band(&a.band)?,
+            segment: a.segment,
+            from: a.from,
+            to: a.to,
+        };
+        let (_, md) = tankdyn_sim::compare::run_table(&settings)?;
+        println!("{md}");
+        eprintln!(
+            "wrote compare.csv, compare.md and compare.json in {}",
+            a.out.display()
+        );
+        return Ok(());
+    }
+    let Some(test) = &a.test else {
+        return Err(input("give --test MEASURED.csv or --table TABLE.toml"));
+    };
     let settings = tankdyn_sim::compare::Settings {
-        test: a.test.clone(),
+        test: test.clone(),
         sim: a.sim.clone(),
         map: parse_map(&a.map)?,
         out: a.out.clone(),

@@ -57,6 +57,7 @@ pub fn run(cmd: &VehicleCommand) -> anyhow::Result<()> {
 pub fn vehicle_json(v: &tankdyn_spec::LoadedVehicle) -> serde_json::Value {
     let (ride, loads) = v.spec.ride3();
     let (m, cg, j) = v.spec.sprung_body();
+    let rb = v.spec.ride_body();
     let wheels = v.spec.wheels();
     let model = RideModel::new(ride.clone()).ok();
     let sag = model
@@ -73,6 +74,14 @@ pub fn vehicle_json(v: &tankdyn_spec::LoadedVehicle) -> serde_json::Value {
             "sprung_mass": m,
             "sprung_cg": cg,
             "sprung_inertia": j,
+            // the ride model's body: the sprung body and the running gear's and track's
+            // equivalent masses (DERIVED, VehicleSpec::ride_shares, docs/MODEL.md §2.3)
+            "ride_body": {
+                "mass": rb.0,
+                "cg": rb.1,
+                "inertia": rb.2,
+                "shares": v.spec.ride_shares(),
+            },
             "wheels": wheels.iter().zip(&loads).map(|(w, f)| json!({
                 "label": w.label, "centre": w.centre, "static_load": f
             })).collect::<Vec<_>>(),
@@ -105,6 +114,15 @@ fn show(a: &ShowArgs) -> anyhow::Result<()> {
             println!(
                 "  sprung CG (hull frame): x {:.3} m, y {:.3} m, z {:.3} m",
                 cg[0], cg[1], cg[2]
+            );
+            let (mr, cgr, _) = s.ride_body();
+            println!(
+                "  ride body (DERIVED: sprung + {:.0} kg of running gear and track moving with the hull): {:.0} kg, CG x {:.3} m, y {:.3} m, z {:.3} m",
+                mr - m,
+                mr,
+                cgr[0],
+                cgr[1],
+                cgr[2]
             );
             println!(
                 "  ride model: roll inertia {:.0} kg·m², pitch inertia {:.0} kg·m², product {:.0} kg·m²",

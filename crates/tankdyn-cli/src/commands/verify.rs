@@ -43,6 +43,13 @@ pub struct Args {
     /// Skip the eigen-analysis (checks a-modes and c are skipped).
     #[arg(long)]
     pub skip_modes: bool,
+    /// Skip the eigen-analyses about the moving state, one per speed (the third mode, check
+    /// a-moving).
+    #[arg(long)]
+    pub skip_moving: bool,
+    /// Driving time after the smooth start (`--ramp`) before the moving-state linearisation [s].
+    #[arg(long, default_value_t = 1.0)]
+    pub moving_time: f64,
     /// Skip the class D runs (checks a-psd, b and d are skipped).
     #[arg(long)]
     pub skip_runs: bool,
@@ -77,6 +84,8 @@ impl Args {
             modes_settle: self.modes_settle,
             ride_tolerance: self.ride_tolerance,
             skip_modes: self.skip_modes,
+            skip_moving: self.skip_moving,
+            moving_time: self.moving_time,
             skip_runs: self.skip_runs,
             jobs: self.jobs,
             sets: self.sets.clone(),
