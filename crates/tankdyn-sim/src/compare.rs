@@ -741,6 +741,10 @@ pub struct TableReport {
     pub segment: f64,
     pub interval: [f64; 2],
     pub error_definition: &'static str,
+    /// The simulated natural frequency on a band edge or the shoe-passing frequency
+    /// ([`frequency_warnings`]), as `compare --test` warns; omitted when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// Reads a test table: every figure finite and positive, every test figure with a status and
@@ -872,6 +876,9 @@ pub fn table_markdown(r: &TableReport) -> String {
         "\nError = (model − test)/test · 100 %, computed (the table's own error column is not read). Simulation interval {:.3} .. {:.3} s, Welch segment {:.3} s (Hann, 50 % overlap), resolution {:.4} Hz, natural frequency = PSD peak in {}–{} Hz.",
         r.interval[0], r.interval[1], r.segment, s.resolution, r.band[0], r.band[1]
     );
+    for w in &r.warnings {
+        let _ = writeln!(m, "\n**Warning:** {w}");
+    }
     m
 }
 
@@ -916,7 +923,15 @@ pub fn run_table(a: &TableSettings) -> Result<(TableReport, String)> {
     let ws = Rec::window(&sim, sc, lo, hi, 0.0)?;
     let segment = a.segment.unwrap_or(ws.duration() / 4.0);
     let ss = spectrum(&ws, segment)?;
-    let rs = record_stats(&ws, &ss, a.band)?;
+    let (rs, ps) = record_stats(&ws, &ss, a.band)?;
+    let shoe = shoe_passing_of(&a.sim, &sim_path, ws.time[0], ws.time[ws.time.len() - 1]).ok();
+    let warnings = frequency_warnings(
+        &format!("simulation `{}`", sc.name),
+        &ss,
+        a.band,
+        &ps,
+        shoe.as_ref(),
+    );
     let errors = |f: &TableFigures, m: (f64, f64, f64)| Errors {
         peak: error_percent(f.peak, m.0),
         rms: error_percent(f.rms, m.1),
@@ -938,6 +953,7 @@ pub fn run_table(a: &TableSettings) -> Result<(TableReport, String)> {
         segment,
         error_definition: "(model - test) / test * 100, signed, percent",
         table: table.clone(),
+        warnings,
     };
     std::fs::create_dir_all(&a.out)
         .map_err(|e| SimError::io(format!("cannot create {}", a.out.display()), e))?;

@@ -112,8 +112,11 @@ pub fn run(a: &Args) -> anyhow::Result<()> {
             from: a.from,
             to: a.to,
         };
-        let (_, md) = tankdyn_sim::compare::run_table(&settings)?;
+        let (report, md) = tankdyn_sim::compare::run_table(&settings)?;
         println!("{md}");
+        for w in &report.warnings {
+            eprintln!("warning: {w}");
+        }
         eprintln!(
             "wrote compare.csv, compare.md and compare.json in {}",
             a.out.display()
