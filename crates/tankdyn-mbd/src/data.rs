@@ -820,15 +820,59 @@ fn add_pair(
     }
 }
 
+/// Adds sign·Jᵀ·[f; τ] to body b's generalised force, J = [[I, −r̂R], [0, R]] the point map
+/// of the world arm r (point − CG): [f; Rᵀ(r × f + τ)] without forming J.
+/// [`add_pair`] for a translational world stiffness W = [[w3, 0], [0, 0]] at the point
+/// with world arms ra, rb from the CGs: Jxᵀ·W·Jy = [[w3, w3·A_y], [A_xᵀ·w3, A_xᵀ·w3·A_y]],
+/// A = −r̂R, without the 6×6 products.
 #[inline]
-fn add_qf(qf: &mut [f64], b: BodyId, j: &Matrix6<f64>, wrench: &Vector6<f64>, sign: f64) {
+#[allow(clippy::too_many_arguments)]
+fn add_pair_translational(
+    p: &crate::sparse::Pattern,
+    vals: &mut [f64],
+    blk: &[u32; 4],
+    ra: &V3,
+    rot_a: &M3,
+    rb: &V3,
+    rot_b: &M3,
+    w3: &M3,
+) {
+    let aa = -skew(ra) * rot_a;
+    let ab = -skew(rb) * rot_b;
+    let (wa, wb) = (w3 * aa, w3 * ab);
+    let (awa, awb) = (aa.transpose(), ab.transpose());
+    let block = |ax: &M3, wy: &M3| {
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(w3);
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(wy);
+        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(ax * w3));
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(ax * wy));
+        m
+    };
+    if blk[0] != NONE {
+        p.add_block(vals, blk[0], &block(&awa, &wa), 1.0);
+    }
+    if blk[1] != NONE {
+        p.add_block(vals, blk[1], &block(&awa, &wb), -1.0);
+    }
+    if blk[2] != NONE {
+        p.add_block(vals, blk[2], &block(&awb, &wa), -1.0);
+    }
+    if blk[3] != NONE {
+        p.add_block(vals, blk[3], &block(&awb, &wb), 1.0);
+    }
+}
+
+#[inline]
+fn add_wrench(qf: &mut [f64], b: BodyId, r: &V3, rot: &M3, f: &V3, tau: &V3, sign: f64) {
     if b.is_ground() {
         return;
     }
-    let q = j.transpose() * wrench;
+    let m = rot.tr_mul(&(r.cross(f) + tau));
     let k = 6 * b.idx();
-    for c in 0..6 {
-        qf[k + c] += sign * q[c];
+    for c in 0..3 {
+        qf[k + c] += sign * f[c];
+        qf[k + 3 + c] += sign * m[c];
     }
 }
 
@@ -921,18 +965,15 @@ pub(crate) fn eval_forces(model: &Model, d: &mut Data, t: f64, mut tan: Option<T
                 let f = k * defl + c * ldot + ft + preload + act;
                 pe += 0.5 * k * defl * defl + preload * defl;
                 pd += c * ldot * ldot;
-                let jb = point_map(&(pj - sj.x), &sj.r);
-                let ja = point_map(&(pi - si.x), &si.r);
-                let wr = Vector6::new(-f * n.x, -f * n.y, -f * n.z, 0.0, 0.0, 0.0);
-                add_qf(qf, m_j.body, &jb, &wr, 1.0);
-                add_qf(qf, m_i.body, &ja, &wr, -1.0);
+                let fw = -n * f;
+                let (rb, ra) = (pj - sj.x, pi - si.x);
+                add_wrench(qf, m_j.body, &rb, &sj.r, &fw, &V3::zeros(), 1.0);
+                add_wrench(qf, m_i.body, &ra, &si.r, &fw, &V3::zeros(), -1.0);
                 if let Some(tn) = tan.as_mut() {
                     let nn = n * n.transpose();
                     let kp = nn * (k + kt) + (M3::identity() - nn) * (f / l);
                     let w3 = kp * tn.kscale + nn * (c * tn.cscale);
-                    let mut w = Matrix6::zeros();
-                    w.fixed_view_mut::<3, 3>(0, 0).copy_from(&w3);
-                    add_pair(p, tn.vals, blk, &ja, &jb, &w);
+                    add_pair_translational(p, tn.vals, blk, &ra, &si.r, &rb, &sj.r, &w3);
                 }
             }
             Force::Torsion {
@@ -960,12 +1001,11 @@ pub(crate) fn eval_forces(model: &Model, d: &mut Data, t: f64, mut tan: Option<T
                 pe += 0.5 * k * (ang - angle0).powi(2) - preload * ang;
                 pd += c * rate * rate;
                 let tw = z * tq;
-                let wr = Vector6::new(0.0, 0.0, 0.0, tw.x, tw.y, tw.z);
-                let ja = point_map(&V3::zeros(), &si.r);
-                let jb = point_map(&V3::zeros(), &sj.r);
-                add_qf(qf, m_j.body, &jb, &wr, 1.0);
-                add_qf(qf, m_i.body, &ja, &wr, -1.0);
+                add_wrench(qf, m_j.body, &V3::zeros(), &sj.r, &V3::zeros(), &tw, 1.0);
+                add_wrench(qf, m_i.body, &V3::zeros(), &si.r, &V3::zeros(), &tw, -1.0);
                 if let Some(tn) = tan.as_mut() {
+                    let ja = point_map(&V3::zeros(), &si.r);
+                    let jb = point_map(&V3::zeros(), &sj.r);
                     let zz = z * z.transpose() * (k * tn.kscale + c * tn.cscale);
                     let mut w = Matrix6::zeros();
                     w.fixed_view_mut::<3, 3>(3, 3).copy_from(&zz);
@@ -1000,12 +1040,11 @@ pub(crate) fn eval_forces(model: &Model, d: &mut Data, t: f64, mut tan: Option<T
                 let fl = -(kq + cq);
                 let fw = ai * v3s(&fl.as_slice()[0..3]);
                 let tw = ai * v3s(&fl.as_slice()[3..6]);
-                let wr = Vector6::new(fw.x, fw.y, fw.z, tw.x, tw.y, tw.z);
-                let jb = point_map(&(pj - sj.x), &sj.r);
-                let ja = point_map(&(pj - si.x), &si.r);
-                add_qf(qf, m_j.body, &jb, &wr, 1.0);
-                add_qf(qf, m_i.body, &ja, &wr, -1.0);
+                let (rb, ra) = (pj - sj.x, pj - si.x);
+                add_wrench(qf, m_j.body, &rb, &sj.r, &fw, &tw, 1.0);
+                add_wrench(qf, m_i.body, &ra, &si.r, &fw, &tw, -1.0);
                 if let Some(tn) = tan.as_mut() {
+                    let (ja, jb) = (point_map(&ra, &si.r), point_map(&rb, &sj.r));
                     let kc = k * tn.kscale + c * tn.cscale;
                     let mut a6 = Matrix6::zeros();
                     a6.fixed_view_mut::<3, 3>(0, 0).copy_from(&ai);
@@ -1104,18 +1143,14 @@ pub(crate) fn eval_forces(model: &Model, d: &mut Data, t: f64, mut tan: Option<T
         for cf in d.contact_buf.iter() {
             pe += cf.potential;
             pd += cf.dissipation;
-            let wr = Vector6::new(cf.force.x, cf.force.y, cf.force.z, 0.0, 0.0, 0.0);
-            let ja = point_map(&(cf.point - sa.x), &sa.r);
-            let jb = point_map(&(cf.point - sb.x), &sb.r);
-            add_qf(qf, bb, &jb, &wr, 1.0);
-            add_qf(qf, ba, &ja, &wr, -1.0);
+            let (ra, rb) = (cf.point - sa.x, cf.point - sb.x);
+            add_wrench(qf, bb, &rb, &sb.r, &cf.force, &V3::zeros(), 1.0);
+            add_wrench(qf, ba, &ra, &sa.r, &cf.force, &V3::zeros(), -1.0);
             if let Some(tn) = tan.as_mut() {
                 let nn = cf.normal
                     * cf.normal.transpose()
                     * (cf.stiffness * tn.kscale + cf.damping * tn.cscale);
-                let mut w = Matrix6::zeros();
-                w.fixed_view_mut::<3, 3>(0, 0).copy_from(&nn);
-                add_pair(p, tn.vals, blk, &ja, &jb, &w);
+                add_pair_translational(p, tn.vals, blk, &ra, &sa.r, &rb, &sb.r, &nn);
             }
         }
     }

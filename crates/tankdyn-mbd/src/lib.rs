@@ -33,6 +33,7 @@
 
 pub mod analysis;
 mod assembly;
+mod block_lu;
 pub mod contact;
 mod data;
 pub mod error;

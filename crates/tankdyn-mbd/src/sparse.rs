@@ -3,6 +3,7 @@
 //!
 //! Unknowns: `[δq (6 per body: δx world, δθ body); δμ (one per constraint row)]`.
 
+use crate::block_lu::BlockLu;
 use crate::contact::ContactJacobian;
 use crate::error::MbdError;
 use crate::model::Model;
@@ -37,6 +38,10 @@ pub(crate) struct Pattern {
     pub row_bt: Vec<[u32; 2]>,
     /// Per constraint row: diagonal slot (regularisation).
     pub row_diag: Vec<u32>,
+    /// Number of bodies (the first 6·n_bodies unknowns) and the joint of each constraint
+    /// row (the block LU's nodes).
+    pub n_bodies: usize,
+    pub row_group: Vec<u32>,
 }
 
 impl Pattern {
@@ -163,6 +168,8 @@ impl Pattern {
             row_b,
             row_bt,
             row_diag,
+            n_bodies: nb,
+            row_group: model.rows.iter().map(|r| r.joint).collect(),
         }
     }
 
@@ -187,12 +194,16 @@ impl Pattern {
     }
 }
 
-/// Sparse LU with reusable symbolic analysis and scratch memory.
+/// Sparse LU with reusable symbolic analysis and scratch memory: the block LU
+/// ([`LinearSolver::Block`], falling back to faer's LU for a factorisation whose pivot it
+/// refuses) or faer's.
 pub(crate) struct SparseLu {
-    symbolic: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
-    fact_buf: MemBuffer,
-    solve_buf: MemBuffer,
+    block: Option<BlockLu>,
+    /// faer's LU: the solver itself, or the block LU's fallback (made when first needed).
+    faer: Option<FaerLu>,
+    kind: LinearSolver,
+    /// The last factorisation is faer's (the block LU refused a pivot, or no block LU).
+    use_faer: bool,
     pub factorized: bool,
 }
 
@@ -204,11 +215,68 @@ impl std::fmt::Debug for SparseLu {
 
 impl SparseLu {
     pub fn new(p: &Pattern, kind: LinearSolver) -> Result<Self, MbdError> {
+        let block = if kind == LinearSolver::Block {
+            BlockLu::new(p.n, &p.col_ptr, &p.row_idx, p.n_bodies, &p.row_group)
+        } else {
+            None
+        };
+        let faer = if block.is_none() {
+            Some(FaerLu::new(p, kind)?)
+        } else {
+            None
+        };
+        Ok(Self {
+            use_faer: block.is_none(),
+            block,
+            faer,
+            kind,
+            factorized: false,
+        })
+    }
+
+    pub fn factor(&mut self, p: &Pattern, vals: &[f64]) -> Result<(), MbdError> {
+        self.factorized = false;
+        if let Some(b) = self.block.as_mut() {
+            if b.factor(vals).is_ok() {
+                self.use_faer = false;
+                self.factorized = true;
+                return Ok(());
+            }
+        }
+        if self.faer.is_none() {
+            self.faer = Some(FaerLu::new(p, self.kind)?);
+        }
+        self.use_faer = true;
+        self.faer.as_mut().expect("made above").factor(p, vals)?;
+        self.factorized = true;
+        Ok(())
+    }
+
+    pub fn solve(&mut self, rhs: &mut [f64]) {
+        match (self.use_faer, self.block.as_mut(), self.faer.as_mut()) {
+            (false, Some(b), _) => b.solve(rhs),
+            (_, _, Some(f)) => f.solve(rhs),
+            _ => unreachable!("a factorisation exists"),
+        }
+    }
+}
+
+/// faer's sparse LU (partial pivoting) with its symbolic analysis computed once.
+struct FaerLu {
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    fact_buf: MemBuffer,
+    solve_buf: MemBuffer,
+}
+
+impl FaerLu {
+    fn new(p: &Pattern, kind: LinearSolver) -> Result<Self, MbdError> {
         let sym = SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx);
         let mut prm: LuSymbolicParams = Default::default();
         match kind {
             LinearSolver::Auto => {}
-            LinearSolver::Supernodal => {
+            // the block LU's fallback: the tracked vehicle's matrix of 6×6 blocks
+            LinearSolver::Supernodal | LinearSolver::Block => {
                 prm.supernodal_flop_ratio_threshold = SupernodalThreshold::FORCE_SUPERNODAL
             }
             LinearSolver::Simplicial => {
@@ -226,14 +294,12 @@ impl SparseLu {
             numeric: NumericLu::new(),
             fact_buf,
             solve_buf,
-            factorized: false,
         })
     }
 
-    pub fn factor(&mut self, p: &Pattern, vals: &[f64]) -> Result<(), MbdError> {
+    fn factor(&mut self, p: &Pattern, vals: &[f64]) -> Result<(), MbdError> {
         let sym = SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx);
         let a = SparseColMatRef::new(sym, vals);
-        self.factorized = false;
         self.symbolic
             .factorize_numeric_lu(
                 &mut self.numeric,
@@ -243,11 +309,10 @@ impl SparseLu {
                 Default::default(),
             )
             .map_err(|e| MbdError::Linear(format!("{e:?}")))?;
-        self.factorized = true;
         Ok(())
     }
 
-    pub fn solve(&mut self, rhs: &mut [f64]) {
+    fn solve(&mut self, rhs: &mut [f64]) {
         let n = rhs.len();
         let lu = LuRef::<usize, f64>::new_unchecked(&self.symbolic, &self.numeric);
         let mat = MatMut::from_column_major_slice_mut(rhs, n, 1);

@@ -166,6 +166,11 @@ pub enum LinearSolver {
     Auto,
     Supernodal,
     Simplicial,
+    /// The engine's block LU on nodes of 6 body increments and of one joint's multipliers,
+    /// without pivoting across nodes, in a minimum-degree order that eliminates a joint's
+    /// multipliers after one of its bodies (docs/mbd.md); falls back to faer's supernodal LU
+    /// for a factorisation whose pivot it refuses.
+    Block,
 }
 
 fn d_refactor() -> f64 {

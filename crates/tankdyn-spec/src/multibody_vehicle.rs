@@ -212,7 +212,9 @@ pub enum ConvergenceKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum LinearSolverKind {
+    /// The engine's block LU (nodes of 6×6 body blocks and joint multipliers; docs/mbd.md).
     #[default]
+    Block,
     Supernodal,
     Simplicial,
     /// faer's own choice by its flop heuristic.

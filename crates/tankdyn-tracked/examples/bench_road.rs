@@ -5,7 +5,7 @@
 //!
 //! cargo run --release -p tankdyn-tracked --example bench_road -- [--speed 20] [--duration 4]
 //!     [--ramp 2] [--class D] [--step 1e-3] [--tol 1e-7] [--vs 0.01] [--flat] [--coupled] [--refactor 0.5]
-//!     [--no-broad-phase] [--increment] [--lu supernodal|simplicial]
+//!     [--no-broad-phase] [--increment] [--lu block|supernodal|simplicial]
 
 use std::time::Instant;
 use tankdyn_core::{MemoryRecorder, STANDARD_GRAVITY};
@@ -46,6 +46,7 @@ fn main() {
     params.refactor_ratio = arg("--refactor", params.refactor_ratio);
     params.broad_phase = !std::env::args().any(|a| a == "--no-broad-phase");
     match arg("--lu", String::new()).as_str() {
+        "block" => params.linear_solver = tankdyn_mbd::LinearSolver::Block,
         "supernodal" => params.linear_solver = tankdyn_mbd::LinearSolver::Supernodal,
         "simplicial" => params.linear_solver = tankdyn_mbd::LinearSolver::Simplicial,
         _ => {}

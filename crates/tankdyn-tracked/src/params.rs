@@ -325,6 +325,7 @@ impl TrackedParams {
                 ConvergenceKind::Increment => tankdyn_mbd::Convergence::Increment,
             },
             linear_solver: match sv.linear_solver {
+                LinearSolverKind::Block => tankdyn_mbd::LinearSolver::Block,
                 LinearSolverKind::Supernodal => tankdyn_mbd::LinearSolver::Supernodal,
                 LinearSolverKind::Simplicial => tankdyn_mbd::LinearSolver::Simplicial,
                 LinearSolverKind::Auto => tankdyn_mbd::LinearSolver::Auto,
