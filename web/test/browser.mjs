@@ -140,6 +140,23 @@ try {
           const d = Math.max(...mid.map((v, i) => Math.abs(v - got.hull.position[i])));
           check(`${name}: between two frames the hull is interpolated`, d < 1e-5, `off the mid-point by ${d.toExponential(2)} m`);
         }
+        // the same poses through the fallback decoder (atob and a byte loop) of a browser
+        // without Uint8Array.fromBase64
+        {
+          const old = await context.newPage();
+          const oldErrors = [];
+          old.on("pageerror", (e) => oldErrors.push(e.message));
+          await old.addInitScript(() => { delete Uint8Array.fromBase64; });
+          await old.goto(pathToFileURL(r.path).href, { waitUntil: "load" });
+          await old.waitForSelector("body[data-td-ready='1']", { timeout: 60000 });
+          const k = Math.floor(poses.frames / 2);
+          const want = poses.at(k, hull);
+          const got = await old.evaluate((t) => ({ native: typeof Uint8Array.fromBase64, errors: window.tdReport.errors, s: (window.tdReport.player.setTime(t), window.tdReport.player.state()) }), want.t);
+          const dx = Math.max(...want.x.map((v, i) => Math.abs(v - got.s.hull.position[i])));
+          check(`${name}: without Uint8Array.fromBase64 the page decodes the same poses`, got.native === "undefined" && got.errors.length === 0 && oldErrors.length === 0 && dx < 1e-5,
+            `fromBase64 ${got.native}, position at t = ${want.t.toFixed(3)} s off by ${dx.toExponential(2)} m${got.errors.concat(oldErrors).map((e) => "; " + e).join("")}`);
+          await old.close();
+        }
         await page.evaluate(() => window.tdReport.player.setTime(window.tdReport.player.state().time));
         await page.locator("#td-player-canvas").screenshot({ path: join(shots, `${r.kind}-3d.png`) });
       }

@@ -14,9 +14,17 @@
   function blob(i) {
     if (!blobs[i]) {
       const text = document.getElementById("td-bin-" + i).textContent.trim();
-      const bin = atob(text);
-      const bytes = new Uint8Array(bin.length);
-      for (let k = 0; k < bin.length; k++) bytes[k] = bin.charCodeAt(k);
+      // The browser's own decoder where it has one (Chromium 140, Firefox 133, Safari 18.2):
+      // a 60 s multibody report's 10 MB of poses decode in tens of ms instead of the
+      // 150–500 ms of atob and a byte loop (docs/benchmarks.md, "The HTML report").
+      let bytes;
+      if (typeof Uint8Array.fromBase64 === "function") {
+        bytes = Uint8Array.fromBase64(text);
+      } else {
+        const bin = atob(text);
+        bytes = new Uint8Array(bin.length);
+        for (let k = 0; k < bin.length; k++) bytes[k] = bin.charCodeAt(k);
+      }
       blobs[i] = bytes.buffer;
     }
     return blobs[i];
