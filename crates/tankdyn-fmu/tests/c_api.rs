@@ -540,3 +540,108 @@ fn the_data_files_a_scenario_names_are_packed_or_refused_at_their_key() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Issue 15 (inputs), issue 17: each sprocket's drive of the multibody model as its own
+/// input. A scenario with `[multibody.drive] type = "sprocket_torque", input = true` and a
+/// right side of `type = "sprocket_speed"` from its input exports `input.L.sprocket_torque`
+/// [N*m] and `input.R.sprocket_speed` [rad/s]; set through `fmi2SetReal` between steps, the
+/// FMU's outputs equal a `Simulation` given the same inputs bit for bit, the left sprocket
+/// carries the torque set, and the right sprocket turns at the speed set (its angle is the
+/// integral of the held speed; its speed within 10⁻³ from 60 steps after a change of the
+/// input: a step change rings, 2.97 rad/s after the first step to 1.5, ±1 % after 30).
+#[test]
+fn each_sprocket_drive_of_the_multibody_model_is_its_own_input() {
+    let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
+    let src = std::env::temp_dir().join(format!("tankdyn_fmu_sides_{}", std::process::id()));
+    std::fs::create_dir_all(&src).unwrap();
+    let file = src.join("sides.toml");
+    std::fs::write(
+        &file,
+        "name = \"per-side sprocket inputs\"\nvehicle = \"t72\"\nmodel = \"multibody\"\n\
+         duration = 0.4\noutput_rate = 1000.0\nspeed = 1.0\nstart = 10.0\n\
+         [multibody]\nsettle_time = 0.3\npin_tensions = false\n\
+         [multibody.drive]\ntype = \"sprocket_torque\"\ninput = true\n\
+         [multibody.drive.right]\ntype = \"sprocket_speed\"\ninput = true\n",
+    )
+    .unwrap();
+    let path = file.to_str().unwrap();
+    let (dir, guid) = resources("sides", path, &[]);
+    let sc = tankdyn_sim::files::scenario(Some(path), &[]).unwrap();
+    let mut sim = tankdyn_sim::prepare(&sc).unwrap();
+    let vars = model::variables(&mut sim).unwrap();
+    let vr = |name: &str| {
+        vars.iter()
+            .position(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}")) as u32
+    };
+    let inputs: Vec<(&str, &str)> = vars
+        .iter()
+        .filter(|v| v.name.starts_with("input."))
+        .map(|v| (v.name.as_str(), v.unit.as_str()))
+        .collect();
+    assert_eq!(
+        inputs,
+        [
+            ("input.L.sprocket_torque", "N*m"),
+            ("input.R.sprocket_speed", "rad/s")
+        ]
+    );
+    let n_in = inputs.len() as u32;
+    let outs: Vec<u32> = (n_in..n_in + sim.outputs().len() as u32).collect();
+    let (lt, rs) = (vr("L.sprocket_torque"), vr("R.sprocket_speed"));
+    let cb = callbacks();
+    let c = unsafe { instantiate(&dir, &guid, &cb) };
+    assert!(!c.is_null(), "{}", last_log());
+    unsafe {
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 0.4), FMI2_OK);
+        assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+        assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+    }
+    sim.step_to(0.0).unwrap();
+    assert_eq!(get(c, &outs), sim.values());
+    let set = |c: fmi2Component, name: &str, v: f64| {
+        let r = [vr(name)];
+        assert_eq!(
+            unsafe { fmi2SetReal(c, r.as_ptr(), 1, [v].as_ptr()) },
+            FMI2_OK,
+            "{}",
+            last_log()
+        );
+    };
+    let mut t = 0.0;
+    for (k, (torque, speed)) in [(2.0e4, 1.5), (2.0e4, 3.0)].iter().enumerate() {
+        set(c, "input.L.sprocket_torque", *torque);
+        set(c, "input.R.sprocket_speed", *speed);
+        sim.set_input("L.sprocket_torque", *torque).unwrap();
+        sim.set_input("R.sprocket_speed", *speed).unwrap();
+        for i in 0..100 {
+            assert_eq!(
+                unsafe { fmi2DoStep(c, t, 1e-3, 0) },
+                FMI2_OK,
+                "{}",
+                last_log()
+            );
+            sim.step().unwrap();
+            t += 1e-3;
+            let v = get(c, &outs);
+            assert_eq!(v, sim.values(), "at {t} s");
+            let o = |vr: u32| v[(vr - n_in) as usize];
+            assert_eq!(o(lt), *torque, "left torque at {t} s");
+            // a step of the speed is an infinite acceleration: the angle follows it exactly,
+            // the integrator's speed rings about it (alternating, −10 % a step) and settles
+            if i >= 60 {
+                assert!(
+                    (o(rs) - speed).abs() < 1e-3 * speed,
+                    "right sprocket {} rad/s against {speed} at {t} s (block {k})",
+                    o(rs)
+                );
+            }
+        }
+    }
+    unsafe {
+        assert_eq!(fmi2Terminate(c), FMI2_OK);
+        fmi2FreeInstance(c);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&src);
+}

@@ -54,6 +54,10 @@ pub const SCENARIOS: &[(&str, &str)] = &[
         include_str!("../../../scenarios/t72_stab_ratio.toml"),
     ),
     (
+        "t72_mb_turn",
+        include_str!("../../../scenarios/t72_mb_turn.toml"),
+    ),
+    (
         "t72_mb_class_d_10kmh",
         include_str!("../../../scenarios/t72_mb_class_d_10kmh.toml"),
     ),

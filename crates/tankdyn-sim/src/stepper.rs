@@ -32,6 +32,9 @@ pub enum StepError {
     /// `set_input` with a name that is not among [`RideStepper::inputs`].
     #[error("no input `{name}` in this run (inputs: {known})")]
     UnknownInput { name: String, known: String },
+    /// A drive input set to a value that is not finite.
+    #[error("must be finite (got {value})")]
+    NotFinite { value: f64 },
     /// `restore` with a snapshot of a run with other channels or no armament.
     #[error("the snapshot is of another run (its channels differ)")]
     ForeignSnapshot,
@@ -584,20 +587,57 @@ impl TrackedStepper {
         self.interval
     }
 
-    /// The armament's inputs (the gunner's reference rates; under `control = "external"` the
-    /// drive commands); none without the armament.
+    /// The drive's inputs (per side `L.sprocket_speed` or `L.sprocket_torque`, … under
+    /// `[multibody.drive] input = true`), then the armament's (the gunner's reference rates;
+    /// under `control = "external"` the drive commands).
     pub fn inputs(&self) -> Vec<Channel> {
-        Carried::inputs(self.arm.as_ref())
+        let mut v: Vec<Channel> = self
+            .tm
+            .drive_inputs()
+            .into_iter()
+            .map(|(n, u)| {
+                let what = if u == "rad/s" {
+                    "sprocket speed relative to the hull (+ forward), held until set again"
+                } else {
+                    "drive torque on the sprocket (+ forward, reaction on the hull), held until set again"
+                };
+                Channel::new(&n, u, what)
+            })
+            .collect();
+        v.extend(Carried::inputs(self.arm.as_ref()));
+        v
     }
 
     /// Sets the input `name` to `value` (held from now until set again).
     pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), StepError> {
-        Carried::set_input(self.arm.as_mut(), name, value)
+        if self.tm.drive_input(name).is_some() {
+            if !value.is_finite() {
+                return Err(StepError::NotFinite { value });
+            }
+            self.tm.set_drive_input(name, value);
+            return Ok(());
+        }
+        match Carried::set_input(self.arm.as_mut(), name, value) {
+            Err(StepError::UnknownInput { name, .. }) => {
+                let known: Vec<String> = self.inputs().into_iter().map(|c| c.name).collect();
+                Err(StepError::UnknownInput {
+                    name,
+                    known: if known.is_empty() {
+                        "none".into()
+                    } else {
+                        known.join(", ")
+                    },
+                })
+            }
+            r => r,
+        }
     }
 
     /// The value input `name` holds now, if there is such an input.
     pub fn input(&self, name: &str) -> Option<f64> {
-        Carried::input(self.arm.as_ref(), name)
+        self.tm
+            .drive_input(name)
+            .or_else(|| Carried::input(self.arm.as_ref(), name))
     }
 
     /// The stabiliser gains that may change between steps, with their values now (paths in

@@ -40,6 +40,108 @@ pub enum DriveKind {
     SprocketTorque,
     /// Sprockets held (the vehicle stands).
     Locked,
+    /// No drive torque: the sprockets turn freely (a brake may act on them).
+    Free,
+}
+
+impl DriveKind {
+    /// The name in the file.
+    pub fn name(self) -> &'static str {
+        match self {
+            DriveKind::SpeedTarget => "speed_target",
+            DriveKind::SprocketSpeed => "sprocket_speed",
+            DriveKind::SprocketTorque => "sprocket_torque",
+            DriveKind::Locked => "locked",
+            DriveKind::Free => "free",
+        }
+    }
+    /// The SI unit of a drive's table values: rad/s (sprocket speed), N*m (torque).
+    pub fn si_unit(self) -> Option<&'static str> {
+        match self {
+            DriveKind::SprocketSpeed => Some("rad/s"),
+            DriveKind::SprocketTorque => Some("N*m"),
+            _ => None,
+        }
+    }
+}
+
+fn default_brake_slip_rate() -> f64 {
+    1e-3
+}
+
+/// `[multibody.drive.left]`, `[multibody.drive.right]`: one side's own drive and brake. Keys
+/// not given are the `[multibody.drive]` table's: `type`; the table keys (`file`,
+/// `time_column`, `column`, `table`, `unit`, `input`), taken together from here when any of
+/// `file`, `table` or `input` is given (or `type` differs), else from `[multibody.drive]`;
+/// each brake key on its own.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SideDriveSpec {
+    #[serde(default, rename = "type", skip_serializing_if = "Option::is_none")]
+    pub kind: Option<DriveKind>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    #[serde(default = "default_time_column")]
+    pub time_column: ColumnRef,
+    #[serde(default = "default_value_column")]
+    pub column: ColumnRef,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<Vec<[f64; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake_table: Option<Vec<[f64; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake_slip_rate: Option<f64>,
+}
+
+/// Where a side's drive values come from ([`DriveSpec::side`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DriveSource<'a> {
+    /// No values: `locked`, `free`, `speed_target`, or `sprocket_speed` from `speed`.
+    None,
+    /// An inline table `[[t, value], …]` in the file's unit (`factor` to SI).
+    Table(&'a [[f64; 2]]),
+    /// A CSV file (relative to the scenario file) with its columns.
+    File {
+        file: &'a str,
+        time_column: &'a ColumnRef,
+        column: &'a ColumnRef,
+    },
+    /// Set between steps through an input (`<L|R>.sprocket_speed` or `…_torque`).
+    Input,
+}
+
+/// One side's drive and brake with the `[multibody.drive]` keys it inherits resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SideDriveView<'a> {
+    pub kind: DriveKind,
+    pub source: DriveSource<'a>,
+    /// The unit the values are written in (`None`: SI) and its factor to SI.
+    pub unit: Option<&'a str>,
+    pub factor: f64,
+    /// The key the source was written under (`multibody.drive` or `multibody.drive.left`),
+    /// for located errors.
+    pub key: &'static str,
+    /// Brake capacity [N·m]: constant or a time table; regularisation rate [rad/s].
+    pub brake: Option<f64>,
+    pub brake_table: Option<&'a [[f64; 2]]>,
+    pub brake_slip_rate: f64,
+}
+
+impl SideDriveView<'_> {
+    /// Whether the drive follows the scenario's `speed` (sprocket speed without a table).
+    pub fn from_speed(&self) -> bool {
+        self.kind == DriveKind::SprocketSpeed && self.source == DriveSource::None
+    }
+    /// Whether a brake acts on this side.
+    pub fn braked(&self) -> bool {
+        self.brake.is_some() || self.brake_table.is_some()
+    }
 }
 
 /// A column of a CSV file: its header name (without the unit, `t [s]` is `t`) or its 0-based
@@ -90,6 +192,24 @@ pub struct DriveSpec {
     /// Unit of the values: `rad/s` or `rpm` (sprocket speed), `N*m` or `kN*m` (torque).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
+    /// The values come from the run's inputs `L.sprocket_speed`/`R.sprocket_speed` (or
+    /// `…_torque`), one per side, set between steps (Python, the FMU), 0 until set.
+    #[serde(default)]
+    pub input: bool,
+    /// Brake torque capacity on each sprocket [N·m] (regularised Coulomb on the sprocket's
+    /// speed relative to the hull): a constant, or a time table `[[t, T], …]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake_table: Option<Vec<[f64; 2]>>,
+    /// The brake's slip rate ω_s [rad/s]: viscous below it, Coulomb above.
+    #[serde(default = "default_brake_slip_rate")]
+    pub brake_slip_rate: f64,
+    /// Each side its own drive and brake (the keys above otherwise hold for both sides).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub left: Option<SideDriveSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub right: Option<SideDriveSpec>,
 }
 
 impl Default for DriveSpec {
@@ -104,6 +224,12 @@ impl Default for DriveSpec {
             column: default_value_column(),
             table: None,
             unit: None,
+            input: false,
+            brake: None,
+            brake_table: None,
+            brake_slip_rate: default_brake_slip_rate(),
+            left: None,
+            right: None,
         }
     }
 }
@@ -112,119 +238,350 @@ impl DriveSpec {
     /// The SI unit of the drive's values: rad/s (sprocket speed), N*m (torque); `None` for
     /// a drive without a table.
     pub fn si_unit(&self) -> Option<&'static str> {
-        match self.kind {
-            DriveKind::SprocketSpeed => Some("rad/s"),
-            DriveKind::SprocketTorque => Some("N*m"),
-            _ => None,
-        }
+        self.kind.si_unit()
     }
 
     /// Factor from the file's/table's unit to SI (rad/s or N·m, the project's unit table);
     /// `None` for a unit that does not fit the drive type.
     pub fn unit_factor(&self) -> Option<f64> {
-        match (self.unit.as_deref(), self.si_unit()) {
-            (None, _) => Some(1.0),
-            (Some(u), Some(si)) => tankdyn_core::units::lookup_for(u, si)
-                .ok()
-                .map(|u| u.factor),
-            (Some(_), None) => None,
+        unit_factor(self.unit.as_deref(), self.si_unit())
+    }
+
+    /// Whether each side has a drive or brake of its own.
+    pub fn per_side(&self) -> bool {
+        self.left.is_some() || self.right.is_some()
+    }
+
+    /// The drive of side `right` = false (left) or true (right), with the keys it inherits
+    /// from this table resolved.
+    pub fn side(&self, right: bool) -> SideDriveView<'_> {
+        let (own, key) = if right {
+            (self.right.as_ref(), "multibody.drive.right")
+        } else {
+            (self.left.as_ref(), "multibody.drive.left")
+        };
+        let top_source = || {
+            if self.input {
+                DriveSource::Input
+            } else if let Some(t) = &self.table {
+                DriveSource::Table(t)
+            } else if let Some(f) = &self.file {
+                DriveSource::File {
+                    file: f,
+                    time_column: &self.time_column,
+                    column: &self.column,
+                }
+            } else {
+                DriveSource::None
+            }
+        };
+        let top = SideDriveView {
+            kind: self.kind,
+            source: top_source(),
+            unit: self.unit.as_deref(),
+            factor: self.unit_factor().unwrap_or(1.0),
+            key: "multibody.drive",
+            brake: self.brake,
+            brake_table: self.brake_table.as_deref(),
+            brake_slip_rate: self.brake_slip_rate,
+        };
+        let Some(o) = own else { return top };
+        let kind = o.kind.unwrap_or(self.kind);
+        let has_own = o.input.is_some() || o.table.is_some() || o.file.is_some();
+        let mut sd = if has_own || kind != self.kind {
+            SideDriveView {
+                kind,
+                source: if o.input == Some(true) {
+                    DriveSource::Input
+                } else if let Some(t) = &o.table {
+                    DriveSource::Table(t)
+                } else if let Some(f) = &o.file {
+                    DriveSource::File {
+                        file: f,
+                        time_column: &o.time_column,
+                        column: &o.column,
+                    }
+                } else {
+                    DriveSource::None
+                },
+                unit: o.unit.as_deref(),
+                factor: unit_factor(o.unit.as_deref(), kind.si_unit()).unwrap_or(1.0),
+                key,
+                ..top
+            }
+        } else {
+            top
+        };
+        if o.brake.is_some() || o.brake_table.is_some() {
+            sd.brake = o.brake;
+            sd.brake_table = o.brake_table.as_deref();
         }
+        if let Some(r) = o.brake_slip_rate {
+            sd.brake_slip_rate = r;
+        }
+        sd
     }
 
     fn validate(&self, c: &mut Checker) {
         if bounds::TIME.non_negative(c, "ramp", self.ramp) && self.ramp > 100.0 {
             c.push("ramp", format!("must be <= 100 s (got {})", self.ramp));
         }
-        let tabled = matches!(
-            self.kind,
-            DriveKind::SprocketSpeed | DriveKind::SprocketTorque
-        );
         if self.kind == DriveKind::SpeedTarget {
             bounds::DRIVER_GAIN.positive(c, "kp", self.kp);
             bounds::DRIVER_GAIN.non_negative(c, "ki", self.ki);
         }
-        if !tabled && (self.file.is_some() || self.table.is_some()) {
-            let k = if self.file.is_some() { "file" } else { "table" };
-            c.push(
-                k,
-                "is only used with type = \"sprocket_speed\" or \"sprocket_torque\"",
-            );
-        }
-        if self.file.is_some() && self.table.is_some() {
-            c.push("table", "give `file` or `table`, not both");
-        }
-        if self.kind == DriveKind::SprocketTorque && self.file.is_none() && self.table.is_none() {
-            c.push(
-                "type",
-                "\"sprocket_torque\" needs a time table: `file` or `table`",
-            );
-        }
-        if let Some(f) = &self.file {
-            if f.trim().is_empty() {
-                c.push("file", "must name a CSV file");
-            }
-            if self.time_column == self.column {
-                c.push("column", "must differ from `time_column`");
-            }
-        }
-        if let Some(t) = &self.table {
-            if t.len() < 2 {
-                c.push("table", format!("needs >= 2 rows (got {})", t.len()));
-            }
-            if t.len() > bounds::MAX_TABLE_ROWS {
+        validate_source(
+            c,
+            "",
+            self.kind,
+            self.file.as_deref(),
+            &self.time_column,
+            &self.column,
+            self.table.as_deref(),
+            self.unit.as_deref(),
+            self.input,
+        );
+        validate_brake(
+            c,
+            "",
+            self.brake,
+            self.brake_table.as_deref(),
+            Some(self.brake_slip_rate),
+        );
+        for (name, own) in [("left", &self.left), ("right", &self.right)] {
+            let Some(o) = own else { continue };
+            let p = format!("{name}.");
+            if self.kind == DriveKind::SpeedTarget
+                && (o.kind.is_some() || o.file.is_some() || o.table.is_some() || o.input.is_some())
+            {
                 c.push(
-                    "table",
+                    format!("{name}.type"),
+                    "a side of its own needs [multibody.drive] type = \"sprocket_speed\", \"sprocket_torque\", \"locked\" or \"free\": the speed target's PI driver drives both sprockets with one torque (only brake keys may differ per side)",
+                );
+            }
+            if o.kind == Some(DriveKind::SpeedTarget) {
+                c.push(
+                    format!("{name}.type"),
+                    "cannot be \"speed_target\": the speed target's PI driver drives both sprockets with one torque; give it in [multibody.drive]",
+                );
+            }
+            let kind = o.kind.unwrap_or(self.kind);
+            validate_source(
+                c,
+                &p,
+                kind,
+                o.file.as_deref(),
+                &o.time_column,
+                &o.column,
+                o.table.as_deref(),
+                o.unit.as_deref(),
+                o.input == Some(true),
+            );
+            validate_brake(c, &p, o.brake, o.brake_table.as_deref(), o.brake_slip_rate);
+        }
+        // the combination each side ends up with
+        let sides: &[bool] = if self.per_side() {
+            &[false, true]
+        } else {
+            &[false]
+        };
+        for &right in sides {
+            let sd = self.side(right);
+            let at = |k: &str| {
+                let p = sd.key.strip_prefix("multibody.drive").unwrap_or("");
+                let p = p
+                    .strip_prefix('.')
+                    .map(|p| format!("{p}."))
+                    .unwrap_or_default();
+                format!("{p}{k}")
+            };
+            if sd.kind == DriveKind::SprocketTorque && sd.source == DriveSource::None {
+                c.push(
+                    at("type"),
+                    "\"sprocket_torque\" needs a time table: `file` or `table` (or `input = true`)",
+                );
+            }
+            if sd.braked() && matches!(sd.kind, DriveKind::SprocketSpeed | DriveKind::Locked) {
+                let k = if self.side_has_brake(right) {
+                    format!("{}.brake", if right { "right" } else { "left" })
+                } else {
+                    "brake".to_string()
+                };
+                c.push(
+                    k,
                     format!(
-                        "has {} rows, more than the bound {}",
-                        t.len(),
-                        bounds::MAX_TABLE_ROWS
+                        "a brake on a sprocket of type \"{}\" does nothing (the prescribed speed or hold sets the sprocket): brake a \"sprocket_torque\" or \"free\" side",
+                        sd.kind.name()
                     ),
                 );
             }
-            // The value's kind and the unit it is written in.
-            let factor = self.unit_factor().unwrap_or(1.0);
-            let unit = self.unit.clone().unwrap_or_default();
-            let (bound, unit) = match self.kind {
-                DriveKind::SprocketTorque => (
-                    bounds::TORQUE,
-                    if unit.is_empty() { "N·m".into() } else { unit },
-                ),
-                _ => (
-                    bounds::ANGULAR_RATE,
-                    if unit.is_empty() {
-                        "rad/s".into()
-                    } else {
-                        unit
-                    },
-                ),
-            };
-            for (i, r) in t.iter().enumerate() {
-                bounds::TIME.signed(c, &format!("table[{i}][0]"), r[0]);
-                bound.signed_in(c, &format!("table[{i}][1]"), r[1], factor, &unit);
-                if i > 0 && r[0] <= t[i - 1][0] {
-                    c.push(
-                        format!("table[{i}][0]"),
-                        format!(
-                            "times must increase strictly (got {} after {})",
-                            r[0],
-                            t[i - 1][0]
-                        ),
-                    );
-                }
-            }
         }
-        if let Some(u) = &self.unit {
-            match self.si_unit() {
-                Some(si) => {
-                    if let Err(e) = tankdyn_core::units::lookup_for(u, si) {
-                        c.push("unit", e);
-                    }
+    }
+
+    fn side_has_brake(&self, right: bool) -> bool {
+        let o = if right { &self.right } else { &self.left };
+        o.as_ref()
+            .is_some_and(|o| o.brake.is_some() || o.brake_table.is_some())
+    }
+}
+
+fn unit_factor(unit: Option<&str>, si: Option<&str>) -> Option<f64> {
+    match (unit, si) {
+        (None, _) => Some(1.0),
+        (Some(u), Some(si)) => tankdyn_core::units::lookup_for(u, si)
+            .ok()
+            .map(|u| u.factor),
+        (Some(_), None) => None,
+    }
+}
+
+/// The rules of a drive's value keys (at `p`: "" or "left."/"right.").
+#[allow(clippy::too_many_arguments)]
+fn validate_source(
+    c: &mut Checker,
+    p: &str,
+    kind: DriveKind,
+    file: Option<&str>,
+    time_column: &ColumnRef,
+    column: &ColumnRef,
+    table: Option<&[[f64; 2]]>,
+    unit: Option<&str>,
+    input: bool,
+) {
+    let tabled = matches!(kind, DriveKind::SprocketSpeed | DriveKind::SprocketTorque);
+    if !tabled && (file.is_some() || table.is_some() || input) {
+        let k = if file.is_some() {
+            "file"
+        } else if table.is_some() {
+            "table"
+        } else {
+            "input"
+        };
+        c.push(
+            format!("{p}{k}"),
+            "is only used with type = \"sprocket_speed\" or \"sprocket_torque\"",
+        );
+    }
+    if file.is_some() && table.is_some() {
+        c.push(format!("{p}table"), "give `file` or `table`, not both");
+    }
+    if input && (file.is_some() || table.is_some()) {
+        c.push(
+            format!("{p}input"),
+            "takes the values from the run's inputs: give no `file` or `table` with it",
+        );
+    }
+    if let Some(f) = file {
+        if f.trim().is_empty() {
+            c.push(format!("{p}file"), "must name a CSV file");
+        }
+        if time_column == column {
+            c.push(format!("{p}column"), "must differ from `time_column`");
+        }
+    }
+    if let Some(t) = table {
+        validate_table(c, &format!("{p}table"), t, kind, unit);
+    }
+    if let Some(u) = unit {
+        match kind.si_unit() {
+            Some(si) => {
+                if let Err(e) = tankdyn_core::units::lookup_for(u, si) {
+                    c.push(format!("{p}unit"), e);
                 }
-                None => c.push(
-                    "unit",
-                    format!("must be absent: the drive has no table (got \"{u}\")"),
-                ),
             }
+            None => c.push(
+                format!("{p}unit"),
+                format!("must be absent: the drive has no table (got \"{u}\")"),
+            ),
+        }
+        if input {
+            c.push(
+                format!("{p}unit"),
+                "must be absent with `input = true`: inputs are in SI (rad/s, N*m)",
+            );
+        }
+    }
+}
+
+/// A time table's rows: 2 at least, bounded, times strictly increasing, values in bounds.
+fn validate_table(c: &mut Checker, key: &str, t: &[[f64; 2]], kind: DriveKind, unit: Option<&str>) {
+    if t.len() < 2 {
+        c.push(key, format!("needs >= 2 rows (got {})", t.len()));
+    }
+    if t.len() > bounds::MAX_TABLE_ROWS {
+        c.push(
+            key,
+            format!(
+                "has {} rows, more than the bound {}",
+                t.len(),
+                bounds::MAX_TABLE_ROWS
+            ),
+        );
+    }
+    let factor = unit_factor(unit, kind.si_unit()).unwrap_or(1.0);
+    let unit = unit.map(str::to_string).unwrap_or_default();
+    let (bound, unit) = match kind {
+        DriveKind::SprocketSpeed => (
+            bounds::ANGULAR_RATE,
+            if unit.is_empty() {
+                "rad/s".into()
+            } else {
+                unit
+            },
+        ),
+        _ => (
+            bounds::TORQUE,
+            if unit.is_empty() { "N·m".into() } else { unit },
+        ),
+    };
+    for (i, r) in t.iter().enumerate() {
+        bounds::TIME.signed(c, &format!("{key}[{i}][0]"), r[0]);
+        if kind == DriveKind::Free {
+            // a brake table: capacities, not signed torques
+            bound.non_negative_in(c, &format!("{key}[{i}][1]"), r[1], factor, &unit);
+        } else {
+            bound.signed_in(c, &format!("{key}[{i}][1]"), r[1], factor, &unit);
+        }
+        if i > 0 && r[0] <= t[i - 1][0] {
+            c.push(
+                format!("{key}[{i}][0]"),
+                format!(
+                    "times must increase strictly (got {} after {})",
+                    r[0],
+                    t[i - 1][0]
+                ),
+            );
+        }
+    }
+}
+
+/// The rules of the brake keys (at `p`).
+fn validate_brake(
+    c: &mut Checker,
+    p: &str,
+    brake: Option<f64>,
+    table: Option<&[[f64; 2]]>,
+    slip_rate: Option<f64>,
+) {
+    if let Some(b) = brake {
+        bounds::TORQUE.non_negative(c, &format!("{p}brake"), b);
+    }
+    if brake.is_some() && table.is_some() {
+        c.push(
+            format!("{p}brake_table"),
+            "give `brake` or `brake_table`, not both",
+        );
+    }
+    if let Some(t) = table {
+        // capacities in N·m, checked as a non-negative torque table
+        validate_table(c, &format!("{p}brake_table"), t, DriveKind::Free, None);
+    }
+    if let Some(r) = slip_rate {
+        if c.finite(&format!("{p}brake_slip_rate"), r) && !(r > 0.0 && r <= 1.0) {
+            c.push(
+                format!("{p}brake_slip_rate"),
+                format!("must lie in (0, 1] rad/s (got {r})"),
+            );
         }
     }
 }
@@ -288,8 +645,9 @@ impl MultibodySpec {
     pub fn drive_from_speed(&self) -> bool {
         match self.drive.kind {
             DriveKind::SpeedTarget => true,
-            DriveKind::SprocketSpeed => self.drive.file.is_none() && self.drive.table.is_none(),
-            _ => false,
+            _ => [false, true]
+                .iter()
+                .any(|&r| self.drive.side(r).from_speed()),
         }
     }
 

@@ -167,6 +167,9 @@ const SCENARIO_RUN_CONDITIONS: &[&str] = &[
     "multibody.settle_time",
     "multibody.analysis_start",
     "multibody.drive.ramp",
+    // a manoeuvre's prescribed per-side sprocket speeds (t72_mb_turn): the chosen test input
+    "multibody.drive.left.table",
+    "multibody.drive.right.table",
 ];
 
 /// The `.toml` files of a folder of the repository, by file name, with their text.

@@ -2,7 +2,7 @@
 //! with file, line, key and rule.
 
 use tankdyn_spec::builtin::BuiltinResolver;
-use tankdyn_spec::{ColumnRef, DriveKind, ModelKind, TrackSide, load_scenario};
+use tankdyn_spec::{ColumnRef, DriveKind, DriveSource, ModelKind, TrackSide, load_scenario};
 
 fn load(text: &str, sets: &[&str]) -> Result<tankdyn_spec::LoadedScenario, String> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -161,4 +161,98 @@ fn every_shipped_scenario_file_is_valid() {
         }
     }
     assert!(multibody >= 6, "{multibody} multibody scenarios");
+}
+
+/// Per-side drives (issue 17): `[multibody.drive.left]`/`.right` inherit what they do not
+/// give; the single-drive keys still mean both sides the same.
+#[test]
+fn per_side_drives_inherit_the_drive_table() {
+    let text = format!(
+        "{BASE}[multibody.drive]\ntype = \"sprocket_speed\"\nbrake_slip_rate = 0.002\n\
+         [multibody.drive.left]\ntable = [[0.0, 0.0], [1.0, 2.0]]\n\
+         [multibody.drive.right]\ntype = \"free\"\nbrake = 5.0e4\n"
+    );
+    let sc = load(&text, &[]).unwrap();
+    let d = sc.spec.multibody_spec().drive;
+    assert!(d.per_side());
+    let (l, r) = (d.side(false), d.side(true));
+    assert_eq!(l.kind, DriveKind::SprocketSpeed);
+    assert_eq!(l.source, DriveSource::Table(&[[0.0, 0.0], [1.0, 2.0]]));
+    assert_eq!(l.key, "multibody.drive.left");
+    assert!(!l.braked());
+    assert_eq!(r.kind, DriveKind::Free);
+    assert_eq!(r.brake, Some(5.0e4));
+    assert_eq!(r.brake_slip_rate, 0.002);
+    // without side tables both sides are the drive table
+    let sc = load(
+        &format!("{BASE}[multibody.drive]\ntype = \"sprocket_torque\"\ninput = true\n"),
+        &[],
+    )
+    .unwrap();
+    let d = sc.spec.multibody_spec().drive;
+    assert!(!d.per_side());
+    assert_eq!(d.side(true).source, DriveSource::Input);
+    assert_eq!(d.side(true).key, "multibody.drive");
+}
+
+#[test]
+fn bad_per_side_drives_are_located() {
+    let text = format!(
+        "{BASE}[multibody.drive]\ntype = \"sprocket_speed\"\nbrake = 1.0e4\n\
+         [multibody.drive.left]\ntype = \"sprocket_torque\"\nunit = \"rpm\"\n\
+         [multibody.drive.right]\ntable = [[0.0, 1.0], [2.0, 1.0e6]]\ninput = true\nbrake_slip_rate = 0.0\n"
+    );
+    let e = load(&text, &[]).unwrap_err();
+    for (needle, key, rule) in [
+        ("brake = 1.0e4", "multibody.drive.brake", "does nothing"),
+        (
+            "type = \"sprocket_torque\"",
+            "multibody.drive.left.type",
+            "needs a time table",
+        ),
+        (
+            "unit = \"rpm\"",
+            "multibody.drive.left.unit",
+            "a moment [N*m] is needed",
+        ),
+        (
+            "input = true",
+            "multibody.drive.right.input",
+            "give no `file` or `table`",
+        ),
+        (
+            "table = [[0.0, 1.0], [2.0",
+            "multibody.drive.right.table[1][1]",
+            "the bound for",
+        ),
+        (
+            "brake_slip_rate",
+            "multibody.drive.right.brake_slip_rate",
+            "must lie in (0, 1]",
+        ),
+    ] {
+        let want = format!("mb.toml:{}: key `{key}`", line_of(&text, needle));
+        assert!(e.contains(&want), "`{want}` missing from:\n{e}");
+        assert!(e.contains(rule), "`{rule}` missing from:\n{e}");
+    }
+    // a side of its own under the speed target's single PI driver
+    let text = format!(
+        "{BASE}[multibody.drive]\ntype = \"speed_target\"\n[multibody.drive.left]\ntype = \"free\"\n"
+    );
+    let e = load(&text, &[]).unwrap_err();
+    let want = format!(
+        "mb.toml:{}: key `multibody.drive.left.type`",
+        line_of(&text, "type = \"free\"")
+    );
+    assert!(e.contains(&want) && e.contains("PI driver"), "{e}");
+    // an unknown key in a side table
+    let e = load(
+        &format!("{BASE}[multibody.drive.right]\nbrakes = 1.0\n"),
+        &[],
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("key `multibody.drive.right.brakes` unknown field"),
+        "{e}"
+    );
 }

@@ -2,6 +2,10 @@
 //! topology of seed 001 (S1.1, S1.2).
 
 use crate::contact::{ShoeGround, Side, SprocketPin, WheelShoe};
+use crate::driveline::{
+    AxleFriction, Brake, Capacity, DrivelineState, add_sprocket_drive, add_torque_with_reaction,
+};
+pub use crate::driveline::{Drive, SideDrive, TimeTable};
 use crate::geometry::{BeltPath, Circle, GeometryError, close_track};
 use crate::params::{Tensioner, TrackedParams};
 use std::sync::Arc;
@@ -14,119 +18,13 @@ use tankdyn_mbd::{
 use tankdyn_spec::VehicleSpec;
 use tankdyn_terrain::Course;
 
-/// A time table (e.g. a measured CSV): piecewise linear, held outside [s, value].
-#[derive(Debug, Clone, PartialEq)]
-pub struct TimeTable {
-    pub t: Vec<f64>,
-    pub v: Vec<f64>,
-}
-
-impl TimeTable {
-    pub fn constant(v: f64) -> Self {
-        Self {
-            t: vec![0.0, 1.0],
-            v: vec![v, v],
-        }
-    }
-    /// Linear ramp from 0 to `v` over `ramp` seconds, then constant.
-    pub fn ramp(v: f64, ramp: f64) -> Self {
-        Self {
-            t: vec![0.0, ramp.max(1e-6)],
-            v: vec![0.0, v],
-        }
-    }
-    /// Smooth ramp from 0 to `v` over `ramp` seconds ((1 − cos)/2, 32 segments), then
-    /// constant: starts without a jerk that would excite the hull's surge.
-    pub fn smooth_ramp(v: f64, ramp: f64) -> Self {
-        let n = 32;
-        let ramp = ramp.max(1e-6);
-        let t: Vec<f64> = (0..=n).map(|k| ramp * k as f64 / n as f64).collect();
-        let v = t
-            .iter()
-            .map(|&x| 0.5 * v * (1.0 - (std::f64::consts::PI * x / ramp).cos()))
-            .collect();
-        Self { t, v }
-    }
-    /// Reads two columns of a CSV text (comma or whitespace separated; lines that do not
-    /// parse, such as a header, are skipped).
-    pub fn from_csv(text: &str, time_col: usize, value_col: usize) -> Result<Self, BuildError> {
-        let mut t = Vec::new();
-        let mut v = Vec::new();
-        for line in text.lines() {
-            let f: Vec<&str> = line
-                .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
-                .filter(|s| !s.is_empty())
-                .collect();
-            let (Some(a), Some(b)) = (f.get(time_col), f.get(value_col)) else {
-                continue;
-            };
-            if let (Ok(a), Ok(b)) = (a.parse::<f64>(), b.parse::<f64>()) {
-                t.push(a);
-                v.push(b);
-            }
-        }
-        if t.len() < 2 || t.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(BuildError::Input(
-                "a time table needs ≥ 2 rows with strictly increasing time".into(),
-            ));
-        }
-        Ok(Self { t, v })
-    }
-    /// Value at time t.
-    pub fn value(&self, t: f64) -> f64 {
-        let n = self.t.len();
-        if t <= self.t[0] {
-            return self.v[0];
-        }
-        if t >= self.t[n - 1] {
-            return self.v[n - 1];
-        }
-        let k = self.t.partition_point(|&x| x <= t) - 1;
-        let u = (t - self.t[k]) / (self.t[k + 1] - self.t[k]);
-        self.v[k] + u * (self.v[k + 1] - self.v[k])
-    }
-    /// The table delayed by `delay` s with value 0 before (the settling phase).
-    fn delayed(&self, delay: f64) -> FunctionSpec {
-        let mut t = vec![0.0];
-        let mut v = vec![0.0];
-        let t0 = delay.max(1e-9);
-        if self.t[0] > 0.0 || self.v[0] != 0.0 {
-            t.push(t0);
-            v.push(0.0);
-            t.push(t0 + 1e-6);
-            v.push(self.v[0]);
-        }
-        for (a, b) in self.t.iter().zip(&self.v) {
-            let ta = t0 + a.max(0.0) + 2e-6;
-            if ta > *t.last().unwrap() {
-                t.push(ta);
-                v.push(*b);
-            }
-        }
-        FunctionSpec::Table { t, v }
-    }
-}
-
-/// How the sprockets are driven (S1.10).
-#[derive(Debug, Clone, PartialEq)]
-pub enum Drive {
-    /// Sprockets held (parking brake).
-    Locked,
-    /// Prescribed sprocket angular speed [rad/s] versus run time (e.g. measured), both sides;
-    /// positive = forward.
-    SprocketSpeed(TimeTable),
-    /// Sprocket torque [N·m] on each sprocket versus run time (reaction on the hull).
-    SprocketTorque(TimeTable),
-    /// A vehicle speed target [m/s] versus run time, followed by a PI driver on the sprocket
-    /// torque (gains in N·m per m/s and N·m per m).
-    VehicleSpeed { target: TimeTable, kp: f64, ki: f64 },
-}
-
 /// Build options.
 #[derive(Debug, Clone)]
 pub struct BuildOptions {
     pub params: TrackedParams,
     pub drive: Drive,
+    /// A brake on each sprocket, `[left, right]` (`crate::driveline`).
+    pub brakes: [Option<Brake>; 2],
     /// Course coordinate of the hull origin at the start [m].
     pub start_x: f64,
     /// Length of the settling phase before the run [s] (the drive starts after it).
@@ -156,6 +54,7 @@ impl Default for BuildOptions {
         Self {
             params: TrackedParams::default(),
             drive: Drive::Locked,
+            brakes: [None, None],
             start_x: 0.0,
             settle_time: 1.0,
             sides: Side::BOTH.to_vec(),
@@ -255,6 +154,9 @@ pub struct TrackedModel {
     pub(crate) torque_input: Option<usize>,
     pub(crate) settled: bool,
     pub(crate) driver_integral: f64,
+    /// The driveline's run state (speed inputs) and each side's brake (as `sides`).
+    pub(crate) driveline: DrivelineState,
+    pub(crate) brakes: Vec<Option<Arc<AxleFriction>>>,
     pub(crate) track_width: f64,
     /// The elevation cylinder, if built (the vehicle file gives its data).
     pub elevation: Option<ElevationCylinder>,
@@ -399,7 +301,7 @@ pub fn build(
         ));
     }
     let mut carrier_id = hull;
-    let mut trunnion_friction: Option<Arc<TrunnionFriction>> = None;
+    let mut trunnion_friction: Option<Arc<AxleFriction>> = None;
     let mut elevation: Option<ElevationCylinder> = None;
     if options.armament_bodies {
         if let Some(t) = &vehicle.turret {
@@ -535,12 +437,13 @@ pub fn build(
                     h.trunnion_viscous,
                 ));
                 // pushed after the track's contacts (the `contacts` list describes those)
-                trunnion_friction = Some(Arc::new(TrunnionFriction {
+                trunnion_friction = Some(Arc::new(AxleFriction {
                     name: "trunnion_friction".into(),
                     carrier: carrier_id,
-                    gun: gun_id,
-                    at: V3::new(tr[0], tr[1], tr[2]),
-                    coulomb: h.trunnion_coulomb,
+                    body: gun_id,
+                    // the trunnion in the gun's frame (the gun starts unrotated at its CG)
+                    at: V3::from(gun.trunnion) - V3::from(gun.cg),
+                    capacity: Capacity::Constant(h.trunnion_coulomb),
                     slip_rate: prm.trunnion_slip_rate,
                 }));
                 elevation = Some(ElevationCylinder {
@@ -575,6 +478,7 @@ pub fn build(
     let mut sides = Vec::new();
     let mut contacts: Vec<ContactInfo> = Vec::new();
     let mut torque_input = None;
+    let mut brakes: Vec<Option<Arc<AxleFriction>>> = Vec::new();
     if let Drive::VehicleSpeed { .. } = options.drive {
         torque_input = Some(0);
     }
@@ -765,42 +669,36 @@ pub fn build(
             )
             .at(arr(origin + spc)),
         );
-        let mut jt = JointSpec::revolute(
+        let jt = JointSpec::revolute(
             format!("{sp_name}_axle"),
             "hull",
             &sp_name,
             arr(origin + spc),
             [0.0, 1.0, 0.0],
         );
-        let delay = options.settle_time;
-        match &options.drive {
-            Drive::Locked => {
-                jt = jt.drive(DriveQuantity::Angle, FunctionSpec::Constant(0.0));
-            }
-            Drive::SprocketSpeed(tt) => {
-                jt = jt.drive(DriveQuantity::AngularSpeed, tt.delayed(delay));
-            }
-            Drive::SprocketTorque(tt) => {
-                add_torque_with_reaction(
-                    &mut s,
-                    &format!("{sp_name}_drive"),
-                    &sp_name,
-                    LoadFrame::Body,
-                    tt.delayed(delay),
-                );
-            }
-            Drive::VehicleSpeed { .. } => {
-                add_torque_with_reaction(
-                    &mut s,
-                    &format!("{sp_name}_drive"),
-                    &sp_name,
-                    LoadFrame::Body,
-                    FunctionSpec::Input("drive_torque".into()),
-                );
-            }
-        }
+        let jt = add_sprocket_drive(
+            &mut s,
+            jt,
+            side,
+            &sp_name,
+            &options.drive,
+            options.settle_time,
+        );
         let sprocket_joint = JointId(s.joints.len() as u32);
         s.add_joint(jt);
+        brakes.push(options.brakes[side.index()].as_ref().map(|b| {
+            Arc::new(AxleFriction {
+                name: format!("{sp_name}_brake"),
+                carrier: hull,
+                body: sprocket,
+                at: V3::zeros(),
+                capacity: Capacity::Table {
+                    table: b.torque.clone(),
+                    delay: options.settle_time,
+                },
+                slip_rate: b.slip_rate,
+            })
+        }));
 
         // ---- idler on its crank, tensioner
         let cr_name = format!("{pf}_crank");
@@ -1177,6 +1075,10 @@ pub fn build(
     if let Some(tf) = trunnion_friction {
         s.contacts.push(tf);
     }
+    // the brakes after the track's contacts too
+    for b in brakes.iter().flatten() {
+        s.contacts.push(b.clone());
+    }
     let model = s.compile()?;
     let data = tankdyn_mbd::Data::new(&model);
     // the driver writes its torque into this input (the elevation cylinder has one too)
@@ -1198,6 +1100,8 @@ pub fn build(
         torque_input,
         settled: false,
         driver_integral: 0.0,
+        driveline: DrivelineState::default(),
+        brakes,
         track_width: vehicle.track.width,
         elevation,
     })
@@ -1225,94 +1129,7 @@ impl ElevationCylinder {
     }
 }
 
-/// Trunnion friction (J11): a regularised Coulomb torque −M_c·ω/max(|ω|, ω_s) about the
-/// trunnion axis (world y through `at`) on the gun relative to its carrier, applied as a
-/// couple of two point forces 0.5 m either side of the axis (so that the engine's contact
-/// interface gives the iteration matrix its damping slope M_c/ω_s).
-#[derive(Debug)]
-pub struct TrunnionFriction {
-    pub name: String,
-    pub carrier: BodyId,
-    pub gun: BodyId,
-    /// A point on the trunnion axis (world, initial) [m]; the axis is the carrier's y.
-    pub at: V3,
-    /// Coulomb friction moment [N·m] and regularisation rate [rad/s].
-    pub coulomb: f64,
-    pub slip_rate: f64,
-}
-
-impl tankdyn_mbd::ContactElement for TrunnionFriction {
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn bodies(&self) -> [BodyId; 2] {
-        [self.carrier, self.gun]
-    }
-    fn evaluate(
-        &self,
-        _time: f64,
-        a: &tankdyn_mbd::BodyState,
-        b: &tankdyn_mbd::BodyState,
-        _history: &[f64],
-        out: &mut Vec<tankdyn_mbd::ContactForce>,
-    ) {
-        if self.coulomb <= 0.0 {
-            return;
-        }
-        let axis = a.r * V3::y();
-        let w_rel = (b.r * b.w - a.r * a.w).dot(&axis);
-        let ws = self.slip_rate.max(1e-9);
-        let m = -self.coulomb * w_rel / w_rel.abs().max(ws);
-        let slope = if w_rel.abs() < ws {
-            self.coulomb / ws
-        } else {
-            0.0
-        };
-        // the trunnion point moves with the gun (it is on both bodies' axis)
-        let c = b.point(&(b.r.transpose() * (self.at - b.x)));
-        let arm = 0.5;
-        let e = a.r * V3::x();
-        let n = axis.cross(&e); // (axis × e): a force f·n at c + arm·e and −f·n at c − arm·e
-        // give the moment 2·arm·f about the axis
-        let f = m / (2.0 * arm);
-        for (sgn, p) in [(1.0, c + arm * e), (-1.0, c - arm * e)] {
-            out.push(tankdyn_mbd::ContactForce {
-                point: p,
-                force: sgn * f * n,
-                normal: sgn * n,
-                stiffness: 0.0,
-                damping: slope / (2.0 * arm * arm),
-                potential: 0.0,
-                dissipation: -m * w_rel * 0.5,
-            });
-        }
-    }
-}
-
 use tankdyn_mbd::PenaltyLaw;
-
-/// A torque f about +Y on `body` (`name`) and its reaction −f on the hull (`name_reaction`),
-/// both in `frame`: the sprocket drive and the track adjuster.
-fn add_torque_with_reaction(
-    s: &mut MechanismSpec,
-    name: &str,
-    body: &str,
-    frame: LoadFrame,
-    f: FunctionSpec,
-) {
-    for (n, b, sign) in [
-        (name.to_string(), body, 1.0),
-        (format!("{name}_reaction"), "hull", -1.0),
-    ] {
-        s.add_force(ForceSpec::Torque {
-            name: n,
-            body: b.to_string(),
-            direction: [0.0, sign, 0.0],
-            frame,
-            magnitude: f.clone(),
-        });
-    }
-}
 
 #[allow(dead_code)]
 fn _kinds() -> JointKind {

@@ -12,17 +12,16 @@
 
 pub mod build;
 pub mod contact;
+pub mod driveline;
 pub mod geometry;
 pub mod modes;
 pub mod params;
 pub mod run;
 pub mod visual;
 
-pub use build::{
-    BuildError, BuildOptions, ContactInfo, Drive, Partner, SideModel, TimeTable, TrackedModel,
-    build,
-};
+pub use build::{BuildError, BuildOptions, ContactInfo, Partner, SideModel, TrackedModel, build};
 pub use contact::Side;
+pub use driveline::{Brake, Drive, SideDrive, SprocketLoad, TimeTable};
 pub use modes::{HullDof, HullMode, HullModeReport, hull_modes};
 pub use params::{Tensioner, TrackedParams};
 pub use run::{HullMotion, Outputs, RunReport, SettleReport, TrackedState};

@@ -74,6 +74,7 @@ pub struct RunReport {
 pub struct TrackedState {
     data: tankdyn_mbd::Data,
     driver_integral: f64,
+    driveline: crate::driveline::DrivelineState,
     settled: bool,
 }
 
@@ -128,8 +129,14 @@ pub struct Outputs {
     /// The hull body's attitude motion and the sprung-mass CG's vertical acceleration, the
     /// hull motion the armament reads ([`HullMotion`]).
     pub hull: HullMotion,
+    /// Hull origin y (world) [m] and the signed radius of the hull CG's path [m]: forward
+    /// speed / yaw rate, + turning left, ±[`MAX_TURN_RADIUS`] when straighter than that.
+    pub hull_y: f64,
+    pub turn_radius: f64,
     /// Sprocket speed relative to the hull per side [rad/s].
     pub sprocket_speed: Vec<f64>,
+    /// What the driveline puts on each sprocket (torque, brake, power, track slip).
+    pub sprocket: Vec<crate::driveline::SprocketLoad>,
     /// Road-wheel loads per side, front first: normal force of the wheel on the shoes [N].
     pub wheel_loads: Vec<Vec<f64>>,
     /// Roller, idler and sprocket loads per side [N].
@@ -166,6 +173,9 @@ pub struct HullMotion {
     pub yaw_rate: f64,
     pub yaw_acc: f64,
     pub z_acc: f64,
+    /// Lateral acceleration of the sprung-mass CG [m/s²]: horizontal, normal to the heading
+    /// (the Y axis of ISO 8855's intermediate axes, + left), −sin ψ·a_X + cos ψ·a_Y.
+    pub lateral_acc: f64,
 }
 
 /// The channels of [`HullMotion`], in the order [`TrackedModel::output`] writes them (after
@@ -206,6 +216,49 @@ const HULL_MOTION_CHANNELS: [(&str, &str, &str); 9] = [
     ),
 ];
 
+/// The turn's channels, after [`HULL_MOTION_CHANNELS`] (`hull.yaw_rate` is there).
+const TURN_CHANNELS: [(&str, &str, &str); 3] = [
+    (
+        "hull.y",
+        "m",
+        "hull origin y, world (+ left of the course's x axis)",
+    ),
+    (
+        "hull.lateral_acc",
+        "m/s^2",
+        "lateral acceleration of the sprung-mass CG, horizontal, normal to the heading (+ left)",
+    ),
+    (
+        "hull.turn_radius",
+        "m",
+        "radius of the hull CG's path, forward speed / yaw rate (+ turning left; ±1e6 when straighter)",
+    ),
+];
+
+/// Each side's driveline channels, after `<side>.sprocket_speed`
+/// ([`crate::driveline::SprocketLoad`]).
+const SPROCKET_CHANNELS: [(&str, &str, &str); 4] = [
+    (
+        "sprocket_torque",
+        "N*m",
+        "net driveline torque on the sprocket (drive + brake), + forward",
+    ),
+    ("brake_torque", "N*m", "the brake's part of sprocket_torque"),
+    (
+        "sprocket_power",
+        "W",
+        "sprocket_torque × sprocket_speed: power into the sprocket",
+    ),
+    (
+        "slip",
+        "-",
+        "track longitudinal slip: 1 − v/(r_p ω) driving, r_p ω/v − 1 skidding (v: hull speed at the track's centre line)",
+    ),
+];
+
+/// The largest turn radius written to `hull.turn_radius` [m] (a straight run).
+pub const MAX_TURN_RADIUS: f64 = 1e6;
+
 impl TrackedModel {
     /// The hull body's motion now ([`HullMotion`]).
     pub fn hull_motion(&self) -> HullMotion {
@@ -231,6 +284,7 @@ impl TrackedModel {
             pitch_acc: edd[1],
             roll_acc: edd[2],
             z_acc: a.z,
+            lateral_acc: -e[0].sin() * a.x + e[0].cos() * a.y,
         }
     }
 
@@ -340,10 +394,19 @@ impl TrackedModel {
             .unwrap_or(V3::new(2.0, 1.4, 0.9));
         let s_b = p_above - cg_offset;
         let a_p = a_cg + r * (al_b.cross(&s_b) + w_b.cross(&w_b.cross(&s_b)));
+        let speed = (r.transpose() * v).x;
+        let yaw_rate = self.hull_motion().yaw_rate;
+        let turn_radius = if speed.abs() < MAX_TURN_RADIUS * yaw_rate.abs() {
+            speed / yaw_rate
+        } else {
+            MAX_TURN_RADIUS.copysign(speed * yaw_rate)
+        };
         let mut o = Outputs {
             hull_x: x.x,
+            hull_y: x.y,
+            turn_radius,
             hull_z: x.z,
-            speed: (r.transpose() * v).x,
+            speed,
             pitch: e[1],
             acc_above_wheel1: a_p.z,
             hull: self.hull_motion(),
@@ -357,6 +420,7 @@ impl TrackedModel {
         for (k, sm) in self.sides.iter().enumerate() {
             o.sprocket_speed
                 .push((d.angular_velocity(sm.sprocket) - wh).dot(&(r * V3::y())));
+            o.sprocket.push(self.sprocket_load(k));
             o.wheel_loads.push(vec![0.0; sm.wheels.len()]);
             o.roller_loads.push(vec![0.0; sm.rollers.len()]);
             o.idler_load.push(0.0);
@@ -403,6 +467,7 @@ impl TrackedModel {
                 .iter()
                 .map(|(n, u, d)| Channel::new(n, u, d)),
         );
+        c.extend(TURN_CHANNELS.iter().map(|(n, u, d)| Channel::new(n, u, d)));
         for sm in &self.sides {
             let p = sm.side.prefix();
             c.push(Channel::new(
@@ -410,6 +475,9 @@ impl TrackedModel {
                 "rad/s",
                 "sprocket speed relative to the hull",
             ));
+            for (q, u, d) in SPROCKET_CHANNELS {
+                c.push(Channel::new(&format!("{p}.{q}"), u, d));
+            }
             c.push(Channel::new(
                 &format!("{p}.ground_force"),
                 "N",
@@ -462,9 +530,14 @@ impl TrackedModel {
             m.yaw_rate,
             m.yaw_acc,
             m.z_acc,
+            o.hull_y,
+            m.lateral_acc,
+            o.turn_radius,
         ]);
         for k in 0..self.sides.len() {
             out.push(o.sprocket_speed[k]);
+            let s = &o.sprocket[k];
+            out.extend_from_slice(&[s.torque, s.brake, s.power, s.slip]);
             out.push(o.ground_force[k]);
             out.extend_from_slice(&o.wheel_loads[k]);
             out.extend_from_slice(&o.tension[k]);
@@ -578,6 +651,7 @@ impl TrackedModel {
     /// this step in a loop with outputs.
     pub fn step(&mut self) -> Result<tankdyn_mbd::StepStats, RunError> {
         self.drive_controller();
+        self.advance_drive_inputs(self.params.step);
         match tankdyn_mbd::step(&self.model, &mut self.data, Some(self.params.step)) {
             Ok(st) => Ok(st),
             Err(e) => Err(self.diagnose(e)),
@@ -591,6 +665,7 @@ impl TrackedModel {
         TrackedState {
             data: self.data.clone(),
             driver_integral: self.driver_integral,
+            driveline: self.driveline,
             settled: self.settled,
         }
     }
@@ -600,6 +675,7 @@ impl TrackedModel {
     pub fn restore(&mut self, state: &TrackedState) {
         self.data.clone_from(&state.data);
         self.driver_integral = state.driver_integral;
+        self.driveline = state.driveline;
         self.settled = state.settled;
     }
 
