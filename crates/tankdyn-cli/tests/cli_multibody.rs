@@ -787,3 +787,80 @@ fn bench_multibody_reports_cost_and_sane_physics() {
     let o = tankdyn(&d, &["bench", "multibody", "--duration", "1"]);
     assert_bad_input(&o, &["--duration", "drive ramp"]);
 }
+
+/// Issue 17: each sprocket its own drive from the scenario file — the turn's channels with
+/// their units, the summary's per-side drive, a brake's contact element — and bad per-side
+/// keys located with exit code 2.
+#[test]
+fn per_side_drives_turn_the_vehicle_and_write_the_turn_channels() {
+    let d = tmp("mb", "per_side");
+    let text = SHORT.replace(
+        "[multibody.drive]\ntype = \"sprocket_speed\"\nramp = 0.5\n",
+        "[multibody.drive]\ntype = \"sprocket_speed\"\n\
+         [multibody.drive.left]\ntable = [[0.0, 0.0], [0.5, 2.0]]\n\
+         [multibody.drive.right]\ntable = [[0.0, 0.0], [0.5, 4.0]]\n",
+    );
+    let file = write(&d, "turn.toml", &text);
+    let o = tankdyn(&d, &["run", &file, "--out", "res", "--quiet"]);
+    assert_eq!(o.status.code(), Some(0), "stderr:\n{}", stderr(&o));
+    let csv = std::fs::read_to_string(d.join("res/timeseries.csv")).unwrap();
+    let head = csv.lines().next().unwrap();
+    for c in [
+        "hull.y [m]",
+        "hull.lateral_acc [m/s^2]",
+        "hull.turn_radius [m]",
+        "hull.yaw_rate [rad/s]",
+        "L.sprocket_torque [N*m]",
+        "R.brake_torque [N*m]",
+        "R.sprocket_power [W]",
+        "L.slip [-]",
+    ] {
+        assert!(
+            head.split(',').any(|h| h == c),
+            "column `{c}` missing: {head}"
+        );
+    }
+    let (header, rows) = csv_header_and_rows(&d.join("res/timeseries.csv"));
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let last = rows.last().unwrap();
+    // the right sprocket twice as fast as the left (the prescribed speeds, to the
+    // integrator's ringing after the ramp's corner): a left turn
+    assert!((last[col("R.sprocket_speed")] - 4.0).abs() < 4e-3);
+    assert!((last[col("L.sprocket_speed")] - 2.0).abs() < 2e-3);
+    assert!(
+        last[col("hull.yaw_rate")] > 0.0,
+        "{}",
+        last[col("hull.yaw_rate")]
+    );
+    // the power is torque × speed
+    let (p, t, w) = (
+        last[col("R.sprocket_power")],
+        last[col("R.sprocket_torque")],
+        last[col("R.sprocket_speed")],
+    );
+    assert!(
+        (p - t * w).abs() <= 1e-9 * p.abs().max(1.0),
+        "{p} vs {t} × {w}"
+    );
+    let s = summary(&d.join("res"));
+    assert_eq!(s["drive"]["type"], "per_side", "{}", s["drive"]);
+    assert_eq!(s["drive"]["left"]["type"], "sprocket_speed");
+    assert_eq!(s["drive"]["right"]["source"], "table");
+
+    // bad per-side input: located, exit code 2, nothing run
+    let bad = SHORT.replace(
+        "[multibody.drive]\ntype = \"sprocket_speed\"\nramp = 0.5\n",
+        "[multibody.drive]\ntype = \"sprocket_speed\"\n\
+         [multibody.drive.right]\ntype = \"free\"\nbrake = -5.0\n",
+    );
+    let file = write(&d, "bad.toml", &bad);
+    let line = bad.lines().position(|l| l.starts_with("brake =")).unwrap() + 1;
+    let o = tankdyn(&d, &["run", &file, "--out", "bad", "--quiet"]);
+    assert_bad_input(
+        &o,
+        &[
+            &format!("bad.toml:{line}: key `multibody.drive.right.brake`"),
+            "must be",
+        ],
+    );
+}

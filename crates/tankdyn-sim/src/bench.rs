@@ -471,10 +471,18 @@ pub fn multibody(a: &MultibodyArgs) -> Result<(serde_json::Value, String)> {
         let g_min = g.iter().cloned().fold(f64::INFINITY, f64::min) / weight;
         let tail: Vec<usize> = (0..t.len()).filter(|&i| t[i] > ramp + 0.5).collect();
         let u_mean = tail.iter().map(|&i| u[i]).sum::<f64>() / tail.len().max(1) as f64;
-        // moves as driven: the speed the sprocket speed implies (ω·r_p, slip aside)
-        let w = rec.series("L.sprocket_speed");
-        let u_target =
-            tail.iter().map(|&i| w[i]).sum::<f64>() / tail.len().max(1) as f64 * s.pitch_radius;
+        // moves as driven: the speed the sprocket speeds imply (the mean of the two sides'
+        // ω·r_p, slip aside: a turn's inner and outer sprockets differ)
+        let w: Vec<Vec<f64>> = ["L.sprocket_speed", "R.sprocket_speed"]
+            .iter()
+            .filter_map(|c| rec.column(c))
+            .collect();
+        let u_target = tail
+            .iter()
+            .map(|&i| w.iter().map(|s| s[i]).sum::<f64>() / w.len().max(1) as f64)
+            .sum::<f64>()
+            / tail.len().max(1) as f64
+            * s.pitch_radius;
         let mut problems = Vec::new();
         if settle.final_speed > 0.05 {
             problems.push(format!(

@@ -375,6 +375,24 @@ pub fn setup(sc: &LoadedScenario) -> Result<MbSetup> {
     })
 }
 
+/// A run whose hull turned more than 0.05 rad on a course that is not flat: the course's two
+/// 1-D strips are looked up at each shoe's world x (`tankdyn_tracked::contact`), right only
+/// while the vehicle heads along x near y = 0 (docs/tracked.md, Steering).
+fn heading_note(sc: &LoadedScenario, mem: &MemoryRecorder) -> Option<String> {
+    let c = &sc.spec.course;
+    if c.surface.kind == tankdyn_terrain::SurfaceKind::Flat && c.features.is_empty() {
+        return None;
+    }
+    let yaw = mem.column("hull.yaw")?;
+    let y0 = *yaw.first()?;
+    let turned = yaw.iter().map(|y| (y - y0).abs()).fold(0.0, f64::max);
+    (turned > 0.05).then(|| {
+        format!(
+            "the hull turned {turned:.2} rad on a course that is not flat: its two 1-D strips are looked up at each shoe's world x, which is right only while the vehicle heads along x near y = 0 — the ground under the turned vehicle is not the course's (docs/tracked.md, Steering)"
+        )
+    })
+}
+
 /// Forwards samples to the CSV (without the pin tensions when they are not wanted) and keeps
 /// the channels other than the pin tensions in memory for the analysis.
 struct MbRecorder<'a> {
@@ -854,6 +872,9 @@ pub fn execute(
     );
     if let Some(n) = window_note {
         analysis.notes.insert(0, n);
+    }
+    if let Some(n) = heading_note(sc, &mem) {
+        analysis.notes.push(n);
     }
     let mut notes = analysis.notes.clone();
     if sc.spec.outputs.plots && mem.time.len() > 16 {
