@@ -81,6 +81,9 @@ struct Turn {
     /// ground friction's total Σ |F_t,i| over Σ μ N_i (how fully the contacts slide) [-].
     m_full: f64,
     friction_use: f64,
+    /// Mean vertical ground force over the weight [-] and the heading at the end [rad].
+    ground_over_weight: f64,
+    heading: f64,
     /// Samples in the window.
     samples: usize,
 }
@@ -121,6 +124,8 @@ fn steady_turn() -> &'static Turn {
             m_long: 0.0,
             m_full: 0.0,
             friction_use: 0.0,
+            ground_over_weight: 0.0,
+            heading: 0.0,
             samples: 0,
         };
         while tm.data.time - t0 < 8.0 - 1e-9 {
@@ -169,6 +174,8 @@ fn steady_turn() -> &'static Turn {
                 fn_ += mu * f.z;
             }
             t.friction_use += ft / fn_;
+            t.ground_over_weight += fn_ / mu / (mass * tankdyn_core::STANDARD_GRAVITY);
+            t.heading = o.hull.yaw;
             t.samples += 1;
         }
         let n = t.samples as f64;
@@ -179,6 +186,7 @@ fn steady_turn() -> &'static Turn {
         t.m_long /= n;
         t.m_full /= n;
         t.friction_use /= n;
+        t.ground_over_weight /= n;
         for k in 0..2 {
             t.omega[k] /= n;
             t.torque[k] /= n;
@@ -224,6 +232,14 @@ fn steady_turn_radius_is_the_kinematic_one_within_5_percent_plus_the_measured_sl
         t.speed * t.speed / r_meas
     );
     assert!((q - 1.5).abs() < 1e-3, "the prescribed ratio: {q}");
+    // the flat ground carries the weight whatever the heading (the course's strips are
+    // looked up at world x: flat, they are right at any heading)
+    assert!(t.heading > 0.5, "turned {} rad", t.heading);
+    assert!(
+        (t.ground_over_weight - 1.0).abs() < 0.01,
+        "ground force {} × weight",
+        t.ground_over_weight
+    );
     assert!(t.yaw_rate > 0.0, "a left turn: {}", t.yaw_rate);
     // the inner track skids, the outer one drives
     assert!(t.slip[0] < 0.0 && t.slip[1] > 0.0, "{:?}", t.slip);
@@ -269,14 +285,14 @@ fn steady_turn_moment_of_the_ground_forces_balances_the_sprocket_torques() {
 /// lateral friction (the ground contact's isotropic μ) and the vehicle file's track contact
 /// length.
 ///
-/// FAILS (kept as the target, run with `-- --ignored`): measured 275.8 kN·m against 348.4 kN·m,
-/// −20.8 %. Not the pressure distribution (all friction sideways, Σ μ N_i |x_i| = 356.6 kN·m,
-/// +2.4 % on Wong's) but the sliding's direction: the ground contact's Coulomb friction is
+/// FAILS (kept as the target, run with `-- --ignored`): measured 276.6 kN·m against 348.4 kN·m,
+/// −20.6 %. Not the pressure distribution (all friction sideways, Σ μ N_i |x_i| = 355.1 kN·m,
+/// +1.9 % on Wong's) but the sliding's direction: the ground contact's Coulomb friction is
 /// isotropic, and the tracks' longitudinal slip (inner −10 %, outer +5 %) tilts each
-/// contact's friction force away from the lateral (M_r/Σ μ N |x| = 0.773 while 97 % of μN
+/// contact's friction force away from the lateral (M_r/Σ μ N |x| = 0.779 while 97 % of μN
 /// is used); Wong's M_r = μ_t W L/4 treats the lateral resistance on its own.
 #[test]
-#[ignore = "fails: −20.8 % (the isotropic friction shared with the tracks' longitudinal slip); docs/tracked.md, Steering"]
+#[ignore = "fails: −20.6 % (the isotropic friction shared with the tracks' longitudinal slip); docs/tracked.md, Steering"]
 fn steady_turn_moment_of_turning_resistance_is_wongs_uniform_pressure_one_within_10_percent() {
     let t = steady_turn();
     let v = t72();
