@@ -47,6 +47,7 @@ fn course() -> Course {
     Course {
         left: track(0.0),
         right: track(1.3),
+        soil: Default::default(),
     }
 }
 

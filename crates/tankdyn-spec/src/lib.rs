@@ -11,6 +11,7 @@ pub mod builtin;
 pub mod files;
 mod multibody_vehicle;
 mod scenario;
+pub mod soils;
 mod source;
 mod vehicle;
 
@@ -19,6 +20,7 @@ pub use files::{
 };
 pub use multibody_vehicle::*;
 pub use scenario::*;
+pub use soils::{SoilTable, builtin_soils, load_soils};
 pub use source::{
     Document, MAX_INCLUDE_DEPTH, MAX_INCLUDED_BYTES, MAX_INCLUDED_FILES, Origin, Resolver,
     normalise_path,

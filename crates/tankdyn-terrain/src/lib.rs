@@ -12,6 +12,8 @@
 //! * [`iso8608`]: ISO 8608 random road helpers and synthesis.
 //! * [`measured`]: measured profiles read from CSV text.
 //! * [`SpeedSchedule`]: speed and travelled distance versus time.
+//! * [`soil`]: soft soil (Bekker–Wong, Janosi–Hanamoto, Wong's closed forms) and the soils of
+//!   course regions ([`SoilMap`], [`Course::soil`]).
 //!
 //! The library never opens files: the caller supplies text through a [`ProfileSource`].
 //!
@@ -43,11 +45,13 @@ pub mod features;
 pub mod iso8608;
 pub mod measured;
 mod profile;
+pub mod soil;
 mod spec;
 mod speed;
 
 pub use iso8608::{Iso8608Class, iso8608_gd, iso8608_variance};
 pub use profile::{Course, Profile};
+pub use soil::{Soil, SoilMap, SoilRegion, SoilSpec};
 pub use spec::{
     CoherenceModel, CourseSpec, FeatureKind, FeatureSpec, MAX_NODES, ProfileSource, SurfaceKind,
     SurfaceSpec, TrackSelect, contact_filter,

@@ -301,6 +301,8 @@ impl Profile {
 pub struct Course {
     pub left: Profile,
     pub right: Profile,
+    /// Soft soil of course regions (both tracks); empty: rigid ground everywhere.
+    pub soil: crate::SoilMap,
 }
 
 impl Course {
@@ -310,6 +312,7 @@ impl Course {
         Ok(Self {
             left: p.clone(),
             right: p,
+            soil: crate::SoilMap::default(),
         })
     }
 

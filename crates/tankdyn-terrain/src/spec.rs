@@ -843,7 +843,11 @@ impl CourseSpec {
             left = contact_filter(&left, self.contact_filter)?;
             right = contact_filter(&right, self.contact_filter)?;
         }
-        Ok(Course { left, right })
+        Ok(Course {
+            left,
+            right,
+            soil: crate::SoilMap::default(),
+        })
     }
 }
 

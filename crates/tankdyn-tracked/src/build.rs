@@ -1036,6 +1036,9 @@ pub fn build(
                     slip_velocity: prm.slip_velocity,
                     stick_stiffness: prm.stick_stiffness,
                     stick_damping: prm.stick_damping,
+                    soil_width: vehicle.track.width,
+                    point_area: pitch * vehicle.track.width / (nx * ny) as f64,
+                    point_length: pitch / nx as f64,
                     course: course.clone(),
                 });
                 s.contacts.push(ge);

@@ -9,7 +9,9 @@
 //!   on the shoe's front pin (a circle), S1.5 law with δ = centre distance, δ1 = r_tooth + r_pin;
 //!   and the seat bottom (root): δ = the pin's radius from the sprocket axis, δ1 = pitch radius.
 //! * [`ShoeGround`]: points of the shoe's ground face on the side's terrain profile, S1.5 law
-//!   with δ = gap normal to the ground (δ1 = 0), plus regularised Coulomb friction.
+//!   with δ = gap normal to the ground (δ1 = 0), plus regularised Coulomb friction; on a
+//!   course region with soft soil ([`tankdyn_terrain::SoilMap`]) the soil's pressure–sinkage
+//!   and shear laws instead ([`soil_force`], `docs/soil.md`).
 //!
 //! Friction is F_t = −μ·F_n·v_t / max(|v_t|, v_s): viscous below the stick-slip velocity v_s,
 //! Coulomb above. The engine's iteration matrix takes stiffness and damping along one
@@ -19,7 +21,7 @@
 use std::sync::Arc;
 use tankdyn_mbd::math::V3;
 use tankdyn_mbd::{BodyId, BodyState, ContactElement, ContactForce, ContactJacobian, PenaltyLaw};
-use tankdyn_terrain::Course;
+use tankdyn_terrain::{Course, Soil};
 
 /// Which track.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -288,22 +290,172 @@ pub struct ShoeGround {
     /// damping c_t [N·s/m].
     pub stick_stiffness: f64,
     pub stick_damping: f64,
+    /// Soft soil: the smaller dimension of the contact patch in Bekker's law, the track's
+    /// width (the shoes of a track abut along it, so its patch is width × contact length)
+    /// [m], and the ground-face area each point stands for [m²] and its length along the
+    /// shoe [m] (a point keeps the compaction of the ground under it while it stays within
+    /// half that length of where it was compacted).
+    pub soil_width: f64,
+    pub point_area: f64,
+    pub point_length: f64,
     pub course: Arc<Course>,
 }
 
 /// History slots per ground point: the anchor's world position (x, y, z), x = NaN for none.
 const ANCHOR_SLOTS: usize = 3;
+/// History slots per ground point on a course with soil: the anchor (3), and the course x
+/// [m] (NaN: none) and largest sinkage z_max [m] of the ground compacted under the point.
+const SOIL_SLOTS: usize = 5;
 
-/// The committed anchor of point `k` in a [`ShoeGround`]'s history slice.
+/// Soil forces at one contact point (see [`soil_force`]).
+#[derive(Debug, Clone, Copy)]
+pub struct SoilForce {
+    /// Normal (pressure) force on the body [N], along the face normal.
+    pub normal: V3,
+    /// Shear force on the body [N], in the ground's tangent plane.
+    pub shear: V3,
+    /// Sinkage z [m] and static pressure p [Pa].
+    pub sinkage: f64,
+    pub pressure: f64,
+    /// Iteration-matrix entries: normal stiffness [N/m] (dp/dz·area, capped at the elastic
+    /// stiffness so that the n < 1 law's infinite slope at z → 0 stays finite), normal
+    /// damping [N·s/m], tangential stiffness [N/m] (secant τ·area/j, τ_max·area/K at j = 0).
+    pub k_normal: f64,
+    pub c_normal: f64,
+    pub k_shear: f64,
+}
+
+/// The soil's force on a contact point: Bekker–Wong pressure p(z, z_max) with elastic
+/// unloading ([`Soil::pressure`]) on the point's area, along the face normal `face_normal`
+/// (unit, world, from the soil into the body; the vertical pressure on the area's
+/// horizontal projection makes a force p·area normal to an inclined face, whose horizontal
+/// part on a face entering the soil is the compaction resistance); plus Janosi–Hanamoto shear
+/// τ(p, j)·area against the shear displacement j = the point's displacement since it touched
+/// down (from `anchor`, the ground position then; none: j = 0), projected on the ground's
+/// tangent plane (normal `ground_normal`): the soil's surface follows the sinkage vertically, so
+/// only the tangential motion shears it. Sinkage z = ground height − point height (vertical).
+/// `v` is the velocity of the face at the point (the body's; a belt's own motion along the
+/// face does not compact the soil). Damping, on the elastic branch only (unloading and
+/// reloading, whose vibration nothing else damps; plastic compaction dissipates by itself, so
+/// first loading is Wong's law exactly): soil.damping·ż·area with the face's sinkage rate
+/// ż = −(v·n_f)/n_f,z; the total stays ≥ 0. `None` when the point carries nothing.
+#[allow(clippy::too_many_arguments)]
 #[inline]
-fn anchor(history: &[f64], k: usize) -> Option<V3> {
-    let s = history.get(ANCHOR_SLOTS * k..ANCHOR_SLOTS * (k + 1))?;
+pub fn soil_force(
+    soil: &Soil,
+    width: f64,
+    area: f64,
+    ground_z: f64,
+    ground_normal: &V3,
+    p: &V3,
+    v: &V3,
+    face_normal: &V3,
+    anchor: Option<V3>,
+    z_max: f64,
+) -> Option<SoilForce> {
+    let z = ground_z - p.z;
+    let pr = soil.pressure(width, z, z_max);
+    if pr.p <= 0.0 {
+        return None;
+    }
+    let pn = if pr.plastic {
+        pr.p
+    } else {
+        let zdot = -v.dot(face_normal) / face_normal.z.max(0.2);
+        (pr.p + soil.damping * zdot).max(0.0)
+    };
+    let normal = face_normal * (pn * area);
+    let (shear, k_shear) = match anchor {
+        Some(a) => {
+            let d0 = p - a;
+            let d = d0 - ground_normal * ground_normal.dot(&d0);
+            let j = d.norm();
+            let (tau, _) = soil.shear(pr.p, j);
+            if j > 1e-12 {
+                (-d * (tau * area / j), tau * area / j)
+            } else {
+                (
+                    V3::zeros(),
+                    soil.shear_strength(pr.p) * area / soil.shear_modulus,
+                )
+            }
+        }
+        None => (
+            V3::zeros(),
+            soil.shear_strength(pr.p) * area / soil.shear_modulus,
+        ),
+    };
+    Some(SoilForce {
+        normal,
+        shear,
+        sinkage: z,
+        pressure: pr.p,
+        k_normal: pr.dp_dz.min(soil.elastic_stiffness) * area,
+        c_normal: if pr.plastic { 0.0 } else { soil.damping * area },
+        k_shear,
+    })
+}
+
+/// The committed z_max [m] of point `k` if its ground (slot 3: course x) is within `reach`
+/// [m] of course x `x`, else 0 (fresh ground).
+#[inline]
+pub(crate) fn soil_memory(history: &[f64], k: usize, x: f64, reach: f64) -> f64 {
+    match history.get(SOIL_SLOTS * k + 3..SOIL_SLOTS * k + 5) {
+        Some(s) if !s[0].is_nan() && (x - s[0]).abs() <= reach => s[1],
+        _ => 0.0,
+    }
+}
+
+/// The committed shear anchor of point `k` in a soil history (stride [`SOIL_SLOTS`]).
+#[inline]
+pub(crate) fn soil_anchor(history: &[f64], k: usize) -> Option<V3> {
+    anchor(history, k, SOIL_SLOTS)
+}
+
+/// After a converged step, the soil memory of point `k` at world position p [m] with sinkage
+/// z [m] on ground last compacted to `z_max` (as [`soil_memory`] returned it) and carrying
+/// `loaded`: in contact, the shear anchor is set at touch-down and kept, and the ground's
+/// z_max grows to z; off contact the anchor goes (a new contact shears afresh) and the
+/// compaction is kept with its ground position (the point may come down on it again, as a
+/// shoe does between two road wheels).
+pub(crate) fn commit_soil_point(
+    history: &mut [f64],
+    k: usize,
+    p: &V3,
+    z: f64,
+    z_max: f64,
+    loaded: bool,
+) {
+    let s = &mut history[SOIL_SLOTS * k..SOIL_SLOTS * (k + 1)];
+    if loaded {
+        if s[0].is_nan() {
+            s[..3].copy_from_slice(p.as_slice());
+        }
+        if z > z_max || s[3].is_nan() || z_max == 0.0 {
+            // deeper than before, or ground not compacted under this point yet: here it is
+            s[3] = p.x;
+            s[4] = z.max(z_max);
+        }
+    } else {
+        s[..3].fill(f64::NAN);
+        if z_max == 0.0 {
+            s[3] = f64::NAN;
+            s[4] = 0.0;
+        }
+    }
+}
+
+/// The committed anchor of point `k` in a history slice of `stride` slots per point (the
+/// anchor first).
+#[inline]
+fn anchor(history: &[f64], k: usize, stride: usize) -> Option<V3> {
+    let s = history.get(stride * k..stride * k + 3)?;
     (!s[0].is_nan()).then(|| V3::new(s[0], s[1], s[2]))
 }
 
 #[inline]
-fn set_anchor(history: &mut [f64], k: usize, a: Option<V3>) {
-    let s = &mut history[ANCHOR_SLOTS * k..ANCHOR_SLOTS * (k + 1)];
+fn set_anchor(history: &mut [f64], k: usize, stride: usize, a: Option<V3>) {
+    let s = &mut history[stride * k..stride * k + 3];
     match a {
         Some(p) => s.copy_from_slice(p.as_slice()),
         None => s.fill(f64::NAN),
@@ -368,33 +520,121 @@ impl ShoeGround {
         }
     }
 
+    /// History slots per point: [`SOIL_SLOTS`] on a course with soil, else [`ANCHOR_SLOTS`].
+    #[inline]
+    fn stride(&self) -> usize {
+        if self.course.soil.is_empty() {
+            ANCHOR_SLOTS
+        } else {
+            SOIL_SLOTS
+        }
+    }
+
     /// After a converged step: sets the anchors of points that touched down, drops those of
     /// points that lifted off, and moves the anchors of sliding points so that the spring
-    /// force is on the friction limit.
+    /// force is on the friction limit. A point on soil commits its soil memory instead
+    /// ([`commit_soil_point`]).
     fn commit_anchors(&self, b: &BodyState, history: &mut [f64]) {
-        if self.stick_stiffness <= 0.0 {
-            return;
-        }
+        let stride = self.stride();
         for (k, s) in self.points.iter().enumerate() {
             let p = b.point(s);
+            if let Some(soil) = self.course.soil.at(p.x) {
+                let zg = self.profile().eval_z(p.x);
+                let z_max = soil_memory(history, k, p.x, 0.5 * self.point_length);
+                let z = zg - p.z;
+                let loaded = soil.pressure(self.soil_width, z, z_max).p > 0.0;
+                commit_soil_point(history, k, &p, z, z_max, loaded);
+                continue;
+            }
+            if stride == SOIL_SLOTS {
+                // rigid ground on a course with soil: no compaction under the point
+                history[SOIL_SLOTS * k + 3] = f64::NAN;
+                history[SOIL_SLOTS * k + 4] = 0.0;
+            }
+            if self.stick_stiffness <= 0.0 {
+                continue;
+            }
             let (delta, n, _) = self.frame(&p);
             let v = b.velocity_at(&p);
             let f_n = self.law.force(delta, n.dot(&v)).map(|x| x.0).unwrap_or(0.0);
             if delta >= self.law.base_distance || f_n <= 0.0 {
-                set_anchor(history, k, None);
+                set_anchor(history, k, stride, None);
                 continue;
             }
-            match anchor(history, k) {
-                None => set_anchor(history, k, Some(p - n * delta)),
+            match anchor(history, k, stride) {
+                None => set_anchor(history, k, stride, Some(p - n * delta)),
                 Some(a) => {
                     let d0 = p - a;
                     let d = d0 - n * n.dot(&d0);
                     let limit = self.friction * f_n / self.stick_stiffness;
                     if d.norm() > limit {
-                        set_anchor(history, k, Some(p - n * delta - d * (limit / d.norm())));
+                        set_anchor(
+                            history,
+                            k,
+                            stride,
+                            Some(p - n * delta - d * (limit / d.norm())),
+                        );
                     }
                 }
             }
+        }
+    }
+}
+
+impl ShoeGround {
+    /// Soil forces at point k (world position p) and the two tangential iteration-matrix
+    /// entries.
+    #[inline]
+    fn push_soil(
+        &self,
+        soil: &Soil,
+        k: usize,
+        b: &BodyState,
+        p: &V3,
+        history: &[f64],
+        out: &mut Vec<ContactForce>,
+    ) {
+        let (zg, slope) = self.profile().eval(p.x);
+        let inv = 1.0 / (1.0 + slope * slope).sqrt();
+        let ng = V3::new(-slope * inv, 0.0, inv);
+        let t1 = V3::new(inv, 0.0, slope * inv);
+        let v = b.velocity_at(p);
+        let nf = b.r * V3::z();
+        let z_max = soil_memory(history, k, p.x, 0.5 * self.point_length);
+        let Some(f) = soil_force(
+            soil,
+            self.soil_width,
+            self.point_area,
+            zg,
+            &ng,
+            p,
+            &v,
+            &nf,
+            soil_anchor(history, k),
+            z_max,
+        ) else {
+            return;
+        };
+        let force = f.normal + f.shear;
+        out.push(ContactForce {
+            point: *p,
+            force,
+            normal: nf,
+            stiffness: f.k_normal,
+            damping: f.c_normal,
+            potential: 0.0,
+            dissipation: -force.dot(&v),
+        });
+        for t in [t1, V3::y()] {
+            out.push(ContactForce {
+                point: *p,
+                force: V3::zeros(),
+                normal: t,
+                stiffness: f.k_shear,
+                damping: 0.0,
+                potential: 0.0,
+                dissipation: 0.0,
+            });
         }
     }
 }
@@ -414,9 +654,13 @@ impl ContactElement for ShoeGround {
         let ground = self.profile().max_z_between(b.x.x - reach, b.x.x + reach);
         b.x.z - reach < ground + self.law.base_distance.max(0.0)
     }
-    /// The stick anchors: three slots per ground point (none without stick stiffness).
+    /// The stick anchors: three slots per ground point (none without stick stiffness); on a
+    /// course with soil five ([`SOIL_SLOTS`]: the anchor, and the ground compacted under the
+    /// point).
     fn history_len(&self) -> usize {
-        if self.stick_stiffness > 0.0 {
+        if !self.course.soil.is_empty() {
+            SOIL_SLOTS * self.points.len()
+        } else if self.stick_stiffness > 0.0 {
             ANCHOR_SLOTS * self.points.len()
         } else {
             0
@@ -424,6 +668,11 @@ impl ContactElement for ShoeGround {
     }
     fn init_history(&self, history: &mut [f64]) {
         history.fill(f64::NAN);
+        if !self.course.soil.is_empty() {
+            for k in 0..self.points.len() {
+                history[SOIL_SLOTS * k + 4] = 0.0;
+            }
+        }
     }
     fn commit(&self, _t: f64, _a: &BodyState, b: &BodyState, history: &mut [f64]) {
         self.commit_anchors(b, history);
@@ -436,8 +685,13 @@ impl ContactElement for ShoeGround {
         history: &[f64],
         out: &mut Vec<ContactForce>,
     ) {
+        let soft = !self.course.soil.is_empty();
         for (k, s) in self.points.iter().enumerate() {
             let p = b.point(s);
+            if soft && let Some(soil) = self.course.soil.at(p.x) {
+                self.push_soil(soil, k, b, &p, history, out);
+                continue;
+            }
             let (delta, n, t1) = self.frame(&p);
             if delta >= self.law.base_distance {
                 continue;
@@ -447,7 +701,8 @@ impl ContactElement for ShoeGround {
             let Some((f, kn, c)) = self.law.force(delta, dd) else {
                 continue;
             };
-            let (ft, ct, kt, _) = self.friction_force(&p, &n, &v, f, anchor(history, k));
+            let (ft, ct, kt, _) =
+                self.friction_force(&p, &n, &v, f, anchor(history, k, self.stride()));
             let vt = v - n * dd;
             out.push(ContactForce {
                 point: p,
@@ -613,6 +868,9 @@ mod tests {
             slip_velocity: 0.02,
             stick_stiffness: 0.0,
             stick_damping: 0.0,
+            soil_width: 0.58,
+            point_area: 0.02,
+            point_length: 0.07,
             course,
         };
         let ground = at(V3::zeros());
@@ -643,11 +901,11 @@ mod tests {
         stick.init_history(&mut hist);
         assert_eq!(hist.len(), 3);
         assert!(
-            anchor(&hist, 0).is_none(),
+            anchor(&hist, 0, ANCHOR_SLOTS).is_none(),
             "no anchor before the first commit"
         );
         stick.commit(0.0, &ground, &shoe, &mut hist);
-        let a = anchor(&hist, 0).unwrap();
+        let a = anchor(&hist, 0, ANCHOR_SLOTS).unwrap();
         assert!(
             (a - V3::new(1.0, 0.0, 0.0)).norm() < 1e-12,
             "anchor on the ground under the point"
@@ -664,7 +922,7 @@ mod tests {
         }
         // sliding: the committed anchor follows to the friction limit
         stick.commit(0.0, &ground, &at(V3::new(1.01, 0.0, -0.002)), &mut hist);
-        let a = anchor(&hist, 0).unwrap();
+        let a = anchor(&hist, 0, ANCHOR_SLOTS).unwrap();
         assert!((a.x - (1.01 - 0.8 * fn_ / 1e6)).abs() < 1e-12);
         // above the ground: nothing
         shoe.x.z = 0.001;

@@ -12,6 +12,7 @@
 
 pub mod build;
 pub mod contact;
+pub mod drawbar;
 pub mod driveline;
 pub mod geometry;
 pub mod modes;
