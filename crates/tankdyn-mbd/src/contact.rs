@@ -106,6 +106,16 @@ pub trait ContactElement: Send + Sync + std::fmt::Debug {
     fn history_len(&self) -> usize {
         0
     }
+    /// Elements that return the same key share ONE history slice (of their common
+    /// `history_len`, which they must agree on): memory of a place rather than of a pair —
+    /// the soil's compaction under the shoes of one track, which a later shoe on the same
+    /// ground must see. `init_history` then runs once per group (on the first element), and
+    /// each element's `commit` updates the shared slice in turn, in element order, so the
+    /// elements must keep their own slots apart and combine shared ones order-independently
+    /// (e.g. by max). Default `None`: a slice of its own.
+    fn history_group(&self) -> Option<u64> {
+        None
+    }
     /// Initial history of a run (at `Data::new`); default all zeros.
     fn init_history(&self, history: &mut [f64]) {
         history.fill(0.0);

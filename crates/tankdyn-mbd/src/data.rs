@@ -125,10 +125,11 @@ pub struct Data {
     pub(crate) contact_candidates: Vec<u32>,
     pub(crate) cull: bool,
     // ---- per-run history of contact elements ([`crate::ContactElement::history_len`])
-    /// All elements' history slots, back to back.
+    /// All elements' history slots, back to back (a history group's once).
     pub(crate) history: Vec<f64>,
-    /// Start of each contact element's slots in `history` (one entry per contact, plus the end).
-    pub(crate) history_at: Vec<u32>,
+    /// Each contact element's slots in `history`: [start, end) (the members of a history
+    /// group have the same).
+    pub(crate) history_at: Vec<[u32; 2]>,
     /// The contact elements that have history (committed after every step).
     pub(crate) history_elems: Vec<u32>,
     // ---- linear algebra
@@ -277,23 +278,49 @@ impl Data {
         let r: Vec<M3> = model.bodies.iter().map(|b| b.r0).collect();
         let nj = model.joints.len();
         let nf = model.forces.len();
-        let mut history_at = Vec::with_capacity(model.contacts.len() + 1);
+        let mut history_at: Vec<[u32; 2]> = Vec::with_capacity(model.contacts.len());
         let mut history_elems = Vec::new();
         let mut n_hist = 0usize;
+        // elements of a history group share the first member's slice
+        // ([`crate::ContactElement::history_group`])
+        let mut groups: Vec<(u64, u32, u32)> = Vec::new();
+        let mut first_of_group = Vec::new();
         for (ci, ce) in model.contacts.iter().enumerate() {
-            history_at.push(n_hist as u32);
             let n = ce.history_len();
             if n > 0 {
                 history_elems.push(ci as u32);
             }
-            n_hist += n;
+            match ce.history_group().filter(|_| n > 0) {
+                Some(key) => match groups.iter().find(|g| g.0 == key) {
+                    Some(&(_, a, b)) => {
+                        assert_eq!(
+                            (b - a) as usize,
+                            n,
+                            "contact `{}`: history group {key} has slices of two lengths",
+                            ce.name()
+                        );
+                        history_at.push([a, b]);
+                    }
+                    None => {
+                        groups.push((key, n_hist as u32, (n_hist + n) as u32));
+                        first_of_group.push(ci);
+                        history_at.push([n_hist as u32, (n_hist + n) as u32]);
+                        n_hist += n;
+                    }
+                },
+                None => {
+                    first_of_group.push(ci);
+                    history_at.push([n_hist as u32, (n_hist + n) as u32]);
+                    n_hist += n;
+                }
+            }
         }
-        history_at.push(n_hist as u32);
         let mut history = vec![0.0; n_hist];
-        for &ci in &history_elems {
-            let ci = ci as usize;
-            let (a, b) = (history_at[ci] as usize, history_at[ci + 1] as usize);
-            model.contacts[ci].init_history(&mut history[a..b]);
+        for &ci in &first_of_group {
+            let [a, b] = history_at[ci].map(|x| x as usize);
+            if b > a {
+                model.contacts[ci].init_history(&mut history[a..b]);
+            }
         }
         Data {
             time: 0.0,
@@ -399,19 +426,13 @@ impl Data {
     /// The history slots of contact element `ci` (index into `Model::contacts`), as committed
     /// after the last step.
     pub fn contact_history(&self, ci: usize) -> &[f64] {
-        let (a, b) = (
-            self.history_at[ci] as usize,
-            self.history_at[ci + 1] as usize,
-        );
+        let [a, b] = self.history_at[ci].map(|x| x as usize);
         &self.history[a..b]
     }
 
     /// Mutable history slots of contact element `ci` (to set up a run's memory by hand).
     pub fn contact_history_mut(&mut self, ci: usize) -> &mut [f64] {
-        let (a, b) = (
-            self.history_at[ci] as usize,
-            self.history_at[ci + 1] as usize,
-        );
+        let [a, b] = self.history_at[ci].map(|x| x as usize);
         &mut self.history[a..b]
     }
 
@@ -424,10 +445,7 @@ impl Data {
             let ce = &model.contacts[ci];
             let [ba, bb] = ce.bodies();
             let (sa, sb) = (self.body_state(ba), self.body_state(bb));
-            let (a, b) = (
-                self.history_at[ci] as usize,
-                self.history_at[ci + 1] as usize,
-            );
+            let [a, b] = self.history_at[ci].map(|x| x as usize);
             ce.commit(self.time, &sa, &sb, &mut self.history[a..b]);
         }
     }
@@ -1137,7 +1155,8 @@ pub(crate) fn eval_forces(model: &Model, d: &mut Data, t: f64, mut tan: Option<T
         let [ba, bb] = ce.bodies();
         let (sa, sb) = (d.body_state(ba), d.body_state(bb));
         d.contact_buf.clear();
-        let hist = &d.history[d.history_at[ci] as usize..d.history_at[ci + 1] as usize];
+        let [ha, hb] = d.history_at[ci];
+        let hist = &d.history[ha as usize..hb as usize];
         ce.evaluate(t, &sa, &sb, hist, &mut d.contact_buf);
         let blk = &p.contact_blocks[ci];
         for cf in d.contact_buf.iter() {

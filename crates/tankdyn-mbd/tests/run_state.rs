@@ -285,3 +285,71 @@ fn state_guard_stops_a_run_naming_the_body_and_quantity() {
     );
     assert!(e.to_string().contains("non-finite"), "{e}");
 }
+
+/// A contact that counts its commits into slot `me` of a shared history group (and keeps
+/// the group's slot 0 as the largest time committed by any member).
+#[derive(Debug)]
+struct GroupMember {
+    me: usize,
+}
+
+impl ContactElement for GroupMember {
+    fn name(&self) -> &str {
+        "member"
+    }
+    fn bodies(&self) -> [BodyId; 2] {
+        [GROUND, BodyId(0)]
+    }
+    fn history_len(&self) -> usize {
+        3
+    }
+    fn history_group(&self) -> Option<u64> {
+        Some(7)
+    }
+    fn init_history(&self, h: &mut [f64]) {
+        h.fill(0.0);
+        h[2] = -1.0;
+    }
+    fn evaluate(
+        &self,
+        _t: f64,
+        _a: &BodyState,
+        _b: &BodyState,
+        h: &[f64],
+        _o: &mut Vec<ContactForce>,
+    ) {
+        assert_eq!(h.len(), 3);
+    }
+    fn commit(&self, t: f64, _a: &BodyState, _b: &BodyState, h: &mut [f64]) {
+        h[self.me] += 1.0;
+        h[2] = h[2].max(t);
+    }
+}
+
+#[test]
+fn members_of_a_history_group_share_one_slice_and_snapshots_copy_it() {
+    let mut s = MechanismSpec::new("group")
+        .solver(SolverSpec {
+            step: 1e-3,
+            t_end: 1.0,
+            ..Default::default()
+        })
+        .body(BodySpec::new("block", 1.0, [0.1; 3]));
+    s.contacts.push(Arc::new(GroupMember { me: 0 }));
+    s.contacts.push(Arc::new(GroupMember { me: 1 }));
+    let model = s.compile().unwrap();
+    let mut d = Data::new(&model);
+    assert_eq!(d.contact_history(0), &[0.0, 0.0, -1.0], "initialised once");
+    for _ in 0..5 {
+        step(&model, &mut d, None).unwrap();
+    }
+    // both members wrote into the same three slots
+    assert_eq!(d.contact_history(0), d.contact_history(1));
+    assert_eq!(&d.contact_history(0)[..2], &[5.0, 5.0]);
+    assert!((d.contact_history(0)[2] - 5e-3).abs() < 1e-12);
+    let snap = d.clone();
+    step(&model, &mut d, None).unwrap();
+    assert_eq!(&d.contact_history(1)[..2], &[6.0, 6.0]);
+    d.clone_from(&snap);
+    assert_eq!(&d.contact_history(1)[..2], &[5.0, 5.0]);
+}

@@ -119,6 +119,17 @@ pub fn course_setup(sc: &LoadedScenario, needed: f64) -> Result<Course> {
     course
         .check_reach(needed)
         .map_err(|e| SimError::at(&sc.doc, "course.length", e))?;
+    let mut course = course;
+    if !course_spec.soils.is_empty() {
+        // names checked when the scenario was loaded (tankdyn_spec::load_scenario)
+        let table = tankdyn_spec::builtin_soils();
+        course.soil = course_spec
+            .soil_map(&|n| table.soil(n), &table.names().join(", "))
+            .map_err(|v| {
+                let p = format!("course.{}", v[0].path);
+                SimError::at(&sc.doc, &p, &v[0].rule)
+            })?;
+    }
     Ok(course)
 }
 

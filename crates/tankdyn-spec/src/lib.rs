@@ -313,6 +313,18 @@ pub fn load_scenario(
             }
         }
     }
+    if !spec.course.soils.is_empty() {
+        let table = soils::builtin_soils();
+        if let Err(v) = spec
+            .course
+            .soil_map(&|n| table.soil(n), &table.names().join(", "))
+        {
+            problems.extend(
+                v.into_iter()
+                    .map(|v| doc.problem(&format!("course.{}", v.path), v.rule)),
+            );
+        }
+    }
     if problems.is_empty()
         && let Some(p) = course_reach_problem(&doc, &spec)
     {

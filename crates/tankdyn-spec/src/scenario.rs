@@ -960,6 +960,12 @@ impl ScenarioSpec {
                         "is a multibody option (the ride model writes no body poses)",
                     );
                 }
+                if !self.course.soils.is_empty() {
+                    c.push(
+                        "course.soil",
+                        "soft soil acts on the multibody model only (model = \"multibody\"); the ride model's ground is rigid",
+                    );
+                }
             }
             ModelKind::Multibody => {
                 // Ride-model options that the multibody model has no use for: an error rather

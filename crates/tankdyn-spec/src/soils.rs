@@ -143,4 +143,41 @@ mod tests {
         assert_eq!(e.problems[0].key, "soil.mud.kphi", "{e}");
         assert_eq!(e.problems[0].origin, "mud.toml:3");
     }
+
+    #[test]
+    fn scenario_soil_regions_name_soils_of_the_table() {
+        let scenario = |body: &str| {
+            format!(
+                "name = \"soil\"\nvehicle = \"t72\"\nmodel = \"multibody\"\nduration = 1.0\nspeed = 1.0\n[course]\nlength = 60.0\n{body}"
+            )
+        };
+        let ok = scenario("[[course.soil]]\nname = \"dry_sand\"\nfrom = 10.0\nto = 40.0\n");
+        let sc = crate::load_scenario("s.toml", &ok, &crate::builtin::BuiltinResolver, &[])
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(sc.spec.course.soils.len(), 1);
+        // an unknown name: located, the known names listed
+        let bad = ok.replace("dry_sand", "moon_dust");
+        let e = crate::load_scenario("s.toml", &bad, &crate::builtin::BuiltinResolver, &[])
+            .unwrap_err();
+        let p = &e.problems[0];
+        assert_eq!(
+            (p.origin.as_str(), p.key.as_str()),
+            ("s.toml:9", "course.soil[0].name")
+        );
+        assert!(p.rule.contains("lete_sand"), "{}", p.rule);
+        // overlapping regions and an empty one
+        let two = scenario(
+            "[[course.soil]]\nname = \"dry_sand\"\nfrom = 10.0\nto = 40.0\n[[course.soil]]\nname = \"snow_us\"\nfrom = 30.0\nto = 30.0\n",
+        );
+        let e = crate::load_scenario("s.toml", &two, &crate::builtin::BuiltinResolver, &[])
+            .unwrap_err();
+        let keys: Vec<&str> = e.problems.iter().map(|p| p.key.as_str()).collect();
+        assert!(keys.contains(&"course.soil[1].to"), "{e}");
+        assert!(keys.contains(&"course.soil[1].from"), "{e}");
+        // the ride model has no soft soil
+        let ride = ok.replace("model = \"multibody\"", "model = \"ride3\"");
+        let e = crate::load_scenario("s.toml", &ride, &crate::builtin::BuiltinResolver, &[])
+            .unwrap_err();
+        assert_eq!(e.problems[0].key, "course.soil", "{e}");
+    }
 }

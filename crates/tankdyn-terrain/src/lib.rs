@@ -53,8 +53,8 @@ pub use iso8608::{Iso8608Class, iso8608_gd, iso8608_variance};
 pub use profile::{Course, Profile};
 pub use soil::{Soil, SoilMap, SoilRegion, SoilSpec};
 pub use spec::{
-    CoherenceModel, CourseSpec, FeatureKind, FeatureSpec, MAX_NODES, ProfileSource, SurfaceKind,
-    SurfaceSpec, TrackSelect, contact_filter,
+    CoherenceModel, CourseSpec, FeatureKind, FeatureSpec, MAX_NODES, ProfileSource, SoilRegionSpec,
+    SurfaceKind, SurfaceSpec, TrackSelect, contact_filter,
 };
 pub use speed::{SpeedCursor, SpeedSchedule, SpeedSpec, SpeedUnit};
 

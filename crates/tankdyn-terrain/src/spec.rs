@@ -78,6 +78,19 @@ pub struct CourseSpec {
     /// Superimposed single obstacles (`[[course.feature]]`).
     #[serde(default, rename = "feature", skip_serializing_if = "Vec::is_empty")]
     pub features: Vec<FeatureSpec>,
+    /// Soft soil on course regions (`[[course.soil]]`, both tracks); rigid ground elsewhere.
+    #[serde(default, rename = "soil", skip_serializing_if = "Vec::is_empty")]
+    pub soils: Vec<SoilRegionSpec>,
+}
+
+/// A course region of soft soil: the soil `name` (from the soil table) from course distance
+/// `from` to `to` [m].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SoilRegionSpec {
+    pub name: String,
+    pub from: f64,
+    pub to: f64,
 }
 
 impl Default for CourseSpec {
@@ -90,6 +103,7 @@ impl Default for CourseSpec {
             contact_filter: 0.0,
             surface: SurfaceSpec::default(),
             features: Vec::new(),
+            soils: Vec::new(),
         }
     }
 }
@@ -757,7 +771,55 @@ impl CourseSpec {
         for (i, f) in self.features.iter().enumerate() {
             c.extend_prefixed(&format!("feature[{i}]"), f.validate(len, res, self.lead_in));
         }
+        for (i, r) in self.soils.iter().enumerate() {
+            COURSE_DISTANCE.signed(&mut c, &format!("soil[{i}].from"), r.from);
+            COURSE_DISTANCE.signed(&mut c, &format!("soil[{i}].to"), r.to);
+            if r.to <= r.from {
+                c.push(
+                    format!("soil[{i}].to"),
+                    format!("must be > from = {} m (got {})", r.from, r.to),
+                );
+            }
+            for (k, q) in self.soils.iter().enumerate().take(i) {
+                if r.from < q.to && q.from < r.to {
+                    c.push(
+                        format!("soil[{i}].from"),
+                        format!(
+                            "region {} … {} m overlaps soil[{k}] ({} … {} m): one soil per place",
+                            r.from, r.to, q.from, q.to
+                        ),
+                    );
+                }
+            }
+        }
         c.violations
+    }
+
+    /// The soils of `[[course.soil]]` by name from `table` (name → soil): a [`SoilMap`]
+    /// for [`Course::soil`]. Unknown names are violations at `soil[i].name`.
+    pub fn soil_map(
+        &self,
+        table: &dyn Fn(&str) -> Option<crate::Soil>,
+        known: &str,
+    ) -> Result<crate::SoilMap, Vec<Violation>> {
+        let mut c = Checker::new();
+        let mut regions = Vec::new();
+        for (i, r) in self.soils.iter().enumerate() {
+            match table(&r.name) {
+                Some(soil) => regions.push(crate::SoilRegion {
+                    from: r.from,
+                    to: r.to,
+                    name: r.name.clone(),
+                    soil,
+                }),
+                None => c.push(
+                    format!("soil[{i}].name"),
+                    format!("names no soil of the soil table (known: {known})"),
+                ),
+            }
+        }
+        c.into_result()?;
+        crate::SoilMap::new(regions).map_err(|e| vec![Violation::new("soil", e)])
     }
 
     /// Validates, then compiles the description into both tracks' profiles (grid s_j = j·ds

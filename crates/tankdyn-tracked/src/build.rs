@@ -1,11 +1,17 @@
 //! The builder: a [`VehicleSpec`] and a terrain [`Course`] → an engine [`Model`] with the
 //! topology of seed 001 (S1.1, S1.2).
 
-use crate::contact::{ShoeGround, Side, SprocketPin, WheelShoe};
+use crate::contact::{
+    SOIL_POINT_SLOTS, ShoeGround, ShoeSoil, Side, SoilGrid, SprocketPin, WheelShoe,
+};
 use crate::driveline::{
     AxleFriction, Brake, Capacity, DrivelineState, add_sprocket_drive, add_torque_with_reaction,
 };
 pub use crate::driveline::{Drive, SideDrive, TimeTable};
+
+/// History-group key of a track's soil (xor the side's index): the ground contacts of one
+/// track share its ground grid.
+const SOIL_GROUP: u64 = 0x736f_696c_0000_0000;
 use crate::geometry::{BeltPath, Circle, GeometryError, close_track};
 use crate::params::{Tensioner, TrackedParams};
 use std::sync::Arc;
@@ -158,6 +164,8 @@ pub struct TrackedModel {
     pub(crate) driveline: DrivelineState,
     pub(crate) brakes: Vec<Option<Arc<AxleFriction>>>,
     pub(crate) track_width: f64,
+    /// The shoes' ground contacts: (index in `model.contacts`, element), for the soil outputs.
+    pub(crate) grounds: Vec<(usize, Arc<ShoeGround>)>,
     /// The elevation cylinder, if built (the vehicle file gives its data).
     pub elevation: Option<ElevationCylinder>,
 }
@@ -477,6 +485,7 @@ pub fn build(
     let weight_estimate = (vehicle.total_mass()) * g;
     let mut sides = Vec::new();
     let mut contacts: Vec<ContactInfo> = Vec::new();
+    let mut grounds: Vec<(usize, Arc<ShoeGround>)> = Vec::new();
     let mut torque_input = None;
     let mut brakes: Vec<Option<Arc<AxleFriction>>> = Vec::new();
     if let Drive::VehicleSpeed { .. } = options.drive {
@@ -954,6 +963,16 @@ pub fn build(
                 gpts.push(V3::new(fx * 0.9 * pitch, fy * 0.8 * w, -prm.ground_offset));
             }
         }
+        // soft soil: one ground grid a track, cells of half a point's patch (docs/soil.md)
+        let soil_grid = if course.soil.is_empty() {
+            None
+        } else {
+            let cell = 0.5 * pitch / nx as f64;
+            Some(
+                SoilGrid::over(&course, course.start() - 50.0, course.end() + 10.0, cell)
+                    .map_err(BuildError::Input)?,
+            )
+        };
         for (k, &shoe) in shoes.iter().enumerate() {
             let mut wheel_contact = |s: &mut MechanismSpec,
                                      body: BodyId,
@@ -1036,11 +1055,18 @@ pub fn build(
                     slip_velocity: prm.slip_velocity,
                     stick_stiffness: prm.stick_stiffness,
                     stick_damping: prm.stick_damping,
-                    soil_width: vehicle.track.width,
-                    point_area: pitch * vehicle.track.width / (nx * ny) as f64,
-                    point_length: pitch / nx as f64,
+                    soil: soil_grid.map(|grid| ShoeSoil {
+                        width: vehicle.track.width,
+                        point_area: pitch * vehicle.track.width / (nx * ny) as f64,
+                        point_length: pitch / nx as f64,
+                        grid,
+                        group: SOIL_GROUP ^ side.index() as u64,
+                        group_len: grid.cells + SOIL_POINT_SLOTS * gpts.len() * shoes.len(),
+                        slot: grid.cells + SOIL_POINT_SLOTS * gpts.len() * k,
+                    }),
                     course: course.clone(),
                 });
+                grounds.push((s.contacts.len(), ge.clone()));
                 s.contacts.push(ge);
                 contacts.push(ContactInfo {
                     side,
@@ -1087,6 +1113,7 @@ pub fn build(
     // the driver writes its torque into this input (the elevation cylinder has one too)
     let torque_input = torque_input.and_then(|_| model.input_index("drive_torque"));
     Ok(TrackedModel {
+        grounds,
         model,
         data,
         hull,

@@ -290,22 +290,121 @@ pub struct ShoeGround {
     /// damping c_t [N·s/m].
     pub stick_stiffness: f64,
     pub stick_damping: f64,
-    /// Soft soil: the smaller dimension of the contact patch in Bekker's law, the track's
-    /// width (the shoes of a track abut along it, so its patch is width × contact length)
-    /// [m], and the ground-face area each point stands for [m²] and its length along the
-    /// shoe [m] (a point keeps the compaction of the ground under it while it stays within
-    /// half that length of where it was compacted).
-    pub soil_width: f64,
-    pub point_area: f64,
-    pub point_length: f64,
+    /// Soft soil (a course with soil regions): how this shoe meets it; `None` on a course
+    /// without soil.
+    pub soil: Option<ShoeSoil>,
     pub course: Arc<Course>,
 }
 
 /// History slots per ground point: the anchor's world position (x, y, z), x = NaN for none.
 const ANCHOR_SLOTS: usize = 3;
-/// History slots per ground point on a course with soil: the anchor (3), and the course x
-/// [m] (NaN: none) and largest sinkage z_max [m] of the ground compacted under the point.
-const SOIL_SLOTS: usize = 5;
+/// A shoe on soft soil. On a course with soil the ground contacts of one track share one
+/// history slice ([`ContactElement::history_group`]): the track's [`SoilGrid`] first, then
+/// every shoe's anchors (3 slots per point, from `slot`).
+#[derive(Debug, Clone)]
+pub struct ShoeSoil {
+    /// The smaller dimension of the contact patch in Bekker's law: the track's width (the
+    /// shoes of a track abut along it, so its patch is width × contact length) [m].
+    pub width: f64,
+    /// Ground-face area each point stands for [m²] and its length along the shoe [m].
+    pub point_area: f64,
+    pub point_length: f64,
+    /// The track's ground grid, the history group's key and length, and where this shoe's
+    /// anchors start in it.
+    pub grid: SoilGrid,
+    pub group: u64,
+    pub group_len: usize,
+    pub slot: usize,
+}
+
+/// The compacted ground under one track: the largest sinkage z_max [m] any contact point
+/// has pressed into each cell of `cell` m along the course from `x0`, kept in the run's
+/// history (the first `cells` slots of the slice): what a later shoe, wheel pass or
+/// vehicle on the same ground sees (multi-pass). Laterally one cell spans the track.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SoilGrid {
+    pub x0: f64,
+    pub cell: f64,
+    pub cells: usize,
+}
+
+/// Cells in a soil grid at most (2·10⁶: 16 MB a track in each run state and snapshot).
+pub const MAX_SOIL_CELLS: usize = 2_000_000;
+
+impl SoilGrid {
+    /// A grid of cells of `cell` [m] over the soil of `course` between `from` and `to` [m]
+    /// (the soil regions cut to it).
+    pub fn over(course: &Course, from: f64, to: f64, cell: f64) -> Result<Self, String> {
+        let regions = course.soil.regions();
+        let (Some(first), Some(last)) = (regions.first(), regions.last()) else {
+            return Ok(Self {
+                x0: 0.0,
+                cell,
+                cells: 0,
+            });
+        };
+        let a = first.from.max(from);
+        let b = last.to.min(to);
+        let cells = if b > a {
+            ((b - a) / cell).ceil() as usize + 1
+        } else {
+            0
+        };
+        if cells > MAX_SOIL_CELLS {
+            return Err(format!(
+                "the soil from {a} to {b} m needs {cells} ground cells of {cell} m a track, more than {MAX_SOIL_CELLS}: shorten the soil regions"
+            ));
+        }
+        Ok(Self { x0: a, cell, cells })
+    }
+
+    #[inline]
+    fn index(&self, x: f64) -> Option<usize> {
+        let u = ((x - self.x0) / self.cell).floor();
+        (u >= 0.0 && u < self.cells as f64).then_some(u as usize)
+    }
+
+    /// z_max at course x [m]: the smaller of the two cells whose centres enclose x (a point
+    /// coming down where an imprint slopes sees the shallower side: the ground is never
+    /// taken as more compacted than it is), 0 off the grid (fresh ground).
+    #[inline]
+    pub fn z_max(&self, history: &[f64], x: f64) -> f64 {
+        if self.index(x).is_none() {
+            return 0.0;
+        }
+        let u = ((x - self.x0) / self.cell - 0.5).floor();
+        let at = |j: f64| history[j.clamp(0.0, self.cells as f64 - 1.0) as usize];
+        at(u).min(at(u + 1.0))
+    }
+
+    /// Records the imprint of a plane face patch: sinkage z [m] at course x [m], changing
+    /// along x at `dz_dx` [-] (the face's tilt: n_x/n_z of its normal), over x ± half_length
+    /// [m]: every cell there keeps the larger of its z_max and the face's sinkage at the
+    /// cell's centre, but no more than z (an inclined face entering the soil leaves the
+    /// shallower depth ahead of the point, not the point's; behind it the next point's own
+    /// depth is what counts — a patch at a face's edge must not compact the ground beyond
+    /// the face).
+    #[inline]
+    pub fn record(&self, history: &mut [f64], x: f64, half_length: f64, z: f64, dz_dx: f64) {
+        if self.cells == 0 {
+            return;
+        }
+        let lo = ((x - half_length - self.x0) / self.cell).floor().max(0.0);
+        let hi = ((x + half_length - self.x0) / self.cell)
+            .floor()
+            .min(self.cells as f64 - 1.0);
+        if hi < lo {
+            return;
+        }
+        for i in lo as usize..=hi as usize {
+            let xc = self.x0 + (i as f64 + 0.5) * self.cell;
+            let zc = (z + (xc - x) * dz_dx).min(z);
+            if zc > history[i] {
+                history[i] = zc;
+            }
+        }
+    }
+}
 
 /// Soil forces at one contact point (see [`soil_force`]).
 #[derive(Debug, Clone, Copy)]
@@ -396,57 +495,7 @@ pub fn soil_force(
     })
 }
 
-/// The committed z_max [m] of point `k` if its ground (slot 3: course x) is within `reach`
-/// [m] of course x `x`, else 0 (fresh ground).
-#[inline]
-pub(crate) fn soil_memory(history: &[f64], k: usize, x: f64, reach: f64) -> f64 {
-    match history.get(SOIL_SLOTS * k + 3..SOIL_SLOTS * k + 5) {
-        Some(s) if !s[0].is_nan() && (x - s[0]).abs() <= reach => s[1],
-        _ => 0.0,
-    }
-}
-
-/// The committed shear anchor of point `k` in a soil history (stride [`SOIL_SLOTS`]).
-#[inline]
-pub(crate) fn soil_anchor(history: &[f64], k: usize) -> Option<V3> {
-    anchor(history, k, SOIL_SLOTS)
-}
-
-/// After a converged step, the soil memory of point `k` at world position p [m] with sinkage
-/// z [m] on ground last compacted to `z_max` (as [`soil_memory`] returned it) and carrying
-/// `loaded`: in contact, the shear anchor is set at touch-down and kept, and the ground's
-/// z_max grows to z; off contact the anchor goes (a new contact shears afresh) and the
-/// compaction is kept with its ground position (the point may come down on it again, as a
-/// shoe does between two road wheels).
-pub(crate) fn commit_soil_point(
-    history: &mut [f64],
-    k: usize,
-    p: &V3,
-    z: f64,
-    z_max: f64,
-    loaded: bool,
-) {
-    let s = &mut history[SOIL_SLOTS * k..SOIL_SLOTS * (k + 1)];
-    if loaded {
-        if s[0].is_nan() {
-            s[..3].copy_from_slice(p.as_slice());
-        }
-        if z > z_max || s[3].is_nan() || z_max == 0.0 {
-            // deeper than before, or ground not compacted under this point yet: here it is
-            s[3] = p.x;
-            s[4] = z.max(z_max);
-        }
-    } else {
-        s[..3].fill(f64::NAN);
-        if z_max == 0.0 {
-            s[3] = f64::NAN;
-            s[4] = 0.0;
-        }
-    }
-}
-
-/// The committed anchor of point `k` in a history slice of `stride` slots per point (the
-/// anchor first).
+/// The committed anchor of point `k` in a slice of `stride` slots a point (anchor first).
 #[inline]
 fn anchor(history: &[f64], k: usize, stride: usize) -> Option<V3> {
     let s = history.get(stride * k..stride * k + 3)?;
@@ -459,6 +508,60 @@ fn set_anchor(history: &mut [f64], k: usize, stride: usize, a: Option<V3>) {
     match a {
         Some(p) => s.copy_from_slice(p.as_slice()),
         None => s.fill(f64::NAN),
+    }
+}
+
+/// History slots of a contact point on soil: its shear anchor (x, y, z; NaN: not in
+/// contact) and the largest sinkage of its current contact z_max [m].
+pub const SOIL_POINT_SLOTS: usize = 4;
+
+/// What a point on soil remembers ([`SOIL_POINT_SLOTS`] slots at `own[4k..]`): its shear
+/// anchor and the z_max its pressure is computed with — in contact, the largest sinkage of
+/// this contact (started from the ground grid's at touch-down); at touch-down (no anchor
+/// yet) the ground grid's z_max where it is, so a shoe, wheel pass or vehicle coming down on
+/// ground compacted before sees that compaction (multi-pass).
+#[inline]
+pub(crate) fn soil_point_memory(
+    own: &[f64],
+    k: usize,
+    grid: &SoilGrid,
+    cells: &[f64],
+    x: f64,
+) -> (Option<V3>, f64) {
+    match anchor(own, k, SOIL_POINT_SLOTS) {
+        Some(a) => (Some(a), own[SOIL_POINT_SLOTS * k + 3]),
+        None => (None, grid.z_max(cells, x)),
+    }
+}
+
+/// After a converged step, the memory of a point on soil at world position p [m] with
+/// sinkage z [m] (z_max as [`soil_point_memory`] gave it): loaded, it keeps (or, touching
+/// down, sets) its anchor, raises its contact's z_max to z and presses its imprint into the
+/// ground grid (`tilt` = n_x/n_z of the face over x ± half_length, [`SoilGrid::record`]);
+/// unloaded, it forgets its contact (the grid keeps the ground's compaction).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn commit_soil_point(
+    own: &mut [f64],
+    k: usize,
+    grid: &SoilGrid,
+    cells: &mut [f64],
+    p: &V3,
+    z: f64,
+    z_max: f64,
+    loaded: bool,
+    half_length: f64,
+    tilt: f64,
+) {
+    let s = &mut own[SOIL_POINT_SLOTS * k..SOIL_POINT_SLOTS * (k + 1)];
+    if loaded {
+        if s[0].is_nan() {
+            s[..3].copy_from_slice(p.as_slice());
+        }
+        s[3] = z_max.max(z);
+        grid.record(cells, p.x, half_length, z, tilt);
+    } else {
+        s.fill(f64::NAN);
     }
 }
 
@@ -520,36 +623,67 @@ impl ShoeGround {
         }
     }
 
-    /// History slots per point: [`SOIL_SLOTS`] on a course with soil, else [`ANCHOR_SLOTS`].
+    /// History slots a point: [`SOIL_POINT_SLOTS`] on a course with soil, else
+    /// [`ANCHOR_SLOTS`].
     #[inline]
     fn stride(&self) -> usize {
-        if self.course.soil.is_empty() {
-            ANCHOR_SLOTS
+        if self.soil.is_some() {
+            SOIL_POINT_SLOTS
         } else {
-            SOIL_SLOTS
+            ANCHOR_SLOTS
+        }
+    }
+
+    /// (grid, anchors) of the history slice: the track's soil grid (empty without soil)
+    /// and this shoe's anchors (3 slots per point).
+    #[inline]
+    fn split<'h>(&self, history: &'h [f64]) -> (&'h [f64], &'h [f64]) {
+        match &self.soil {
+            Some(s) => (
+                &history[..s.grid.cells],
+                &history[s.slot..s.slot + SOIL_POINT_SLOTS * self.points.len()],
+            ),
+            None => (&[], history),
         }
     }
 
     /// After a converged step: sets the anchors of points that touched down, drops those of
     /// points that lifted off, and moves the anchors of sliding points so that the spring
-    /// force is on the friction limit. A point on soil commits its soil memory instead
-    /// ([`commit_soil_point`]).
+    /// force is on the friction limit. A point on soil keeps the anchor of its shear from
+    /// touch-down until it lifts off, and presses its sinkage into the track's ground grid.
     fn commit_anchors(&self, b: &BodyState, history: &mut [f64]) {
+        let (grid, own) = match &self.soil {
+            Some(s) => {
+                let (g, rest) = history.split_at_mut(s.grid.cells);
+                let a = s.slot - s.grid.cells;
+                (g, &mut rest[a..a + SOIL_POINT_SLOTS * self.points.len()])
+            }
+            None => (&mut [][..], history),
+        };
         let stride = self.stride();
         for (k, s) in self.points.iter().enumerate() {
             let p = b.point(s);
-            if let Some(soil) = self.course.soil.at(p.x) {
-                let zg = self.profile().eval_z(p.x);
-                let z_max = soil_memory(history, k, p.x, 0.5 * self.point_length);
-                let z = zg - p.z;
-                let loaded = soil.pressure(self.soil_width, z, z_max).p > 0.0;
-                commit_soil_point(history, k, &p, z, z_max, loaded);
+            if let Some(ss) = &self.soil
+                && let Some(soil) = self.course.soil.at(p.x)
+            {
+                let z = self.profile().eval_z(p.x) - p.z;
+                let (_, z_max) = soil_point_memory(own, k, &ss.grid, grid, p.x);
+                let loaded = soil.pressure(ss.width, z, z_max).p > 0.0;
+                let nf = b.r * V3::z();
+                let tilt = nf.x / nf.z.max(0.2);
+                commit_soil_point(
+                    own,
+                    k,
+                    &ss.grid,
+                    grid,
+                    &p,
+                    z,
+                    z_max,
+                    loaded,
+                    0.5 * ss.point_length,
+                    tilt,
+                );
                 continue;
-            }
-            if stride == SOIL_SLOTS {
-                // rigid ground on a course with soil: no compaction under the point
-                history[SOIL_SLOTS * k + 3] = f64::NAN;
-                history[SOIL_SLOTS * k + 4] = 0.0;
             }
             if self.stick_stiffness <= 0.0 {
                 continue;
@@ -558,22 +692,17 @@ impl ShoeGround {
             let v = b.velocity_at(&p);
             let f_n = self.law.force(delta, n.dot(&v)).map(|x| x.0).unwrap_or(0.0);
             if delta >= self.law.base_distance || f_n <= 0.0 {
-                set_anchor(history, k, stride, None);
+                set_anchor(own, k, stride, None);
                 continue;
             }
-            match anchor(history, k, stride) {
-                None => set_anchor(history, k, stride, Some(p - n * delta)),
+            match anchor(own, k, stride) {
+                None => set_anchor(own, k, stride, Some(p - n * delta)),
                 Some(a) => {
                     let d0 = p - a;
                     let d = d0 - n * n.dot(&d0);
                     let limit = self.friction * f_n / self.stick_stiffness;
                     if d.norm() > limit {
-                        set_anchor(
-                            history,
-                            k,
-                            stride,
-                            Some(p - n * delta - d * (limit / d.norm())),
-                        );
+                        set_anchor(own, k, stride, Some(p - n * delta - d * (limit / d.norm())));
                     }
                 }
             }
@@ -582,11 +711,48 @@ impl ShoeGround {
 }
 
 impl ShoeGround {
+    /// The soil's force at point k (world position p, on `soil`), with the ground's
+    /// tangent along the course, the point's velocity and the face normal (world).
+    #[inline]
+    fn soil_at(
+        &self,
+        ss: &ShoeSoil,
+        soil: &Soil,
+        k: usize,
+        b: &BodyState,
+        p: &V3,
+        history: &[f64],
+    ) -> Option<(SoilForce, V3, V3, V3)> {
+        let (grid, own) = self.split(history);
+        let (anchor_now, z_max) = soil_point_memory(own, k, &ss.grid, grid, p.x);
+        let (zg, slope) = self.profile().eval(p.x);
+        let inv = 1.0 / (1.0 + slope * slope).sqrt();
+        let ng = V3::new(-slope * inv, 0.0, inv);
+        let t1 = V3::new(inv, 0.0, slope * inv);
+        let v = b.velocity_at(p);
+        let nf = b.r * V3::z();
+        let f = soil_force(
+            soil,
+            ss.width,
+            ss.point_area,
+            zg,
+            &ng,
+            p,
+            &v,
+            &nf,
+            anchor_now,
+            z_max,
+        )?;
+        Some((f, t1, v, nf))
+    }
+
     /// Soil forces at point k (world position p) and the two tangential iteration-matrix
     /// entries.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn push_soil(
         &self,
+        ss: &ShoeSoil,
         soil: &Soil,
         k: usize,
         b: &BodyState,
@@ -594,25 +760,7 @@ impl ShoeGround {
         history: &[f64],
         out: &mut Vec<ContactForce>,
     ) {
-        let (zg, slope) = self.profile().eval(p.x);
-        let inv = 1.0 / (1.0 + slope * slope).sqrt();
-        let ng = V3::new(-slope * inv, 0.0, inv);
-        let t1 = V3::new(inv, 0.0, slope * inv);
-        let v = b.velocity_at(p);
-        let nf = b.r * V3::z();
-        let z_max = soil_memory(history, k, p.x, 0.5 * self.point_length);
-        let Some(f) = soil_force(
-            soil,
-            self.soil_width,
-            self.point_area,
-            zg,
-            &ng,
-            p,
-            &v,
-            &nf,
-            soil_anchor(history, k),
-            z_max,
-        ) else {
+        let Some((f, t1, v, nf)) = self.soil_at(ss, soil, k, b, p, history) else {
             return;
         };
         let force = f.normal + f.shear;
@@ -639,6 +787,42 @@ impl ShoeGround {
     }
 }
 
+/// Sums of the soil's forces on shoes (world frame), for the mobility outputs.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SoilSums {
+    /// Pressure (normal) forces [N] and shear forces [N] on the shoes.
+    pub pressure: V3,
+    pub shear: V3,
+    /// Σ F_z [N] and Σ z·F_z [N·m] of the pressure forces (a load-weighted sinkage), and the
+    /// largest sinkage of a loaded point [m].
+    pub load: f64,
+    pub load_sinkage: f64,
+    pub max_sinkage: f64,
+}
+
+impl ShoeGround {
+    /// Adds this shoe's soil forces (points on soil only) at state `b` with the committed
+    /// history to `sums`.
+    pub fn soil_sums(&self, b: &BodyState, history: &[f64], sums: &mut SoilSums) {
+        let Some(ss) = &self.soil else {
+            return;
+        };
+        for (k, s) in self.points.iter().enumerate() {
+            let p = b.point(s);
+            let Some(soil) = self.course.soil.at(p.x) else {
+                continue;
+            };
+            if let Some((f, ..)) = self.soil_at(ss, soil, k, b, &p, history) {
+                sums.pressure += f.normal;
+                sums.shear += f.shear;
+                sums.load += f.normal.z;
+                sums.load_sinkage += f.sinkage * f.normal.z;
+                sums.max_sinkage = sums.max_sinkage.max(f.sinkage);
+            }
+        }
+    }
+}
+
 impl ContactElement for ShoeGround {
     fn name(&self) -> &str {
         &self.name
@@ -655,23 +839,22 @@ impl ContactElement for ShoeGround {
         b.x.z - reach < ground + self.law.base_distance.max(0.0)
     }
     /// The stick anchors: three slots per ground point (none without stick stiffness); on a
-    /// course with soil five ([`SOIL_SLOTS`]: the anchor, and the ground compacted under the
-    /// point).
+    /// course with soil the track's shared slice ([`ShoeSoil`]: ground grid, then every
+    /// shoe's anchors).
     fn history_len(&self) -> usize {
-        if !self.course.soil.is_empty() {
-            SOIL_SLOTS * self.points.len()
-        } else if self.stick_stiffness > 0.0 {
-            ANCHOR_SLOTS * self.points.len()
-        } else {
-            0
+        match &self.soil {
+            Some(s) => s.group_len,
+            None if self.stick_stiffness > 0.0 => ANCHOR_SLOTS * self.points.len(),
+            None => 0,
         }
+    }
+    fn history_group(&self) -> Option<u64> {
+        self.soil.as_ref().map(|s| s.group)
     }
     fn init_history(&self, history: &mut [f64]) {
         history.fill(f64::NAN);
-        if !self.course.soil.is_empty() {
-            for k in 0..self.points.len() {
-                history[SOIL_SLOTS * k + 4] = 0.0;
-            }
+        if let Some(s) = &self.soil {
+            history[..s.grid.cells].fill(0.0);
         }
     }
     fn commit(&self, _t: f64, _a: &BodyState, b: &BodyState, history: &mut [f64]) {
@@ -685,11 +868,13 @@ impl ContactElement for ShoeGround {
         history: &[f64],
         out: &mut Vec<ContactForce>,
     ) {
-        let soft = !self.course.soil.is_empty();
+        let own = self.split(history).1;
         for (k, s) in self.points.iter().enumerate() {
             let p = b.point(s);
-            if soft && let Some(soil) = self.course.soil.at(p.x) {
-                self.push_soil(soil, k, b, &p, history, out);
+            if let Some(ss) = &self.soil
+                && let Some(soil) = self.course.soil.at(p.x)
+            {
+                self.push_soil(ss, soil, k, b, &p, history, out);
                 continue;
             }
             let (delta, n, t1) = self.frame(&p);
@@ -701,8 +886,7 @@ impl ContactElement for ShoeGround {
             let Some((f, kn, c)) = self.law.force(delta, dd) else {
                 continue;
             };
-            let (ft, ct, kt, _) =
-                self.friction_force(&p, &n, &v, f, anchor(history, k, self.stride()));
+            let (ft, ct, kt, _) = self.friction_force(&p, &n, &v, f, anchor(own, k, self.stride()));
             let vt = v - n * dd;
             out.push(ContactForce {
                 point: p,
@@ -868,9 +1052,7 @@ mod tests {
             slip_velocity: 0.02,
             stick_stiffness: 0.0,
             stick_damping: 0.0,
-            soil_width: 0.58,
-            point_area: 0.02,
-            point_length: 0.07,
+            soil: None,
             course,
         };
         let ground = at(V3::zeros());
@@ -929,5 +1111,127 @@ mod tests {
         out.clear();
         c.evaluate(0.0, &ground, &shoe, &[], &mut out);
         assert!(out.is_empty());
+    }
+
+    /// Multi-pass: a second shoe coming down where a first one compacted the ground reloads
+    /// elastically to that compaction and compacts further only beyond it; on fresh ground
+    /// the same sinkage gives the first-loading pressure.
+    #[test]
+    fn a_later_shoe_on_compacted_ground_sees_the_earlier_sinkage() {
+        let soil = tankdyn_terrain::Soil {
+            n: 1.1,
+            k_c: 0.99e3,
+            k_phi: 1528.43e3,
+            cohesion: 1.04e3,
+            tan_phi: 28f64.to_radians().tan(),
+            shear_modulus: 0.02,
+            elastic_stiffness: 2e8,
+            damping: 0.0,
+        };
+        let mut course = Course::flat(20.0).unwrap();
+        course.soil = tankdyn_terrain::SoilMap::new(vec![tankdyn_terrain::SoilRegion {
+            from: 5.0,
+            to: 15.0,
+            name: "dry sand".into(),
+            soil,
+        }])
+        .unwrap();
+        let course = Arc::new(course);
+        let grid = SoilGrid::over(&course, 0.0, 20.0, 0.02).unwrap();
+        assert_eq!(grid.x0, 5.0);
+        let shoe = |k: usize, body: u32| ShoeGround {
+            name: format!("shoe{k}"),
+            shoe: BodyId(body),
+            side: Side::Left,
+            points: vec![V3::zeros()],
+            law: law(1e6, 1.0, 0.0),
+            friction: 0.8,
+            slip_velocity: 0.02,
+            stick_stiffness: 0.0,
+            stick_damping: 0.0,
+            soil: Some(ShoeSoil {
+                width: 0.58,
+                point_area: 0.02,
+                point_length: 0.04,
+                grid,
+                group: 1,
+                group_len: grid.cells + 2 * SOIL_POINT_SLOTS,
+                slot: grid.cells + SOIL_POINT_SLOTS * k,
+            }),
+            course: course.clone(),
+        };
+        let (a, b) = (shoe(0, 0), shoe(1, 1));
+        assert_eq!(a.history_len(), b.history_len());
+        assert_eq!(a.history_group(), b.history_group());
+        let mut hist = vec![0.0; a.history_len()];
+        a.init_history(&mut hist);
+        let ground = at(V3::zeros());
+        let k = 0.99e3 / 0.58 + 1528.43e3;
+        // shoe a presses 50 mm into the soil at x = 10 and lifts off
+        a.commit(0.0, &ground, &at(V3::new(10.0, 0.0, -0.05)), &mut hist);
+        a.commit(0.0, &ground, &at(V3::new(10.0, 0.0, 0.1)), &mut hist);
+        let mut out = Vec::new();
+        // shoe b at 49.9 mm on that ground: elastic, p(z_max) − k_e·0.1 mm
+        b.evaluate(
+            0.0,
+            &ground,
+            &at(V3::new(10.0, 0.0, -0.0499)),
+            &hist,
+            &mut out,
+        );
+        let pe = k * 0.05f64.powf(1.1) - 2e8 * 1e-4;
+        assert!(
+            (out[0].force.z - pe * 0.02).abs() < 1e-6 * pe,
+            "{:?}",
+            out[0]
+        );
+        // at 45 mm (below the rebound): nothing
+        out.clear();
+        b.evaluate(
+            0.0,
+            &ground,
+            &at(V3::new(10.0, 0.0, -0.045)),
+            &hist,
+            &mut out,
+        );
+        assert!(out.is_empty(), "{out:?}");
+        // the same 49.9 mm on fresh ground (x = 12): first loading, k·zⁿ
+        out.clear();
+        b.evaluate(
+            0.0,
+            &ground,
+            &at(V3::new(12.0, 0.0, -0.0499)),
+            &hist,
+            &mut out,
+        );
+        let pp = k * 0.0499f64.powf(1.1);
+        assert!((out[0].force.z - pp * 0.02).abs() < 1e-6 * pp);
+        // rigid ground outside the soil region: the S1.5 law
+        out.clear();
+        b.evaluate(
+            0.0,
+            &ground,
+            &at(V3::new(2.0, 0.0, -0.002)),
+            &hist,
+            &mut out,
+        );
+        assert!((out[0].force.z - 1e6 * 0.002).abs() < 1e-9);
+        // shear: shoe b touches down at x = 12.5 (anchor), slides 10 mm: τ(σ, 10 mm)
+        b.commit(0.0, &ground, &at(V3::new(12.5, 0.0, -0.03)), &mut hist);
+        out.clear();
+        b.evaluate(
+            0.0,
+            &ground,
+            &at(V3::new(12.51, 0.0, -0.03)),
+            &hist,
+            &mut out,
+        );
+        let sigma = k * 0.03f64.powf(1.1);
+        let (tau, _) = soil.shear(sigma, 0.01);
+        assert!(
+            (out[0].force.x + tau * 0.02).abs() < 1e-6 * tau,
+            "{:?}",
+            out[0]
+        );
     }
 }

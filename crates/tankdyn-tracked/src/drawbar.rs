@@ -1,6 +1,6 @@
 //! The drawbar-pull rig (as Project Chrono's trafficability test): a rigid track — a plate
 //! with a belt running round it — uniformly loaded, driven at an imposed slip on soft soil;
-//! the rig measures sinkage, compaction (motion) resistance, thrust, drawbar pull and
+//! the rig measures sinkage, compaction (motion) resistance, rebound, thrust, drawbar pull and
 //! tractive efficiency. It runs on the multibody engine with the same soil force as the
 //! shoes' ground contact ([`crate::contact::soil_force`]), so it checks that contact against
 //! Wong's closed forms (`tankdyn_terrain::soil::wong`).
@@ -12,9 +12,11 @@
 //!   a vertical load ramped in over `load_time` carry W in all;
 //! * the belt: `points` material points running round the plate's underside at the track
 //!   speed v_t relative to the plate — down a front entry ramp (angle `entry_angle` to the
-//!   ground) and rearward along the flat bottom of length l (the contact length), leaving
-//!   the ground at the rear and coming back to the top of the ramp (the return run never
-//!   touches the soil). Each belt point carries the soil pressure and shear of its area
+//!   ground) and rearward along the flat bottom of length l (the contact length), up an
+//!   exit ramp of the same angle at the rear and back to the top of the entry ramp (the
+//!   return run never touches the soil). (Without the exit ramp the points left the ground
+//!   all at once at the rear; each departure shook the plate and the shaking ratcheted it
+//!   deeper on the plastic curve: +2.04 % sinkage on clayey soil.) Each belt point carries the soil pressure and shear of its area
 //!   b·Δx; its shear displacement counts from where it touched down. On the ramp the points
 //!   keep the horizontal speed v_t relative to the plate and descend along it (as a track
 //!   laid at the front), so j = i·x from the first touch, Wong's assumption. (A belt of
@@ -27,12 +29,14 @@
 //! Measured after the start-up (the load ramp and one belt transit, l/v_t, so that every
 //! belt point under the plate touched down at the front): drawbar pull from the reaction
 //! of the carriage's joint on the plate (DP = −F_x); thrust F = the belt points' shear
-//! forces along X; compaction resistance R_c = −(the pressure forces along X: the entry
-//! ramp's share); sinkage z = the flat bottom's depth below the undisturbed ground;
+//! forces along X; compaction resistance R_c = −(the pressure forces along X on the entry
+//! ramp and the flat); the rebound (the exit ramp's pressure forces along X); sinkage z = the flat bottom's depth below the undisturbed ground;
 //! tractive efficiency η = DP·v/(P_belt), with P_belt the power the belt drive gives the
 //! soil (the shear forces times the belt speed along the belt).
 
-use crate::contact::{SoilForce, commit_soil_point, soil_anchor, soil_force, soil_memory};
+use crate::contact::{
+    SOIL_POINT_SLOTS, SoilForce, SoilGrid, commit_soil_point, soil_force, soil_point_memory,
+};
 use std::sync::Arc;
 use tankdyn_mbd::math::V3;
 use tankdyn_mbd::{
@@ -50,9 +54,6 @@ pub enum DrawbarError {
     #[error("drawbar rig: {0}")]
     Mbd(#[from] MbdError),
 }
-
-/// History slots per belt point (the shoes' soil layout: anchor, compacted ground).
-const SLOTS: usize = 5;
 
 /// A drawbar-pull test: soil, track and operating point.
 #[derive(Debug, Clone)]
@@ -72,6 +73,13 @@ pub struct DrawbarRig {
     pub entry_angle: f64,
     /// Height of the entry ramp above the flat bottom [m] (more than the sinkage).
     pub entry_height: f64,
+    /// Exit ramp at the rear: angle [rad] and height [m] (more than the soil's elastic
+    /// rebound). Shallow, so that a belt point unloads over several steps: leaving through
+    /// the 0.44 mm rebound of dry sand up a 60° ramp took under one step, and the
+    /// unloading kicks (every 10 ms) shook the plate by µm, which the unload–reload law
+    /// ratchets into extra sinkage (+2.1 % on clayey soil).
+    pub exit_angle: f64,
+    pub exit_height: f64,
     /// Belt points (material points on the lower run, evenly spaced).
     pub points: usize,
     /// Load ramp [s] (quasi-static loading: a dropped plate would overshoot its static
@@ -85,8 +93,8 @@ pub struct DrawbarRig {
 
 impl DrawbarRig {
     /// One track of the T-72 (DATA.md §1): b = 0.58 m, l = 4.28 m, half of 44.5 t; belt at
-    /// 1 m/s, 60° entry ramp 0.25 m high, a belt point every ≈ 1 cm; 1 s load ramp, a belt
-    /// transit (4.3 s), averaged over the last second.
+    /// 1 m/s, 60° entry and exit ramps 0.25 m high, a belt point every ≈ 1 cm; 2 s load
+    /// ramp, a belt transit (4.3 s), averaged over the last second.
     pub fn t72_track(soil: Soil, slip: f64) -> Self {
         Self {
             soil,
@@ -97,6 +105,8 @@ impl DrawbarRig {
             slip,
             entry_angle: 60f64.to_radians(),
             entry_height: 0.25,
+            exit_angle: 5f64.to_radians(),
+            exit_height: 0.02,
             points: 450,
             load_time: 1.0,
             duration: 7.5,
@@ -114,13 +124,18 @@ pub struct DrawbarResult {
     pub speed: f64,
     /// Depth of the flat bottom below the undisturbed ground [m].
     pub sinkage: f64,
-    /// R_c [N]: minus the X part of the soil's pressure forces.
+    /// R_c [N]: minus the X part of the soil's pressure forces on the entry ramp and the
+    /// flat bottom (the work of compaction per unit distance).
     pub compaction_resistance: f64,
+    /// The X part of the pressure forces on the exit ramp [N]: the soil's elastic rebound
+    /// pushing the track's rear forward (not in Wong's closed form; ≈ b·p²/(2k_e), 11 N on
+    /// one T-72 track).
+    pub rebound: f64,
     /// F [N]: the X part of the soil's shear forces.
     pub thrust: f64,
     /// DP [N]: minus the X force of the carriage on the plate (the drawbar's pull).
     pub drawbar_pull: f64,
-    /// F − R_c [N], from the contact forces (equals DP in a steady run).
+    /// F − R_c + rebound [N], from the contact forces (equals DP in a steady run).
     pub net_traction: f64,
     /// Vertical force the soil carries [N] (equals W in a steady run).
     pub vertical_load: f64,
@@ -137,11 +152,16 @@ struct BeltGround {
     /// Flat bottom: length l and height below the plate's CG [m].
     length: f64,
     bottom: f64,
-    /// Entry ramp: angle [rad] and horizontal length [m].
+    /// Entry ramp: angle [rad] and horizontal length [m]; exit ramp: the same.
     angle: f64,
     ramp: f64,
+    exit_angle: f64,
+    exit: f64,
     points: usize,
     speed: f64,
+    /// The ground grid under the rig (the first `grid.cells` history slots; then the belt
+    /// points' anchors, 3 slots each).
+    grid: SoilGrid,
 }
 
 /// A belt point now: position in the plate frame, face normal, belt direction (plate frame).
@@ -153,7 +173,7 @@ struct BeltPoint {
 
 impl BeltGround {
     fn path_length(&self) -> f64 {
-        self.ramp + self.length
+        self.ramp + self.length + self.exit
     }
     fn spacing(&self) -> f64 {
         self.path_length() / self.points as f64
@@ -171,11 +191,21 @@ impl BeltGround {
                 normal: V3::new(-sa, 0.0, ca),
                 along: V3::new(-1.0, 0.0, -ta),
             }
-        } else {
+        } else if s < self.ramp + self.length {
             BeltPoint {
                 q: V3::new(front - (s - self.ramp), 0.0, -self.bottom),
                 normal: V3::z(),
                 along: -V3::x(),
+            }
+        } else {
+            // up the exit ramp at the rear (the points leave the ground through the soil's
+            // elastic rebound instead of all at once)
+            let u = s - self.ramp - self.length;
+            let (se, ce) = self.exit_angle.sin_cos();
+            BeltPoint {
+                q: V3::new(-front - u, 0.0, -self.bottom + u * se / ce),
+                normal: V3::new(se, 0.0, ce),
+                along: V3::new(-1.0, 0.0, se / ce),
             }
         }
     }
@@ -197,8 +227,8 @@ impl BeltGround {
         let (zg, slope) = self.course.left.eval(p.x);
         let inv = 1.0 / (1.0 + slope * slope).sqrt();
         let ng = V3::new(-slope * inv, 0.0, inv);
-        let reach = 0.5 * self.spacing();
-        let z_max = soil_memory(history, k, p.x, reach);
+        let (grid, own) = history.split_at(self.grid.cells);
+        let (anchor_now, z_max) = soil_point_memory(own, k, &self.grid, grid, p.x);
         let f = soil_force(
             soil,
             self.width,
@@ -209,7 +239,7 @@ impl BeltGround {
             &p,
             &v,
             &nf,
-            soil_anchor(history, k),
+            anchor_now,
             z_max,
         )?;
         Some((f, p, v, along))
@@ -224,26 +254,37 @@ impl ContactElement for BeltGround {
         [tankdyn_mbd::GROUND, self.plate]
     }
     fn history_len(&self) -> usize {
-        SLOTS * self.points
+        self.grid.cells + SOIL_POINT_SLOTS * self.points
     }
     fn init_history(&self, history: &mut [f64]) {
         history.fill(f64::NAN);
-        for k in 0..self.points {
-            history[SLOTS * k + 4] = 0.0;
-        }
+        history[..self.grid.cells].fill(0.0);
     }
     fn commit(&self, t: f64, _a: &BodyState, b: &BodyState, history: &mut [f64]) {
-        let reach = 0.5 * self.spacing();
+        let (grid, own) = history.split_at_mut(self.grid.cells);
         for k in 0..self.points {
-            let p = b.point(&self.point(k, t).q);
-            let zg = self.course.left.eval_z(p.x);
-            let z_max = soil_memory(history, k, p.x, reach);
+            let bp = self.point(k, t);
+            let p = b.point(&bp.q);
+            let z = self.course.left.eval_z(p.x) - p.z;
+            let (_, z_max) = soil_point_memory(own, k, &self.grid, grid, p.x);
             let loaded = self
                 .course
                 .soil
                 .at(p.x)
-                .is_some_and(|s| s.pressure(self.width, zg - p.z, z_max).p > 0.0);
-            commit_soil_point(history, k, &p, zg - p.z, z_max, loaded);
+                .is_some_and(|s| s.pressure(self.width, z, z_max).p > 0.0);
+            let nf = b.r * bp.normal;
+            commit_soil_point(
+                own,
+                k,
+                &self.grid,
+                grid,
+                &p,
+                z,
+                z_max,
+                loaded,
+                0.5 * self.spacing(),
+                nf.x / nf.z,
+            );
         }
     }
     fn evaluate(
@@ -287,6 +328,7 @@ impl ContactElement for BeltGround {
 #[derive(Debug, Default, Clone, Copy)]
 struct Sums {
     pressure_x: f64,
+    rebound_x: f64,
     shear_x: f64,
     vertical: f64,
     belt_power: f64,
@@ -304,6 +346,9 @@ impl DrawbarRig {
             && self.entry_angle > 0.0
             && self.entry_angle < std::f64::consts::FRAC_PI_2
             && self.entry_height > 0.0
+            && self.exit_angle > 0.0
+            && self.exit_angle < std::f64::consts::FRAC_PI_2
+            && self.exit_height > 0.0
             && self.points >= 10
             && self.step > 0.0
             && self.load_time >= 0.0
@@ -325,6 +370,9 @@ impl DrawbarRig {
         self.validate()?;
         let g = tankdyn_core::STANDARD_GRAVITY;
         let v = (1.0 - self.slip) * self.track_speed;
+        // a light plate: on the soil's elastic stiffness a plate of mass W/g rings at 24 Hz,
+        // damped 1 % by the soil, and the ringing ratchets it deeper on the plastic curve
+        // (+6 % sinkage on dry sand); at 5 % of W/g it rings at ~100 Hz, damped 5 %
         let plate_mass = (0.05 * self.load / g).min(2000.0);
         let bottom = 0.1;
         let x0 = 2.0 * self.length;
@@ -332,14 +380,22 @@ impl DrawbarRig {
         let mut course =
             Course::flat(x0 + travel).map_err(|e| DrawbarError::Invalid(e.to_string()))?;
         course.soil = SoilMap::uniform("rig soil", self.soil);
+        let ramp = self.entry_height / self.entry_angle.tan();
+        let exit = self.exit_height / self.exit_angle.tan();
+        let spacing = (ramp + self.length + exit) / self.points as f64;
+        let grid = SoilGrid::over(&course, 0.0, course.end(), 0.5 * spacing)
+            .map_err(DrawbarError::Invalid)?;
         let belt = Arc::new(BeltGround {
+            grid,
             plate: BodyId(1),
             course: Arc::new(course),
             width: self.width,
             length: self.length,
             bottom,
             angle: self.entry_angle,
-            ramp: self.entry_height / self.entry_angle.tan(),
+            ramp,
+            exit_angle: self.exit_angle,
+            exit,
             points: self.points,
             speed: self.track_speed,
         });
@@ -430,12 +486,18 @@ impl DrawbarRig {
                 let Some((sf, _, _, along)) = belt.force(k, t, &b, hist) else {
                     continue;
                 };
-                sums.pressure_x += sf.normal.x;
+                let bp = belt.point(k, t);
+                if bp.normal.x > 0.0 {
+                    // the exit ramp: the soil's elastic rebound pushes it forward
+                    sums.rebound_x += sf.normal.x;
+                } else {
+                    sums.pressure_x += sf.normal.x;
+                }
                 sums.shear_x += sf.shear.x;
                 sums.vertical += sf.normal.z + sf.shear.z;
                 // power of the belt drive into the soil: −(force on belt)·(belt velocity)
                 sums.belt_power -= (sf.normal + sf.shear).dot(&(along * belt.speed));
-                if belt.point(k, t).normal.x == 0.0 {
+                if bp.normal.x == 0.0 {
                     sums.flat_depth += sf.sinkage;
                     sums.flat_count += 1;
                 }
@@ -455,7 +517,8 @@ impl DrawbarRig {
             compaction_resistance: rc,
             thrust,
             drawbar_pull: dp,
-            net_traction: thrust - rc,
+            rebound: sums.rebound_x / c,
+            net_traction: thrust - rc + sums.rebound_x / c,
             vertical_load: sums.vertical / c,
             tractive_efficiency: if p_belt > 0.0 { dp * v / p_belt } else { 0.0 },
         })

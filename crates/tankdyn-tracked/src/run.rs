@@ -149,6 +149,54 @@ pub struct Outputs {
     pub tension: Vec<Vec<f64>>,
     /// Number of active contact forces.
     pub active_contacts: usize,
+    /// Soft soil (a course with soil regions only; else empty): per side.
+    pub mobility: Vec<TrackMobility>,
+    /// Σ (thrust − motion resistance) of the tracks [N]: the pull the soil leaves for a
+    /// drawbar (0 at steady speed on level ground without one).
+    pub drawbar_pull: f64,
+    /// DP·v / Σ F·v_t, Wong's tractive efficiency of the tracks on the soil (thrust F,
+    /// theoretical speed v_t = ω·r_p; the running gear's internal losses are not in it) [-];
+    /// 0 while Σ F·v_t ≤ 0.
+    pub tractive_efficiency: f64,
+}
+
+/// Per-side soft-soil channels (name after the side's prefix, unit, description), in the
+/// order [`TrackedModel::output`] writes them.
+pub const MOBILITY_CHANNELS: [(&str, &str, &str); 5] = [
+    (
+        "sinkage",
+        "m",
+        "load-weighted mean sinkage of the track's loaded ground points",
+    ),
+    ("max_sinkage", "m", "largest sinkage under the track"),
+    (
+        "motion_resistance",
+        "N",
+        "soil compaction resistance of the track (minus the pressure forces along hull x)",
+    ),
+    ("thrust", "N", "soil shear force on the track along hull x"),
+    (
+        "slip",
+        "-",
+        "1 - hull speed / (sprocket speed x pitch radius)",
+    ),
+];
+
+/// One track on soft soil (hull-frame x forward; SI).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrackMobility {
+    /// Load-weighted mean sinkage of the track's loaded ground points [m] and the largest [m].
+    pub sinkage: f64,
+    pub max_sinkage: f64,
+    /// Motion (compaction) resistance: minus the soil pressure forces along the hull's x [N].
+    pub motion_resistance: f64,
+    /// Thrust: the soil shear forces along the hull's x [N].
+    pub thrust: f64,
+    /// Slip 1 − v/(ω·r_p) of the track against the hull's forward speed v [-] (0 while the
+    /// sprocket's track speed is below 1 mm/s).
+    pub slip: f64,
+    /// Theoretical track speed ω·r_p [m/s].
+    pub track_speed: f64,
 }
 
 /// The hull body's motion in the quantities of the ride model's hull channels (ISO 8855,
@@ -441,7 +489,56 @@ impl TrackedModel {
                 Partner::Ground => o.ground_force[k] += f.z,
             }
         }
+        if !self.course.soil.is_empty() {
+            self.mobility(&mut o);
+        }
         o
+    }
+
+    /// The soft-soil outputs of [`Outputs`] ([`TrackMobility`], drawbar pull, tractive
+    /// efficiency) from the shoes' soil forces now.
+    fn mobility(&self, o: &mut Outputs) {
+        let d = &self.data;
+        let r = d.rotation(self.hull);
+        let fwd = {
+            let x = r * V3::x();
+            let h = V3::new(x.x, x.y, 0.0);
+            if h.norm() > 1e-9 { h.normalize() } else { x }
+        };
+        let mut sums = vec![crate::contact::SoilSums::default(); self.sides.len()];
+        for (ci, g) in &self.grounds {
+            let k = self.sides.iter().position(|s| s.side == g.side).unwrap();
+            g.soil_sums(&d.body_state(g.shoe), d.contact_history(*ci), &mut sums[k]);
+        }
+        let (mut dp, mut input) = (0.0, 0.0);
+        for (k, (sm, s)) in self.sides.iter().zip(&sums).enumerate() {
+            let vt = o.sprocket_speed[k] * sm.pitch_radius;
+            let m = TrackMobility {
+                sinkage: if s.load > 0.0 {
+                    s.load_sinkage / s.load
+                } else {
+                    0.0
+                },
+                max_sinkage: s.max_sinkage,
+                motion_resistance: -s.pressure.dot(&fwd),
+                thrust: s.shear.dot(&fwd),
+                slip: if vt.abs() > 1e-3 {
+                    1.0 - o.speed / vt
+                } else {
+                    0.0
+                },
+                track_speed: vt,
+            };
+            dp += m.thrust - m.motion_resistance;
+            input += m.thrust * vt;
+            o.mobility.push(m);
+        }
+        o.drawbar_pull = dp;
+        o.tractive_efficiency = if input > 0.0 {
+            dp * o.speed / input
+        } else {
+            0.0
+        };
     }
 
     /// Output channel list for [`TrackedModel::run`].
@@ -503,6 +600,24 @@ impl TrackedModel {
             "-",
             "active contact forces",
         ));
+        if !self.course.soil.is_empty() {
+            for sm in &self.sides {
+                let p = sm.side.prefix();
+                for (n, u, d) in MOBILITY_CHANNELS {
+                    c.push(Channel::new(&format!("{p}.{n}"), u, d));
+                }
+            }
+            c.push(Channel::new(
+                "mobility.drawbar_pull",
+                "N",
+                "tracks' thrust minus motion resistance on soft soil (hull x)",
+            ));
+            c.push(Channel::new(
+                "mobility.tractive_efficiency",
+                "-",
+                "drawbar pull x speed / (thrust x theoretical track speed), Wong's",
+            ));
+        }
         c
     }
 
@@ -543,6 +658,19 @@ impl TrackedModel {
             out.extend_from_slice(&o.tension[k]);
         }
         out.push(o.active_contacts as f64);
+        if !self.course.soil.is_empty() {
+            for m in &o.mobility {
+                out.extend_from_slice(&[
+                    m.sinkage,
+                    m.max_sinkage,
+                    m.motion_resistance,
+                    m.thrust,
+                    m.slip,
+                ]);
+            }
+            out.push(o.drawbar_pull);
+            out.push(o.tractive_efficiency);
+        }
         o.active_contacts
     }
 
