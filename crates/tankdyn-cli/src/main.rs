@@ -51,6 +51,10 @@ enum Command {
     /// RMS growing with speed, against the 3-DOF model, no thrown track): table + verify.json;
     /// exit code 1 when a check fails or is inconclusive.
     Verify(commands::verify::Args),
+    /// The drawbar-pull rig of a scenario: one rigid track on its soil at imposed slips —
+    /// sinkage, compaction resistance, thrust, drawbar pull and tractive efficiency against
+    /// slip, beside Wong's closed forms (docs/soil.md).
+    Drawbar(commands::drawbar::Args),
     /// Export a scenario as an FMI 2.0 co-simulation FMU (docs/fmu.md).
     Fmu(commands::fmu::Args),
     /// One self-contained report.html of runs, studies, verify and compare results:
@@ -92,6 +96,7 @@ fn main() {
         Command::Compare(a) => commands::compare::run(a),
         Command::Plot(a) => commands::plot::run(a),
         Command::Verify(a) => commands::verify::run(a),
+        Command::Drawbar(a) => commands::drawbar::run(a),
         Command::Fmu(a) => commands::fmu::run(a),
         Command::Report(a) => commands::report::run(a),
         Command::Gltf(a) => commands::gltf::run(a),

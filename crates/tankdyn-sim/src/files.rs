@@ -93,6 +93,10 @@ pub const SCENARIOS: &[(&str, &str)] = &[
         "t72_mb_stab_class_d_ff",
         include_str!("../../../scenarios/t72_mb_stab_class_d_ff.toml"),
     ),
+    (
+        "t72_drawbar_dry_sand",
+        include_str!("../../../scenarios/t72_drawbar_dry_sand.toml"),
+    ),
 ];
 
 /// Data files named by built-in scenarios (embedded; found by name from a built-in scenario).

@@ -45,6 +45,7 @@ pub mod bench;
 pub mod channels;
 pub mod compare;
 pub mod controller;
+pub mod drawbar;
 pub mod error;
 pub mod files;
 pub mod mechanism;

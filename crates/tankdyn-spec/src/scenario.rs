@@ -897,6 +897,53 @@ pub struct ScenarioSpec {
     /// Armament and stabiliser settings (read by the armament model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub armament: Option<serde_json::Value>,
+    /// The drawbar-pull rig of `tankdyn drawbar` (`docs/soil.md`): one of the vehicle's
+    /// tracks, rigid, on the soil of the first `[[course.soil]]` region.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drawbar: Option<DrawbarSpec>,
+}
+
+/// `[drawbar]`: the imposed slips of the drawbar-pull rig and its track speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrawbarSpec {
+    /// Slips i = 1 − v/v_t to run, each in (0, 1] [-].
+    pub slips: Vec<f64>,
+    /// Track (belt) speed v_t [m/s].
+    #[serde(default = "default_drawbar_speed")]
+    pub track_speed: f64,
+}
+
+fn default_drawbar_speed() -> f64 {
+    1.0
+}
+
+impl DrawbarSpec {
+    /// Every problem (paths relative to `[drawbar]`).
+    pub fn validate(&self) -> Vec<Violation> {
+        let mut c = Checker::new();
+        if self.slips.is_empty() || self.slips.len() > 100 {
+            c.push(
+                "slips",
+                format!("must list 1 to 100 slips (got {})", self.slips.len()),
+            );
+        }
+        for (i, s) in self.slips.iter().enumerate() {
+            if !(s.is_finite() && *s > 0.0 && *s <= 1.0) {
+                c.push(
+                    format!("slips[{i}]"),
+                    format!("must lie in (0, 1] (got {s})"),
+                );
+            }
+        }
+        if !(self.track_speed.is_finite() && self.track_speed > 0.0 && self.track_speed <= 20.0) {
+            c.push(
+                "track_speed",
+                format!("must lie in (0, 20] m/s (got {})", self.track_speed),
+            );
+        }
+        c.violations
+    }
 }
 
 impl ScenarioSpec {
@@ -949,6 +996,15 @@ impl ScenarioSpec {
         c.extend_prefixed("speed", self.speed.validate());
         speed_bounds(&mut c, &self.speed);
         c.extend_prefixed("course", self.course.validate());
+        if let Some(d) = &self.drawbar {
+            c.extend_prefixed("drawbar", d.validate());
+            if self.course.soils.is_empty() {
+                c.push(
+                    "drawbar",
+                    "needs soft soil: the rig runs on the soil of the first [[course.soil]] region",
+                );
+            }
+        }
         match self.model {
             ModelKind::Ride3 => {
                 if self.multibody.is_some() {

@@ -495,6 +495,17 @@ pub fn soil_force(
     })
 }
 
+/// The ground's unit normal (up) and tangent (forward) in the x–z plane where the profile
+/// has slope dz/dx = `slope`.
+#[inline]
+pub(crate) fn ground_axes(slope: f64) -> (V3, V3) {
+    let inv = 1.0 / (1.0 + slope * slope).sqrt();
+    (
+        V3::new(-slope * inv, 0.0, inv),
+        V3::new(inv, 0.0, slope * inv),
+    )
+}
+
 /// The committed anchor of point `k` in a slice of `stride` slots a point (anchor first).
 #[inline]
 fn anchor(history: &[f64], k: usize, stride: usize) -> Option<V3> {
@@ -577,12 +588,8 @@ impl ShoeGround {
     #[inline]
     fn frame(&self, p: &V3) -> (f64, V3, V3) {
         let (zg, slope) = self.profile().eval(p.x);
-        let inv = 1.0 / (1.0 + slope * slope).sqrt();
-        (
-            (p.z - zg) * inv,
-            V3::new(-slope * inv, 0.0, inv),
-            V3::new(inv, 0.0, slope * inv),
-        )
+        let (n, t) = ground_axes(slope);
+        ((p.z - zg) * n.z, n, t)
     }
 
     /// Friction force at one point: stick spring from the anchor or the regularised law.
@@ -726,9 +733,7 @@ impl ShoeGround {
         let (grid, own) = self.split(history);
         let (anchor_now, z_max) = soil_point_memory(own, k, &ss.grid, grid, p.x);
         let (zg, slope) = self.profile().eval(p.x);
-        let inv = 1.0 / (1.0 + slope * slope).sqrt();
-        let ng = V3::new(-slope * inv, 0.0, inv);
-        let t1 = V3::new(inv, 0.0, slope * inv);
+        let (ng, t1) = ground_axes(slope);
         let v = b.velocity_at(p);
         let nf = b.r * V3::z();
         let f = soil_force(

@@ -35,7 +35,8 @@
 //! soil (the shear forces times the belt speed along the belt).
 
 use crate::contact::{
-    SOIL_POINT_SLOTS, SoilForce, SoilGrid, commit_soil_point, soil_force, soil_point_memory,
+    SOIL_POINT_SLOTS, SoilForce, SoilGrid, commit_soil_point, ground_axes, soil_force,
+    soil_point_memory,
 };
 use std::sync::Arc;
 use tankdyn_mbd::math::V3;
@@ -217,7 +218,7 @@ impl BeltGround {
         t: f64,
         b: &BodyState,
         history: &[f64],
-    ) -> Option<(SoilForce, V3, V3, V3)> {
+    ) -> Option<(SoilForce, V3, V3, V3, V3)> {
         let bp = self.point(k, t);
         let p = b.point(&bp.q);
         let soil = self.course.soil.at(p.x)?;
@@ -225,8 +226,7 @@ impl BeltGround {
         let v = b.velocity_at(&p);
         let nf = b.r * bp.normal;
         let (zg, slope) = self.course.left.eval(p.x);
-        let inv = 1.0 / (1.0 + slope * slope).sqrt();
-        let ng = V3::new(-slope * inv, 0.0, inv);
+        let (ng, _) = ground_axes(slope);
         let (grid, own) = history.split_at(self.grid.cells);
         let (anchor_now, z_max) = soil_point_memory(own, k, &self.grid, grid, p.x);
         let f = soil_force(
@@ -242,7 +242,7 @@ impl BeltGround {
             anchor_now,
             z_max,
         )?;
-        Some((f, p, v, along))
+        Some((f, p, v, along, nf))
     }
 }
 
@@ -296,14 +296,15 @@ impl ContactElement for BeltGround {
         out: &mut Vec<ContactForce>,
     ) {
         for k in 0..self.points {
-            let Some((f, p, v_face, along)) = self.force(k, t, b, history) else {
+            let Some((f, p, v_face, along, nf)) = self.force(k, t, b, history) else {
                 continue;
             };
             let force = f.normal + f.shear;
             out.push(ContactForce {
                 point: p,
                 force,
-                normal: f.normal.normalize(),
+                // the face normal (the pressure force may be 0: damping on unloading)
+                normal: nf,
                 stiffness: f.k_normal,
                 damping: f.c_normal,
                 potential: 0.0,
@@ -483,7 +484,7 @@ impl DrawbarRig {
             let (f, _) = data.joint_reaction(&model, joint);
             dp += -f.x;
             for k in 0..belt.points {
-                let Some((sf, _, _, along)) = belt.force(k, t, &b, hist) else {
+                let Some((sf, _, _, along, _)) = belt.force(k, t, &b, hist) else {
                     continue;
                 };
                 let bp = belt.point(k, t);

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod compare;
+pub mod drawbar;
 pub mod fmu;
 pub mod frf;
 pub mod gltf;

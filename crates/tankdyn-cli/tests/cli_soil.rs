@@ -1,0 +1,115 @@
+//! Soft soil from the command line (issue 17, docs/soil.md): `tankdyn drawbar` on the built-in
+//! scenario writes the table of drawbar pull and tractive efficiency against slip, beside
+//! Wong's closed forms; bad soil input is located (exit 2); a short multibody run on soil
+//! writes the mobility channels.
+
+mod common;
+use common::{assert_bad_input, stderr, tankdyn, tmp};
+
+fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn drawbar_table_of_the_t72_track_on_dry_sand_matches_wongs_closed_forms() {
+    let d = tmp("soil", "drawbar");
+    let o = tankdyn(
+        &d,
+        &[
+            "drawbar",
+            "t72_drawbar_dry_sand",
+            "--set",
+            "drawbar.slips=[0.1, 0.5]",
+            "--out",
+            "db",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (h, rows) = csv(&d.join("db/drawbar.csv"));
+    assert_eq!(h[0], "slip [-]");
+    assert_eq!(h[1], "sinkage [m]");
+    assert_eq!(h[5], "drawbar_pull [N]");
+    assert_eq!(h[6], "tractive_efficiency [-]");
+    assert_eq!(h[10], "wong.drawbar_pull [N]");
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        // the vehicle file's track (0.58 m × 4.28 m) under half its 41.5 t, against Wong
+        assert!((r[1] / r[7] - 1.0).abs() < 0.02, "sinkage {r:?}");
+        assert!((r[2] / r[8] - 1.0).abs() < 0.05, "R_c {r:?}");
+        assert!((r[5] / r[10] - 1.0).abs() < 0.05, "DP {r:?}");
+        // η = DP·(1 − i)/F
+        assert!((r[6] - r[5] * (1.0 - r[0]) / r[4]).abs() < 1e-3, "{r:?}");
+    }
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("dry_sand") && out.contains("drawbar pull"),
+        "{out}"
+    );
+}
+
+#[test]
+fn bad_soil_input_is_located() {
+    let d = tmp("soil", "bad");
+    let o = tankdyn(
+        &d,
+        &[
+            "drawbar",
+            "t72_drawbar_dry_sand",
+            "--set",
+            "course.soil[0].name=\"moon_dust\"",
+        ],
+    );
+    assert_bad_input(&o, &["course.soil[0].name", "moon_dust", "lete_sand"]);
+    let o = tankdyn(
+        &d,
+        &[
+            "drawbar",
+            "t72_drawbar_dry_sand",
+            "--set",
+            "drawbar.slips=[0.1, 1.5]",
+        ],
+    );
+    assert_bad_input(&o, &["drawbar.slips[1]", "(0, 1]"]);
+}
+
+#[test]
+fn a_short_multibody_run_on_soil_writes_the_mobility_channels() {
+    let d = tmp("soil", "run");
+    let o = tankdyn(
+        &d,
+        &[
+            "run",
+            "t72_drawbar_dry_sand",
+            "--set",
+            "duration=0.3",
+            "--set",
+            "multibody.settle_time=0.3",
+            "--set",
+            "multibody.analysis_start=0",
+            "--set",
+            "outputs.plots=false",
+            "--quiet",
+            "--out",
+            "res",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(d.join("res/timeseries.csv")).unwrap();
+    let header = text.lines().next().unwrap();
+    for c in [
+        "L.sinkage [m]",
+        "R.motion_resistance [N]",
+        "L.thrust [N]",
+        "R.slip [-]",
+        "mobility.drawbar_pull [N]",
+        "mobility.tractive_efficiency [-]",
+    ] {
+        assert!(header.split(',').any(|h| h == c), "{c} missing: {header}");
+    }
+}
