@@ -161,8 +161,9 @@ pub struct Outputs {
 }
 
 /// Per-side soft-soil channels (name after the side's prefix, unit, description), in the
-/// order [`TrackedModel::output`] writes them.
-pub const MOBILITY_CHANNELS: [(&str, &str, &str); 5] = [
+/// order [`TrackedModel::output`] writes them. The track's slip is the driveline's
+/// `<side>.slip` channel, written with or without soil.
+pub const MOBILITY_CHANNELS: [(&str, &str, &str); 4] = [
     (
         "sinkage",
         "m",
@@ -175,11 +176,6 @@ pub const MOBILITY_CHANNELS: [(&str, &str, &str); 5] = [
         "soil compaction resistance of the track (minus the pressure forces along hull x)",
     ),
     ("thrust", "N", "soil shear force on the track along hull x"),
-    (
-        "slip",
-        "-",
-        "1 - hull speed / (sprocket speed x pitch radius)",
-    ),
 ];
 
 /// One track on soft soil (hull-frame x forward; SI).
@@ -192,9 +188,6 @@ pub struct TrackMobility {
     pub motion_resistance: f64,
     /// Thrust: the soil shear forces along the hull's x [N].
     pub thrust: f64,
-    /// Slip 1 − v/(ω·r_p) of the track against the hull's forward speed v [-] (0 while the
-    /// sprocket's track speed is below 1 mm/s).
-    pub slip: f64,
     /// Theoretical track speed ω·r_p [m/s].
     pub track_speed: f64,
 }
@@ -522,11 +515,6 @@ impl TrackedModel {
                 max_sinkage: s.max_sinkage,
                 motion_resistance: -s.pressure.dot(&fwd),
                 thrust: s.shear.dot(&fwd),
-                slip: if vt.abs() > 1e-3 {
-                    1.0 - o.speed / vt
-                } else {
-                    0.0
-                },
                 track_speed: vt,
             };
             dp += m.thrust - m.motion_resistance;
@@ -660,13 +648,7 @@ impl TrackedModel {
         out.push(o.active_contacts as f64);
         if !self.course.soil.is_empty() {
             for m in &o.mobility {
-                out.extend_from_slice(&[
-                    m.sinkage,
-                    m.max_sinkage,
-                    m.motion_resistance,
-                    m.thrust,
-                    m.slip,
-                ]);
+                out.extend_from_slice(&[m.sinkage, m.max_sinkage, m.motion_resistance, m.thrust]);
             }
             out.push(o.drawbar_pull);
             out.push(o.tractive_efficiency);
