@@ -134,6 +134,7 @@ fn main() {
         spec.solver.linear_solver = match v.as_str() {
             "supernodal" => LinearSolver::Supernodal,
             "simplicial" => LinearSolver::Simplicial,
+            "block" => LinearSolver::Block,
             _ => LinearSolver::Auto,
         };
     }

@@ -60,6 +60,8 @@ pub(crate) struct BlockLu {
     pad: Vec<u32>,
     /// The blocks, row-major 6×6 (nodes padded to 6 unknowns).
     store: Vec<[f64; 36]>,
+    /// Solve scratch: the right-hand side by node in elimination order, padded.
+    work: Vec<[f64; 6]>,
 }
 
 /// Largest node: a body's 6 increments; a joint of more rows is split into nodes of 6.
@@ -265,6 +267,7 @@ impl BlockLu {
             scatter,
             pad,
             store: vec![[0.0; 36]; nblk as usize],
+            work: vec![[0.0; 6]; nn],
         })
     }
 
@@ -301,8 +304,11 @@ impl BlockLu {
                 left_unit_lower_solve6(&mut st[x.u as usize], &dk);
             }
             for up in &self.updates[self.upd_at[k] as usize..self.upd_at[k + 1] as usize] {
-                let (l, u) = (st[up.l as usize], st[up.u as usize]);
-                sub_mul6(&mut st[up.dst as usize], &l, &u);
+                // three different blocks: L and U of node k, the target of a later node
+                let [dst, l, u] = st
+                    .get_disjoint_mut([up.dst as usize, up.l as usize, up.u as usize])
+                    .expect("an update's blocks are distinct");
+                sub_mul6(dst, l, u);
             }
         }
         Ok(())
@@ -312,20 +318,17 @@ impl BlockLu {
     pub fn solve(&mut self, x: &mut [f64]) {
         let st = &self.store;
         let nn = self.size.len();
-        let get = |x: &[f64], k: usize| -> [f64; 6] {
+        let w = &mut self.work;
+        // the right-hand side in elimination order, padded
+        for k in 0..nn {
             let (s0, sz) = (self.start[k] as usize, self.size[k] as usize);
-            let mut t = [0.0; 6];
-            t[..sz].copy_from_slice(&x[s0..s0 + sz]);
-            t
-        };
-        let put = |x: &mut [f64], k: usize, t: &[f64; 6]| {
-            let (s0, sz) = (self.start[k] as usize, self.size[k] as usize);
-            x[s0..s0 + sz].copy_from_slice(&t[..sz]);
-        };
+            w[k] = [0.0; 6];
+            w[k][..sz].copy_from_slice(&x[s0..s0 + sz]);
+        }
         // forward: L·z = b (unit lower diagonal blocks)
         for k in 0..nn {
             let d = &st[self.diag[k] as usize];
-            let mut t = get(x, k);
+            let mut t = w[k];
             for r in 1..6 {
                 let mut s = t[r];
                 for q in 0..r {
@@ -333,21 +336,17 @@ impl BlockLu {
                 }
                 t[r] = s;
             }
-            put(x, k, &t);
+            w[k] = t;
             for nb in &self.nbrs[self.nbr_at[k] as usize..self.nbr_at[k + 1] as usize] {
-                let i = nb.node as usize;
-                let mut xi = get(x, i);
-                sub_matvec6(&mut xi, &st[nb.l as usize], &t);
-                put(x, i, &xi);
+                sub_matvec6(&mut w[nb.node as usize], &st[nb.l as usize], &t);
             }
         }
         // backward: U·x = z
         for k in (0..nn).rev() {
             let d = &st[self.diag[k] as usize];
-            let mut t = get(x, k);
+            let mut t = w[k];
             for nb in &self.nbrs[self.nbr_at[k] as usize..self.nbr_at[k + 1] as usize] {
-                let xi = get(x, nb.node as usize);
-                sub_matvec6(&mut t, &st[nb.u as usize], &xi);
+                sub_matvec6(&mut t, &st[nb.u as usize], &w[nb.node as usize]);
             }
             for r in (0..6).rev() {
                 let mut s = t[r];
@@ -356,7 +355,11 @@ impl BlockLu {
                 }
                 t[r] = s / d[r * 6 + r];
             }
-            put(x, k, &t);
+            w[k] = t;
+        }
+        for k in 0..nn {
+            let (s0, sz) = (self.start[k] as usize, self.size[k] as usize);
+            x[s0..s0 + sz].copy_from_slice(&w[k][..sz]);
         }
     }
 }

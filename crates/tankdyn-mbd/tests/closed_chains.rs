@@ -33,15 +33,15 @@ fn ring(n: usize, r: f64, z0: f64) -> (MechanismSpec, Vec<[f64; 3]>) {
     (s, p)
 }
 
-#[test]
-fn pinned_ring_of_revolute_links_runs_with_redundant_closure() {
-    let n = 40;
+/// A ring of n links pinned by revolute joints, hung from its middle vertex, run for `t_end`.
+fn pinned_ring(n: usize, t_end: f64, linear_solver: LinearSolver) -> MechanismSpec {
     let (mut s, p) = ring(n, 1.0, 0.0);
     s.solver = SolverSpec {
         step: 1e-3,
-        t_end: 1.0,
+        t_end,
         rho_inf: 0.8,
         output_interval: Some(0.01),
+        linear_solver,
         ..Default::default()
     };
     for k in 0..n {
@@ -62,7 +62,12 @@ fn pinned_ring_of_revolute_links_runs_with_redundant_closure() {
         p[n / 2],
         [0.0, 1.0, 0.0],
     ));
-    let model = s.compile().unwrap();
+    s
+}
+
+#[test]
+fn pinned_ring_of_revolute_links_runs_with_redundant_closure() {
+    let model = pinned_ring(40, 1.0, LinearSolver::Auto).compile().unwrap();
     eprintln!(
         "ring: {} redundant: {:?}",
         model.redundant.len(),
@@ -159,4 +164,41 @@ fn bushing_ring_settles_on_the_ground_through_switching_contacts() {
     eprintln!("track ring: {sum:?}; max |z − z_rest| = {dz:.1e} m");
     assert!(dz < 1e-5, "rest height error {dz}");
     assert!(sum.newton_iterations as f64 / (sum.steps as f64) < 6.0);
+}
+
+/// The engine's block LU (`LinearSolver::Block`: no pivoting across nodes, a joint's
+/// multipliers after one of its bodies) against faer's LU with partial pivoting on a
+/// constrained closed loop (40 revolute pins, 3 redundant equations removed): the same steps
+/// and Newton iterations, and the ring's links at the same place within 10⁻⁹ m after 0.5 s
+/// of collapse under gravity (the two LUs differ by round-off only).
+#[test]
+fn block_lu_moves_the_pinned_ring_as_faer_does() {
+    let mut finals = Vec::new();
+    for ls in [LinearSolver::Supernodal, LinearSolver::Block] {
+        let model = pinned_ring(40, 0.5, ls).compile().unwrap();
+        let mut data = Data::new(&model);
+        let mut rec = MemoryRecorder::default();
+        let sum = run(&model, &mut data, &mut rec, None).unwrap();
+        let x: Vec<_> = (0..40).map(|k| data.position(BodyId(k))).collect();
+        finals.push((sum.steps, sum.newton_iterations, sum.rejected_steps, x));
+    }
+    let (a, b) = (&finals[0], &finals[1]);
+    assert_eq!((a.0, a.2), (b.0, b.2), "steps and rejected steps");
+    assert!(
+        (a.1 as i64 - b.1 as i64).abs() <= 2,
+        "Newton iterations {} (faer) vs {} (block)",
+        a.1,
+        b.1
+    );
+    let dx =
+        a.3.iter()
+            .zip(&b.3)
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
+    let moved = a.3.iter().map(|p| p.z.abs()).fold(0.0, f64::max);
+    eprintln!(
+        "block vs faer: largest position difference {dx:.1e} m (links moved to |z| {moved:.2} m)"
+    );
+    assert!(moved > 0.1, "the ring must have collapsed");
+    assert!(dx < 1e-9, "block LU moved the ring differently: {dx:e} m");
 }
