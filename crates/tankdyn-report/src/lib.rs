@@ -669,3 +669,15 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// A results folder's name in legends and titles: `label` if given, else the folder's own name
+/// (its canonical path's last component; the path as given when it has none).
+pub(crate) fn folder_label(folder: &std::path::Path, label: Option<&str>) -> String {
+    label.map(str::to_string).unwrap_or_else(|| {
+        folder
+            .canonicalize()
+            .ok()
+            .and_then(|p| p.file_name().map(|s| s.to_string_lossy().to_string()))
+            .unwrap_or_else(|| folder.display().to_string())
+    })
+}

@@ -177,13 +177,7 @@ pub fn load(
     } else {
         None
     };
-    let label = label.map(str::to_string).unwrap_or_else(|| {
-        folder
-            .canonicalize()
-            .ok()
-            .and_then(|p| p.file_name().map(|s| s.to_string_lossy().to_string()))
-            .unwrap_or_else(|| folder.display().to_string())
-    });
+    let label = crate::folder_label(folder, label);
     Ok(Run {
         folder: folder.to_path_buf(),
         label,

@@ -20,13 +20,7 @@ pub struct Study {
 pub fn load(folder: &Path, label: Option<&str>) -> Result<Study> {
     let status = crate::read_json(&folder.join("study.json"))?;
     let table = tankdyn_sim::study::read_table(folder)?;
-    let label = label.map(str::to_string).unwrap_or_else(|| {
-        folder
-            .canonicalize()
-            .ok()
-            .and_then(|p| p.file_name().map(|s| s.to_string_lossy().to_string()))
-            .unwrap_or_else(|| folder.display().to_string())
-    });
+    let label = crate::folder_label(folder, label);
     Ok(Study {
         folder: folder.to_path_buf(),
         label,
